@@ -126,6 +126,77 @@ fn keep_worst(mut attempts: Vec<CaseResult>) -> CaseResult {
     kept
 }
 
+/// Which shards of a sharded run the inputs hold.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShardCoverage {
+    /// `N` of `--shard K/N`, when every input is a shard (`None` if any input is a whole run).
+    pub of: Option<u64>,
+    /// Shards (1-based) that are in none of the inputs, in order.
+    pub missing: Vec<u64>,
+}
+
+impl ShardCoverage {
+    pub fn is_complete(&self) -> bool {
+        self.missing.is_empty()
+    }
+}
+
+/// Why the inputs' shards do not fit together.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    #[error("input {index} has shard `{found}`, which is not K/N")]
+    Unreadable { index: usize, found: String },
+    #[error("input {index} is shard {found}, the first shard input is one of {expected} shards")]
+    OtherCount {
+        index: usize,
+        expected: u64,
+        found: String,
+    },
+}
+
+/// Check that sharded inputs cover every shard: merging shards 1/3 and 3/3 without 2/3 would
+/// silently lose a third of the campaign. An unsharded input covers everything.
+pub fn shard_coverage(inputs: &[Results]) -> Result<ShardCoverage, ShardError> {
+    let mut of = None;
+    let mut present = std::collections::BTreeSet::new();
+    for (index, r) in inputs.iter().enumerate() {
+        let Some(s) = r.campaign.shard.as_deref() else {
+            return Ok(ShardCoverage {
+                of: None,
+                missing: vec![],
+            });
+        };
+        let parsed = s.split_once('/').and_then(|(k, n)| {
+            let k: u64 = k.trim().parse().ok()?;
+            let n: u64 = n.trim().parse().ok()?;
+            (k >= 1 && k <= n).then_some((k, n))
+        });
+        let Some((k, n)) = parsed else {
+            return Err(ShardError::Unreadable {
+                index,
+                found: s.to_string(),
+            });
+        };
+        match of {
+            None => of = Some(n),
+            Some(expected) if expected != n => {
+                return Err(ShardError::OtherCount {
+                    index,
+                    expected,
+                    found: s.to_string(),
+                });
+            }
+            Some(_) => {}
+        }
+        present.insert(k);
+    }
+    let missing = match of {
+        Some(n) => (1..=n).filter(|k| !present.contains(k)).collect(),
+        None => vec![],
+    };
+    Ok(ShardCoverage { of, missing })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,6 +258,27 @@ mod tests {
             searches: vec![],
             monte_carlo: vec![],
         }
+    }
+
+    #[test]
+    fn shard_coverage_names_the_missing_shards() {
+        let shard = |s: &str| results(Some(s), vec![]);
+        let all = [shard("1/3"), shard("2/3"), shard("3/3")];
+        assert!(shard_coverage(&all).unwrap().is_complete());
+        let gap = shard_coverage(&[shard("3/3"), shard("1/3")]).unwrap();
+        assert_eq!(gap.of, Some(3));
+        assert_eq!(gap.missing, vec![2]);
+        // A whole run covers every case, whatever shards come with it.
+        let whole = shard_coverage(&[shard("1/3"), results(None, vec![])]).unwrap();
+        assert!(whole.is_complete());
+        assert!(matches!(
+            shard_coverage(&[shard("1/3"), shard("2/4")]),
+            Err(ShardError::OtherCount { index: 1, .. })
+        ));
+        assert!(matches!(
+            shard_coverage(&[shard("two of three")]),
+            Err(ShardError::Unreadable { index: 0, .. })
+        ));
     }
 
     #[test]

@@ -284,3 +284,51 @@ fn a_damaged_results_file_is_invalid_input_with_its_location() {
     let prefix = format!("{}:", d.join("results.json").display());
     assert!(stderr.starts_with(&prefix), "FILE:LINE:COL: {stderr}");
 }
+
+#[test]
+fn a_missing_shard_is_refused_rather_than_merged_into_a_passing_gate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, shards) = whole_and_shards(&[Verdict::Pass; 6], 3);
+    // Shard 2 of 3 never came back (its CI job died before uploading).
+    let inputs = vec![
+        write(tmp.path(), "shard-1", &shards[0]),
+        write(tmp.path(), "shard-3", &shards[2]),
+    ];
+    let out = tmp.path().join("merged");
+    let o = merge(&inputs, &out);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("shard 2/3 missing"), "{stderr}");
+    assert!(!out.join("results.json").exists(), "nothing is written");
+
+    // Asked to merge what is there, it does, says which shards it holds, and fails the gate.
+    let o = Command::new(BIN)
+        .arg("merge")
+        .args(&inputs)
+        .arg("--out")
+        .arg(&out)
+        .arg("--allow-missing-shards")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("FAIL merge: shard 2/3 missing"), "{stderr}");
+    let m = merged(&out);
+    assert_eq!(m.campaign.shard.as_deref(), Some("1,3/3"));
+    assert_eq!(m.cases.len(), shards[0].cases.len() + shards[2].cases.len());
+}
+
+#[test]
+fn shards_of_different_shard_counts_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, three) = whole_and_shards(&[Verdict::Pass; 4], 3);
+    let (_, two) = whole_and_shards(&[Verdict::Pass; 4], 2);
+    let inputs = vec![
+        write(tmp.path(), "a", &three[0]),
+        write(tmp.path(), "b", &two[1]),
+    ];
+    let o = merge(&inputs, &tmp.path().join("merged"));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("of 3 shards"), "{stderr}");
+}

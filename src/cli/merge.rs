@@ -15,6 +15,10 @@ pub struct MergeArgs {
     /// Output directory for the merged results.json.
     #[arg(long)]
     pub out: PathBuf,
+    /// Merge even when some shards of a sharded run are missing; the gate then fails (exit 1),
+    /// because the missing shards' cases were not run.
+    #[arg(long)]
+    pub allow_missing_shards: bool,
 }
 
 /// Read a results file, given either the file or its directory.
@@ -46,8 +50,42 @@ pub fn run(args: MergeArgs) -> ExitCode {
             }
         }
     }
+    let coverage = match crate::merge::shard_coverage(&inputs) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("merge: {e}");
+            return ExitCode::from(EXIT_INVALID_INPUT);
+        }
+    };
+    let missing_list = |c: &crate::merge::ShardCoverage| {
+        let n = c.of.unwrap_or(0);
+        c.missing
+            .iter()
+            .map(|k| format!("{k}/{n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if !coverage.is_complete() && !args.allow_missing_shards {
+        eprintln!(
+            "merge: shard {} missing from the inputs: the merged results would lack its cases \
+             (pass --allow-missing-shards to merge what is there; the gate then fails)",
+            missing_list(&coverage)
+        );
+        return ExitCode::from(EXIT_INVALID_INPUT);
+    }
     let merged = match merge(inputs) {
-        Ok(m) => m,
+        Ok(mut m) => {
+            if !coverage.is_complete() {
+                // Say in the results which shards they hold, rather than passing for a whole run.
+                let n = coverage.of.unwrap_or(0);
+                let present: Vec<String> = (1..=n)
+                    .filter(|k| !coverage.missing.contains(k))
+                    .map(|k| k.to_string())
+                    .collect();
+                m.campaign.shard = Some(format!("{}/{n}", present.join(",")));
+            }
+            m
+        }
         Err(e) => {
             eprintln!("merge: {e}");
             return ExitCode::from(EXIT_INVALID_INPUT);
@@ -64,15 +102,26 @@ pub fn run(args: MergeArgs) -> ExitCode {
         args.out.join("results.json").display()
     );
     super::gate::print_summary(&merged);
-    let not_run = merged
+    let mut not_run = merged
         .campaign
         .cases_in_campaign
         .saturating_sub(merged.cases.len());
+    if !coverage.is_complete() {
+        eprintln!(
+            "FAIL merge: shard {} missing: its cases were not run",
+            missing_list(&coverage)
+        );
+        not_run = not_run.max(1);
+    } else if not_run > 0 && merged.campaign.filter.is_some() {
+        // A filtered run selects fewer cases than the campaign has: that is not a gap.
+        not_run = 0;
+    }
     if not_run > 0 {
         eprintln!(
-            "note: {not_run} of the campaign's {} cases are in none of the inputs",
+            "FAIL merge: {not_run} of the campaign's {} cases are in none of the inputs",
             merged.campaign.cases_in_campaign
         );
     }
-    ExitCode::from(super::gate::exit_code(&merged, 0))
+    // Missing evidence fails the gate, as cases a run did not fly do.
+    ExitCode::from(super::gate::exit_code(&merged, not_run))
 }
