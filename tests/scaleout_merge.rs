@@ -332,3 +332,31 @@ fn shards_of_different_shard_counts_are_refused() {
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("of 3 shards"), "{stderr}");
 }
+
+#[test]
+fn the_gate_command_reapplies_the_gate_to_a_results_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, verdicts, code) in [
+        ("pass", vec![Verdict::Pass; 3], 0),
+        ("fail", vec![Verdict::Pass, Verdict::Fail], 1),
+        ("rig", vec![Verdict::Pass, Verdict::RigError], 3),
+    ] {
+        let (whole, _) = whole_and_shards(&verdicts, 1);
+        let dir = write(tmp.path(), name, &whole);
+        let o = Command::new(BIN).arg("gate").arg(&dir).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{name}: {stderr}");
+        // The file itself works as well as its directory.
+        let o = Command::new(BIN)
+            .arg("gate")
+            .arg(dir.join("results.json"))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(code), "{name}");
+    }
+    let garbage = tmp.path().join("garbage.json");
+    std::fs::write(&garbage, "{not json").unwrap();
+    let o = Command::new(BIN).arg("gate").arg(&garbage).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("garbage.json:1:"));
+}

@@ -122,6 +122,15 @@ pub fn run(args: MergeArgs) -> ExitCode {
             merged.campaign.cases_in_campaign
         );
     }
+    let beyond = super::gate::beyond_failures(&merged);
+    for line in &beyond {
+        eprintln!("{line}");
+    }
     // Missing evidence fails the gate, as cases a run did not fly do.
-    ExitCode::from(super::gate::exit_code(&merged, not_run))
+    let code = super::gate::exit_code(&merged, not_run);
+    ExitCode::from(if code == crate::diag::EXIT_OK && !beyond.is_empty() {
+        crate::diag::EXIT_GATE_FAILED
+    } else {
+        code
+    })
 }

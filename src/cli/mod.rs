@@ -78,6 +78,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Regenerate every report (JUnit, FMEA, certification, HTML) from a results file.
     Report(report::ReportArgs),
+    /// Apply the gate to a results file again (exit 0 pass, 1 fail, 2 unreadable, 3 rig errors).
+    Gate(gate::GateArgs),
 }
 
 /// Parse the process arguments and run the command.
@@ -108,5 +110,6 @@ pub fn main() -> ExitCode {
         Command::Fly(args) => fly::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Report(args) => report::run(args),
+        Command::Gate(args) => gate::run(args),
     }
 }
