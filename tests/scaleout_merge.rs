@@ -356,7 +356,11 @@ fn the_gate_command_reapplies_the_gate_to_a_results_file() {
     }
     let garbage = tmp.path().join("garbage.json");
     std::fs::write(&garbage, "{not json").unwrap();
-    let o = Command::new(BIN).arg("gate").arg(&garbage).output().unwrap();
+    let o = Command::new(BIN)
+        .arg("gate")
+        .arg(&garbage)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("garbage.json:1:"));
 }
