@@ -332,29 +332,11 @@ fn run_searches(
 /// Report searches that found no threshold and Monte Carlo families that broke
 /// `max_crash_rate_upper`; true if any did.
 fn print_beyond_summary(results: &Results) -> bool {
-    let mut failed = false;
-    for s in results.searches.iter().filter(|s| s.status != "found") {
-        eprintln!(
-            "FAIL search {} [{}]: {}: {}",
-            s.name, s.frame, s.status, s.message
-        );
-        failed = true;
+    let lines = super::gate::beyond_failures(results);
+    for line in &lines {
+        eprintln!("{line}");
     }
-    for f in &results.monte_carlo {
-        if f.gate_passed == Some(false) {
-            eprintln!(
-                "FAIL monte carlo {}: gate max_crash_rate_upper: crash rate {}/{} = {:.4}, Wilson 95 % upper {:.4} > {}",
-                f.family,
-                f.crashes,
-                f.flights,
-                f.crash_rate,
-                f.crash_rate_interval.hi,
-                f.max_crash_rate_upper.unwrap_or(f64::NAN)
-            );
-            failed = true;
-        }
-    }
-    failed
+    !lines.is_empty()
 }
 
 fn write_run_json(
