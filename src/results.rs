@@ -244,6 +244,54 @@ pub struct CaseAssessment {
     /// Plot series (omitted for large campaigns, see `crate::assess::plots`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plots: Option<PlotSeries>,
+    /// The SIL flight against the case's real flight log (campaign `credibility:` /
+    /// case `real_log:`), when the campaign gives one for this case.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub credibility: Option<CaseCredibility>,
+}
+
+/// Credibility of one SIL case against its real flight log: does it end the same way (fall /
+/// no fall), and how close is its pre-fault tracking error (paper Eq. 7, time-aligned at the
+/// arm, compared up to the real injection)?
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseCredibility {
+    /// The real log as the campaign names it (relative to the campaign file).
+    pub real_log: String,
+    /// `compared`, `real log not found` or `real log unreadable`.
+    pub status: String,
+    /// Why something is missing (unreadable log, no setpoint, no overlap…).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    pub sim_is_fall: bool,
+    /// Whether the real flight fell (the SIL fall rules on the log's samples).
+    pub real_is_fall: Option<bool>,
+    pub fall_agrees: Option<bool>,
+    /// `mean` or `std` of the tracking error.
+    pub metric: String,
+    /// K_p (percent) and K_e of Eq. 7.
+    pub threshold_percent: f64,
+    pub mapping_coefficient: f64,
+    /// Compared window, seconds since the arm, and grid points in it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_s: Option<(f64, f64)>,
+    pub samples: usize,
+    /// η per axis (`north`, `east`, `down`) and `overall` (‖e‖).
+    pub axes: Vec<AxisCredibilityRecord>,
+    /// η of the overall tracking error (0–1), and whether it reaches the pass mark (60 %).
+    pub eta_overall: Option<f64>,
+    pub passed: Option<bool>,
+}
+
+/// One axis of [`CaseCredibility`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AxisCredibilityRecord {
+    pub axis: String,
+    /// The metric of the simulated and real tracking errors (m).
+    pub sim_m: f64,
+    pub real_m: f64,
+    /// η (0–1); `None` where Eq. 7 is undefined (real metric 0).
+    pub eta: Option<f64>,
+    pub passed: Option<bool>,
 }
 
 /// One case's result.
@@ -351,6 +399,7 @@ pub mod sample {
             },
             events: vec![],
             plots: None,
+            credibility: None,
         }
     }
 

@@ -24,7 +24,7 @@ use crate::assess::fmea::{self, FailureMode, Scale};
 use crate::assess::outcome::FlightOutcome;
 use crate::assess::profust::{self, ProfustInput};
 use crate::campaign::{Assessment, Density, Elos, Quantity};
-use crate::case::Case;
+use crate::case::{Case, CaseFault};
 use crate::results::{
     CaseAssessment, DetectionRecord, EffectCheck, EventRecord, FmeaRecord, MtbfRow, PlotSeries,
 };
@@ -47,20 +47,33 @@ pub fn assess(
     plots: Option<PlotSeries>,
     ctx: &AssessContext<'_>,
 ) -> Result<CaseAssessment, String> {
+    assess_faults(&case.faults, None, outcome, events, plots, ctx)
+}
+
+/// [`assess`] from the case's faults alone, so flights that are not campaign cases (a real
+/// flight log, `rflysat assess LOG`) go through the same path and get the same fields.
+/// `penalty_k` overrides the faults' largest penalty (the default without faults is 0.6).
+pub fn assess_faults(
+    faults: &[CaseFault],
+    penalty_k: Option<f64>,
+    outcome: &FlightOutcome,
+    events: Vec<EventRecord>,
+    plots: Option<PlotSeries>,
+    ctx: &AssessContext<'_>,
+) -> Result<CaseAssessment, String> {
     let pf = profust_of(outcome, ctx.assessment)?;
-    let penalty_k = case
-        .faults
+    let largest = faults
         .iter()
         .map(|f| f.penalty_k)
         .fold(f64::NAN, f64::max);
-    let penalty_k = if penalty_k.is_finite() {
-        penalty_k
-    } else {
-        0.6
+    let penalty_k = match penalty_k {
+        Some(k) => k,
+        None if largest.is_finite() => largest,
+        None => 0.6,
     };
     let eta = ctx.assessment.eta;
 
-    let claimed_mtbf_h = case.faults.iter().find_map(|f| f.fmea.mtbf_h);
+    let claimed_mtbf_h = faults.iter().find_map(|f| f.fmea.mtbf_h);
     let risk = GroundRisk {
         exposed_area_m2: ctx.elos.exposed_area_m2,
         penetration: ctx.elos.penetration,
@@ -86,7 +99,7 @@ pub fn assess(
         .map(|(i, c)| MtbfRow::from_cell(&ctx.densities[i / per_density].name, c))
         .collect();
 
-    let fmea = fmea_row(case, outcome, claimed_mtbf_h)?;
+    let fmea = fmea_row(faults, outcome, claimed_mtbf_h)?;
 
     let mut plots = plots;
     if let Some(p) = plots.as_mut()
@@ -149,6 +162,7 @@ pub fn assess(
         fmea,
         events,
         plots,
+        credibility: None,
     })
 }
 
@@ -232,12 +246,11 @@ fn realtime_times(outcome: &FlightOutcome, h: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// The FMEA row of the case's (first) failure mode.
 fn fmea_row(
-    case: &Case,
+    faults: &[CaseFault],
     outcome: &FlightOutcome,
     claimed_mtbf_h: Option<f64>,
 ) -> Result<FmeaRecord, String> {
-    let info = case
-        .faults
+    let info = faults
         .first()
         .map(|f| f.fmea.clone())
         .unwrap_or_default();
@@ -259,7 +272,7 @@ fn fmea_row(
     };
     let effect = effect_text(outcome);
     let component = if info.component.is_empty() {
-        case.faults
+        faults
             .first()
             .map(|f| f.name.clone())
             .unwrap_or_else(|| "none".into())
@@ -267,7 +280,7 @@ fn fmea_row(
         info.component.clone()
     };
     let failure_mode = if info.failure_mode.is_empty() {
-        case.faults
+        faults
             .first()
             .and_then(|f| f.effects.first())
             .map(|k| k.name().to_string())

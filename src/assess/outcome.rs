@@ -211,6 +211,8 @@ pub struct OutcomeAccumulator {
     last_t: f64,
     prev_t: f64,
     rate_mean: Vector3<f64>,
+    /// Record a row at every tick (real logs) instead of at `recording_hz`.
+    every_tick: bool,
 }
 
 impl OutcomeAccumulator {
@@ -253,7 +255,26 @@ impl OutcomeAccumulator {
             last_t: 0.0,
             prev_t: 0.0,
             rate_mean: Vector3::zeros(),
+            every_tick: false,
         }
+    }
+
+    /// Records one row per [`tick`](Self::tick) instead of one per `1/recording_hz`: for a
+    /// real log, whose samples already are the recording (one log sample = one row, as the
+    /// reference replays a log). `rate_hz` is the log's sample rate: the profust DataFreq and
+    /// the size of the 5 s pre-injection window. Every fall and status rule stays the same.
+    pub fn recording_every_tick(mut self, rate_hz: f64) -> Self {
+        let rate = if rate_hz.is_finite() {
+            rate_hz.clamp(1.0, 10_000.0)
+        } else {
+            1.0
+        };
+        self.every_tick = true;
+        self.series.rate_hz = rate;
+        self.pre_ring = vec![0.0; (5.0 * rate) as usize + 1].into_boxed_slice();
+        self.pre_i = 0;
+        self.pre_n = 0;
+        self
     }
 
     pub fn fall(&self) -> Option<(&'static str, f64)> {
@@ -296,7 +317,7 @@ impl OutcomeAccumulator {
         let jitter = (tr.rates_radps - self.rate_mean).norm();
         let mut fired = None;
         // Recording at the fixed rate, from the first tick after the arm.
-        let rec_tick = self.recording && t + 1e-9 >= self.next_rec_t;
+        let rec_tick = self.recording && (self.every_tick || t + 1e-9 >= self.next_rec_t);
         if rec_tick {
             self.record(tr);
             self.next_rec_t += 1.0 / self.series.rate_hz;

@@ -1,6 +1,5 @@
 //! `rflysat assess …`: safety assessment commands, one subcommand per kind of input.
 
-use crate::assess::elos::GroundRisk;
 use crate::assess::profust::{self, ProfustInput};
 use crate::campaign;
 use crate::diag::{Diagnostic, EXIT_INFRA, EXIT_INVALID_INPUT};
@@ -185,18 +184,10 @@ fn run_log(args: &LogArgs) -> ExitCode {
                 return ExitCode::from(EXIT_INVALID_INPUT);
             }
         };
-        opt.densities = c
-            .densities
-            .iter()
-            .map(|d| (d.name.clone(), d.people_per_m2))
-            .collect();
+        opt.densities = c.densities.clone();
         opt.mitigations = c.mitigations.clone();
-        opt.eta = c.assessment.eta;
-        opt.risk = GroundRisk {
-            exposed_area_m2: c.elos.exposed_area_m2,
-            penetration: c.elos.penetration,
-            target_per_h: c.elos.target_fatality_rate_per_h,
-        };
+        opt.elos = c.elos.clone();
+        opt.assessment = c.assessment.clone();
         // The largest penalty among the campaign's faults.
         let k = c
             .cases
@@ -224,6 +215,7 @@ fn run_log(args: &LogArgs) -> ExitCode {
         };
     }
     let opt_s = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3} s"));
+    let c = &a.case;
     let mut t = String::new();
     t.push_str(&format!("log            {} ({})\n", path.display(), a.kind));
     t.push_str(&format!(
@@ -235,29 +227,43 @@ fn run_log(args: &LogArgs) -> ExitCode {
         a.injection_t_s, a.injection_source, a.inject_index, a.exit_index
     ));
     t.push_str(&format!(
-        "fall           {} (index {}, at {}, {} after injection), FallVel {} m/s, E {} J\n",
-        if a.is_fall { "yes" } else { "no" },
+        "fall           {}{} (index {}, at {}, {} after injection), FallVel {} m/s, E {} J\n",
+        if c.is_fall { "yes" } else { "no" },
+        c.fall_rule
+            .as_ref()
+            .map(|r| format!(" by the {r} rule"))
+            .unwrap_or_default(),
         a.fall_index,
-        opt_s(a.fall_time_s),
-        opt_s(a.fall_time_since_injection_s),
-        a.fall_vel_mps,
-        a.fall_energy_j
+        opt_s(c.fall_time_s),
+        opt_s(c.fall_time_since_injection_s),
+        c.fall_vel_mps,
+        c.fall_energy_j
     ));
-    t.push_str(&format!("status         {}\n", a.status_after_fault));
+    if let (Some(v), Some(e)) = (c.impact_speed_mps, c.impact_energy_j) {
+        t.push_str(&format!("impact         {v:.2} m/s, {e} J\n"));
+    }
+    t.push_str(&format!(
+        "status         {}\n",
+        c.status_after_fault.as_deref().unwrap_or("-")
+    ));
     t.push_str(&format!(
         "profust        score {} level {} (crash score {})\n",
-        a.safety_score, a.safety_level, a.crash_score
+        c.safety_score, c.safety_level, c.crash_score
     ));
     t.push_str(&format!(
         "P_crash        {:.6} (penalty k {}, eta {})\n",
-        a.p_crash, a.penalty_k, a.eta
+        c.p_crash, c.penalty_k, c.eta
     ));
-    for m in &a.mtbf_required_h {
+    for m in &c.mtbf_required_h {
         t.push_str(&format!(
             "MTBF required  {:<16} rho {:.6} /m2, P_mit {}: {:.1} h\n",
-            m.density, m.people_per_m2, m.mitigation, m.hours
+            m.district, m.density_per_m2, m.mitigation, m.hours
         ));
     }
+    t.push_str(&format!(
+        "FMEA           O {} S {} D {}, RPN {} ({})\n",
+        c.fmea.o, c.fmea.s, c.fmea.d, c.fmea.rpn, c.fmea.effect
+    ));
     let mut out = std::io::stdout().lock();
     if out
         .write_all(t.as_bytes())

@@ -42,8 +42,8 @@ pub fn compare_outcome(
     };
     Ok(OutcomeComparison {
         sim_is_fall,
-        real_is_fall: real_assessment.is_fall,
-        fall_agrees: sim_is_fall == real_assessment.is_fall,
+        real_is_fall: real_assessment.case.is_fall,
+        fall_agrees: sim_is_fall == real_assessment.case.is_fall,
         pre_fault,
         pre_fault_note,
     })

@@ -1,39 +1,46 @@
 //! Offline assessment of one real flight log: the per-case safety fields of a SIL case
-//! (injection time, fall, fall velocity and energy, status after the fault, profust score and
-//! level, P_crash, required MTBF), computed from a ULog or a truth folder.
+//! (injection time, fall, fall velocity and energy, impact, status after the fault, profust
+//! score and level, P_crash, required MTBF, FMEA row), computed from a ULog or a truth folder.
 //!
-//! The log's samples become recording rows the way a SIL flight records them (row 0 is the
-//! reference's artificial zero row; the inject index is the last row recorded before the
-//! injection; the exit index is the last row). The fall rules are the SIL outcome rules on the
-//! log's samples: airborne once higher than 0.5 m above the take-off point; a fall when lower
-//! than 1.2 m with a descent rate above 3.5 m/s; recording stops at the fall. The profust call,
-//! FallVel and FallEnergy follow the reference (profust.md §6).
+//! There is one implementation of the outcome rules: the log's samples are fed, one per
+//! tick, to the same [`OutcomeAccumulator`] a SIL flight streams its truth into (recording
+//! one row per log sample, so row 0 is the reference's artificial zero row, the inject
+//! index is the last row recorded before the injection and recording stops at the fall),
+//! and its [`FlightOutcome`] goes through the same per-case assessment
+//! ([`crate::assess::case::assess_faults`]) as a SIL case. The result therefore has exactly
+//! the fields of a case in `results.json`, plus what is particular to a log.
+//!
+//! What a log cannot tell is supplied conservatively, and documented here:
+//! * **Ground contact** (for the `impact` and `loss_of_control` rules): the vehicle counts as
+//!   on the ground when it is less than [`GROUND_CONTACT_ALT_M`] above its take-off point.
+//! * **Attitude** (tilt at contact, max tilt): the ULog's `vehicle_attitude`; a truth folder
+//!   has none, so its tilt is taken as level and only the speed rules can fire at contact.
+//! * **Commanded landing**: a ULog `vehicle_status` landing/descend/RTL mode entered before
+//!   the sample; a truth folder never lands in the data set's sequences.
+//! * **Mission setpoint** (for `drifts_off_track`): the ULog's position setpoint, or the data
+//!   set's control sequence for a truth folder; without either, the position held at the
+//!   injection (the data set's faults are injected while holding station).
 
 use super::LogError;
 use super::dataset;
 use super::truedata::read_truedata;
 use super::ulog::read_ulog;
-use crate::assess::elos::{self, ElosQuery, ElosReport, GroundRisk};
-use crate::assess::profust::{self, Indicator, ProfustInput, Quantity, SafetyLevel};
+use crate::assess::case::{AssessContext, assess_faults};
+use crate::assess::outcome::{OutcomeAccumulator, OutcomeParams};
+use crate::campaign::{Assessment, Density, Elos};
+use crate::results::CaseAssessment;
+use crate::signals::{MAX_MOTORS, TruthState};
+use crate::trace::{EventKind, TraceEvent, TraceSink};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::path::Path;
 
-/// Height above the take-off point that counts as airborne (m).
-pub const AIRBORNE_ALT_M: f64 = 0.5;
-/// The descent fall rule: below this height (m) …
-pub const FALL_ALT_M: f64 = 1.2;
-/// … descending faster than this (m/s).
-pub const FALL_DESCENT_MPS: f64 = 3.5;
+/// Height above the take-off point (m) below which a log's vehicle counts as on the ground.
+pub const GROUND_CONTACT_ALT_M: f64 = 0.15;
 /// Vehicle mass of the data set's quadrotor (kg), the reference's FallEnergy mass.
 pub const DATASET_MASS_KG: f64 = 1.515;
 /// Default penalty k of Eq. 5 when neither a campaign nor `--penalty` gives one.
 pub const DEFAULT_PENALTY: f64 = 0.6;
-/// Body-rate RMS (rad/s) above which the vehicle "shakes" after the fault …
-pub const SHAKE_RMS_RADPS: f64 = 0.3;
-/// … when it is also this many times the pre-fault RMS.
-pub const SHAKE_RATIO: f64 = 2.0;
-/// Largest distance (m) from the position held at injection before the vehicle "drifts".
-pub const DRIFT_M: f64 = 2.0;
 
 /// One sample of a log, on the log's time axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,6 +51,10 @@ pub struct LogSample {
     pub vel_ned_mps: [f64; 3],
     /// Body rates FRD (rad/s); zeros where the log has none.
     pub rates_radps: [f64; 3],
+    /// Attitude quaternion (w, x, y, z), if the log has one.
+    pub att_q: Option<[f64; 4]>,
+    /// Mission position setpoint, NED from the take-off point (m); NaN where unknown.
+    pub sp_ned_m: [f64; 3],
 }
 
 /// A log reduced to what the assessment needs.
@@ -56,7 +67,7 @@ pub struct LogFlight {
     /// Arm time (s, log time axis) if known.
     pub arm_t_s: Option<f64>,
     /// Autopilot failsafe/landing mode entries (name, t_s) — ULog `vehicle_status` only.
-    pub failsafes: Vec<(String, f64)>,
+    pub failsafes: Vec<(&'static str, f64)>,
 }
 
 /// PX4 `nav_state` values that mean a failsafe reaction (hold, RTL, land, descend,
@@ -73,20 +84,28 @@ fn failsafe_nav_state(nav: u8) -> Option<&'static str> {
     }
 }
 
+/// The last value at or before `t` of a time-ordered series.
+fn held<T: Copy>(series: &[(f64, T)], t: f64) -> Option<T> {
+    let j = series.partition_point(|x| x.0 <= t);
+    (j > 0).then(|| series[j - 1].1)
+}
+
 /// Reads a ULog or truth folder into a [`LogFlight`]. A damaged ULog is refused.
 pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
     if path.is_dir() {
         let truth = read_truedata(path)?;
         let n = truth.rows();
+        let case_dir = if path.join("TrueData").is_dir() {
+            path.to_path_buf()
+        } else {
+            path.parent().unwrap_or(path).to_path_buf()
+        };
+        let readme = dataset::readme_case_for(&case_dir);
         let t: Vec<f64> = match &truth.stamps_ms {
             Some(st) => st.iter().map(|ms| ms / 1000.0).collect(),
             None => {
-                let case_dir = if path.join("TrueData").is_dir() {
-                    path.to_path_buf()
-                } else {
-                    path.parent().unwrap_or(path).to_path_buf()
-                };
-                let f = dataset::readme_case_for(&case_dir)
+                let f = readme
+                    .as_ref()
                     .filter(|_| !dataset::ended_by_fall(&truth))
                     .map(|c| (n - 1) as f64 / c.sequence.scheduled_s())
                     .filter(|f| f.is_finite() && *f > 0.0)
@@ -103,6 +122,11 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
                     pos_ned_m: [p[0] - o[0], p[1] - o[1], p[2] - o[2]],
                     vel_ned_mps: truth.vel_ned_mps[r],
                     rates_radps: truth.rates_radps[r],
+                    att_q: None,
+                    sp_ned_m: readme
+                        .as_ref()
+                        .and_then(|c| c.sequence.position_setpoint_at(t[r] - t[0]))
+                        .unwrap_or([f64::NAN; 3]),
                 }
             })
             .collect();
@@ -128,21 +152,29 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
         .and_then(|ta| u.local_position.iter().rev().find(|s| s.t_s <= ta))
         .unwrap_or(&u.local_position[0])
         .pos_ned_m;
-    let mut k = 0;
+    let rates: Vec<(f64, [f64; 3])> = u.rates.iter().map(|r| (r.t_s, r.v)).collect();
+    let setpoints: Vec<(f64, [f64; 3])> =
+        u.position_setpoint.iter().map(|s| (s.t_s, s.v)).collect();
     let samples = u
         .local_position
         .iter()
         .filter(|s| arm.is_none_or(|ta| s.t_s > ta))
         .map(|s| {
-            while k + 1 < u.rates.len() && u.rates[k + 1].t_s <= s.t_s {
-                k += 1;
-            }
             let p = s.pos_ned_m;
+            let sp = held(&setpoints, s.t_s)
+                .filter(|v| v.iter().all(|x| x.is_finite()))
+                .map_or([f64::NAN; 3], |v| {
+                    [v[0] - origin[0], v[1] - origin[1], v[2] - origin[2]]
+                });
             LogSample {
                 t_s: s.t_s,
                 pos_ned_m: [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]],
                 vel_ned_mps: s.vel_ned_mps,
-                rates_radps: u.rates.get(k).map_or([0.0; 3], |r| r.v),
+                rates_radps: held(&rates, s.t_s)
+                    .or_else(|| rates.first().map(|r| r.1))
+                    .unwrap_or([0.0; 3]),
+                att_q: held(&u.attitude, s.t_s),
+                sp_ned_m: sp,
             }
         })
         .collect();
@@ -152,7 +184,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
         if prev != Some(st.nav_state)
             && let Some(name) = failsafe_nav_state(st.nav_state)
         {
-            failsafes.push((name.to_string(), st.t_s));
+            failsafes.push((name, st.t_s));
         }
         prev = Some(st.nav_state);
     }
@@ -175,17 +207,21 @@ pub enum InjectionTime {
     At(f64),
 }
 
-/// Settings of [`assess_log`].
+/// Settings of [`assess_log`]: what a campaign would give a case.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OfflineOptions {
     pub injection: InjectionTime,
     pub mass_kg: f64,
+    /// Penalty k of Eq. 5.
     pub penalty: f64,
-    pub eta: f64,
-    /// Density name and people/m² for the MTBF table.
-    pub densities: Vec<(String, f64)>,
+    /// Profust indicators, η and fall rule (the campaign's `assessment:`).
+    pub assessment: Assessment,
+    /// Population densities and mitigations for the MTBF table, and the ELOS parameters.
+    pub densities: Vec<Density>,
     pub mitigations: Vec<f64>,
-    pub risk: GroundRisk,
+    pub elos: Elos,
+    /// Thresholds of the outcome rules (the SIL defaults).
+    pub outcome: OutcomeParams,
 }
 
 impl Default for OfflineOptions {
@@ -194,70 +230,41 @@ impl Default for OfflineOptions {
             injection: InjectionTime::Marker,
             mass_kg: DATASET_MASS_KG,
             penalty: DEFAULT_PENALTY,
-            eta: elos::DEFAULT_ETA,
+            assessment: Assessment::default(),
             densities: Vec::new(),
             mitigations: Vec::new(),
-            risk: GroundRisk::default(),
+            elos: Elos::default(),
+            outcome: OutcomeParams::default(),
         }
     }
 }
 
-/// The per-case fields of one log.
+/// The per-case fields of one log: what is particular to the log, then (flattened) exactly
+/// the fields of a SIL case's assessment in `results.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LogAssessment {
+    /// `ulog` or `truedata`.
     pub kind: &'static str,
     pub samples: usize,
+    /// First and last sample on the log's time axis (s).
     pub start_t_s: f64,
     pub end_t_s: f64,
+    /// Injection on the log's time axis (s), and where it came from: `marker`, `schedule`
+    /// or `given`.
     pub injection_t_s: f64,
-    /// `marker`, `schedule` or `given`.
     pub injection_source: &'static str,
+    /// DataFreq of the profust call (rows per second up to the exit row).
     pub rate_hz: f64,
     pub inject_index: usize,
     pub exit_index: usize,
     pub fall_index: usize,
-    pub is_fall: bool,
-    pub fall_rule: Option<&'static str>,
-    pub fall_time_s: Option<f64>,
-    pub fall_time_since_injection_s: Option<f64>,
-    pub fall_vel_mps: f64,
-    pub fall_energy_j: f64,
-    pub status_after_fault: &'static str,
-    pub post_rate_rms_radps: f64,
-    pub pre_rate_rms_radps: f64,
-    pub max_hold_error_m: f64,
-    pub safety_score: f64,
-    pub safety_level: SafetyLevel,
-    pub crash_score: f64,
-    pub penalty_k: f64,
-    pub eta: f64,
-    pub p_crash: f64,
-    /// Required MTBF per density × mitigation (empty without densities).
-    pub mtbf_required_h: Vec<MtbfRow>,
+    #[serde(flatten)]
+    pub case: CaseAssessment,
 }
 
-/// One cell of the MTBF table.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MtbfRow {
-    pub density: String,
-    pub people_per_m2: f64,
-    pub mitigation: f64,
-    pub hours: f64,
-}
-
-fn rms(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        0.0
-    } else {
-        (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
-    }
-}
-
-fn norm(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
-/// Assesses a log read with [`read_log_flight`].
+/// Assesses a log read with [`read_log_flight`] through the SIL outcome rules and the SIL
+/// per-case assessment. `schedule_injection_t_s` is the injection a data-set truth folder's
+/// schedule implies (used without a marker or a given time).
 pub fn assess_flight(
     flight: &LogFlight,
     opt: &OfflineOptions,
@@ -269,6 +276,9 @@ pub fn assess_flight(
             "only {} samples after the arm: expected a flight",
             s.len()
         ));
+    }
+    if !(opt.mass_kg > 0.0 && opt.mass_kg.is_finite()) {
+        return Err(format!("mass {} kg: expected a positive number", opt.mass_kg));
     }
     let (injection_t_s, injection_source) = match opt.injection {
         InjectionTime::At(t) => (t, "given"),
@@ -289,123 +299,95 @@ pub fn assess_flight(
             "the injection at {injection_t_s:.3} s lies outside the recorded {t0:.3}…{t_end:.3} s"
         ));
     }
-    // Recording rows: row 0 is the zero row, sample i is row i + 1; stop at the fall.
-    let mut vel = vec![[0.0; 3]];
-    let mut airborne = false;
-    let mut fall = None;
-    let mut inject_index = 0;
-    for (i, x) in s.iter().enumerate() {
-        if x.t_s < injection_t_s {
-            inject_index = i + 1;
-        }
-        vel.push(x.vel_ned_mps);
-        let alt = -x.pos_ned_m[2];
-        airborne |= alt > AIRBORNE_ALT_M;
-        if airborne && alt < FALL_ALT_M && x.vel_ned_mps[2] > FALL_DESCENT_MPS {
-            fall = Some((i + 1, x.t_s));
-            break;
-        }
+    if s.iter().any(|x| !x.t_s.is_finite()) || s.windows(2).any(|w| w[1].t_s < w[0].t_s) {
+        return Err("the log's sample times are not finite and non-decreasing".into());
     }
-    let exit_index = vel.len() - 1;
-    let fall_index = fall.map_or(0, |f| f.0);
-    let (fall_vel_mps, fall_energy_j) = if fall_index > 0 {
-        let max = vel[..=fall_index]
-            .iter()
-            .flatten()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        let fv = profust::round_np(max, 2);
-        (
-            fv,
-            profust::round_np((0.5 * opt.mass_kg) * profust::c_pow(fv, 2.0), 2),
-        )
-    } else {
-        (0.0, 0.0)
-    };
-    let span = s[exit_index - 1].t_s - t0;
-    let rate_hz = if span > 0.0 {
+    let nominal_hz = (s.len() - 1) as f64 / (t_end - t0).max(1e-9);
+    let mut acc = OutcomeAccumulator::new(opt.mass_kg, opt.outcome.clone(), Vec::new())
+        .recording_every_tick(nominal_hz);
+    acc.event(&TraceEvent {
+        t_s: t0,
+        kind: EventKind::Armed,
+    });
+    let mut injected = false;
+    let mut failsafes = flight.failsafes.iter().peekable();
+    let mut landing = false;
+    let mut hold: Option<Vector3<f64>> = None;
+    for x in s {
+        while let Some(&&(kind, tf)) = failsafes.peek() {
+            if tf > x.t_s {
+                break;
+            }
+            acc.event(&TraceEvent {
+                t_s: tf,
+                kind: EventKind::Failsafe { kind },
+            });
+            landing |= matches!(kind, "land" | "descend" | "rtl" | "termination");
+            failsafes.next();
+        }
+        if !injected && x.t_s >= injection_t_s {
+            injected = true;
+            acc.event(&TraceEvent {
+                t_s: x.t_s,
+                kind: EventKind::FaultInjected {
+                    slot: 0,
+                    kind: "log",
+                },
+            });
+        }
+        let pos = Vector3::from(x.pos_ned_m);
+        if injected && hold.is_none() {
+            hold = Some(pos);
+        }
+        let sp = Vector3::from(x.sp_ned_m);
+        let mission_sp = if sp.iter().all(|v| v.is_finite()) {
+            Some(sp)
+        } else {
+            hold
+        };
+        let att = x
+            .att_q
+            .filter(|q| q.iter().all(|v| v.is_finite()) && q.iter().any(|v| *v != 0.0))
+            .map_or_else(UnitQuaternion::identity, |q| {
+                UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
+            });
+        let truth = TruthState {
+            t_s: x.t_s,
+            pos_ned_m: pos,
+            vel_ned_mps: Vector3::from(x.vel_ned_mps),
+            att,
+            rates_radps: Vector3::from(x.rates_radps),
+            specific_force_mps2: Vector3::zeros(),
+            rotor_speed_radps: [0.0; MAX_MOTORS],
+            motor_cmd: [0.0; MAX_MOTORS],
+            motor_count: 0,
+            battery_v: 0.0,
+            battery_soc: 0.0,
+            mass_kg: opt.mass_kg,
+            wind_ned_mps: Vector3::zeros(),
+            on_ground: -x.pos_ned_m[2] < GROUND_CONTACT_ALT_M,
+        };
+        acc.tick(&truth, mission_sp, landing);
+    }
+    let mut outcome = acc.finish("log", 0, "log_end", Vec::new());
+    // DataFreq as the reference derives it: rows per second up to the exit row.
+    let series = &mut outcome.profust;
+    let exit_index = series.exit_index;
+    let span = s[exit_index.clamp(1, s.len()) - 1].t_s - t0;
+    series.rate_hz = if span > 0.0 {
         (exit_index as f64 / span).round_ties_even()
     } else {
         0.0
     };
-
-    // Status after the fault.
-    let recorded = &s[..exit_index];
-    let pre: Vec<f64> = recorded
-        .iter()
-        .filter(|x| x.t_s < injection_t_s && x.t_s >= injection_t_s - 5.0)
-        .map(|x| norm(x.rates_radps))
-        .collect();
-    let post: Vec<f64> = recorded
-        .iter()
-        .filter(|x| x.t_s >= injection_t_s)
-        .map(|x| norm(x.rates_radps))
-        .collect();
-    let hold = s[inject_index.saturating_sub(1).min(s.len() - 1)].pos_ned_m;
-    let max_hold_error_m = recorded
-        .iter()
-        .filter(|x| x.t_s >= injection_t_s)
-        .map(|x| norm([0, 1, 2].map(|k| x.pos_ned_m[k] - hold[k])))
-        .fold(0.0, f64::max);
-    let (pre_rms, post_rms) = (rms(&pre), rms(&post));
-    let failsafe_after = flight.failsafes.iter().any(|(_, t)| *t >= injection_t_s);
-    let status = if fall.is_some() {
-        "lost_control_crashed"
-    } else if failsafe_after {
-        "failsafe_landing"
-    } else if post_rms > SHAKE_RMS_RADPS && post_rms > SHAKE_RATIO * pre_rms {
-        "shakes"
-    } else if max_hold_error_m > DRIFT_M {
-        "drifts_off_track"
-    } else {
-        "stable"
+    let (inject_index, fall_index, rate_hz) =
+        (series.inject_index, series.fall_index, series.rate_hz);
+    let ctx = AssessContext {
+        assessment: &opt.assessment,
+        densities: &opt.densities,
+        mitigations: &opt.mitigations,
+        elos: &opt.elos,
     };
-
-    let input = ProfustInput {
-        rate_hz,
-        start: inject_index.max(1) as i64,
-        end: exit_index as i64,
-        fall_index: fall_index as i64,
-        fall_energy_j,
-        indicators: vec![Indicator {
-            quantity: Quantity::Vel,
-            axis: 1,
-            weight: 1.0,
-            target: 0.0,
-            samples: vel,
-        }],
-    };
-    let (score, level, crash_score) = match profust::assess(&input) {
-        Ok(o) => (o.score, o.level, o.crash_score),
-        // A fall too soon after the injection leaves no slice: the crash branch's answer.
-        Err(profust::ProfustError::ShortSlice { .. }) if fall_index > 0 => {
-            let c = profust::crash_score(fall_energy_j).map_err(|e| e.to_string())?;
-            (c, SafetyLevel::Disaster, c)
-        }
-        Err(e) => return Err(format!("profust: {e}")),
-    };
-    let report: ElosReport = elos::elos_report(&ElosQuery {
-        safety_score: score.clamp(0.0, 1.0),
-        penalty: opt.penalty,
-        eta: opt.eta,
-        densities_per_m2: opt.densities.iter().map(|d| d.1).collect(),
-        mitigations: opt.mitigations.clone(),
-        risk: opt.risk,
-        mtbf_h: None,
-    })
-    .map_err(|e| format!("ELOS: {e}"))?;
-    let per = opt.mitigations.len().max(1);
-    let mtbf_required_h = report
-        .mtbf_required_h
-        .iter()
-        .enumerate()
-        .map(|(i, c)| MtbfRow {
-            density: opt.densities[i / per].0.clone(),
-            people_per_m2: c.density,
-            mitigation: c.mitigation,
-            hours: c.hours,
-        })
-        .collect();
+    let case = assess_faults(&[], Some(opt.penalty), &outcome, Vec::new(), None, &ctx)?;
     Ok(LogAssessment {
         kind: flight.kind,
         samples: s.len(),
@@ -417,23 +399,7 @@ pub fn assess_flight(
         inject_index,
         exit_index,
         fall_index,
-        is_fall: fall.is_some(),
-        fall_rule: fall.map(|_| "descent"),
-        fall_time_s: fall.map(|f| f.1),
-        fall_time_since_injection_s: fall.map(|f| f.1 - injection_t_s),
-        fall_vel_mps,
-        fall_energy_j,
-        status_after_fault: status,
-        post_rate_rms_radps: post_rms,
-        pre_rate_rms_radps: pre_rms,
-        max_hold_error_m,
-        safety_score: score,
-        safety_level: level,
-        crash_score,
-        penalty_k: opt.penalty,
-        eta: opt.eta,
-        p_crash: report.p_crash,
-        mtbf_required_h,
+        case,
     })
 }
 

@@ -288,6 +288,7 @@ fn assessment(
         fmea: f,
         events: events(inj, &[]),
         plots: None,
+        credibility: None,
     }
 }
 
