@@ -14,6 +14,15 @@ description: >
 requirements:
   - {id: DS-1, text: "Reproduce the outcome (fall / no fall) of every data-set case in SIL."}
 
+# Each case is also compared with its real HITL flight (TrueData of the public data set, read
+# from the shared data next to the repository): fall / no-fall agreement and Eq. 7 on the
+# pre-fault tracking error. Without the data the cases still fly; their entries say
+# "real log not found".
+credibility:
+  real_log: "../../shared/data/rflysimsafe/HITL/{id}"
+  metric: mean
+  threshold_percent: 50
+
 defaults:
   mode: sil
   catalog: rflysim-default

@@ -2,7 +2,9 @@
 //! values keep their source locations for error messages. `rflysat schema` prints the JSON
 //! Schema of [`CampaignFile`].
 
-use super::model::{Assessment, Criterion, Elos, Gates, MonteCarlo, Rig, TraceItem};
+use super::model::{
+    Assessment, CredibilitySettings, Criterion, Elos, Gates, MonteCarlo, Rig, TraceItem,
+};
 use super::yaml::{At, Scalar};
 use crate::case::{Condition, Mode};
 use crate::frame::Frame;
@@ -66,6 +68,9 @@ pub struct CampaignFile {
     /// Monte Carlo aggregation of seed families.
     #[serde(default)]
     pub monte_carlo: Option<At<MonteCarlo>>,
+    /// Simulated-versus-real credibility against real flight logs (see `real_log`).
+    #[serde(default)]
+    pub credibility: Option<At<CredibilitySettings>>,
 }
 
 /// A safety-margin search: fly `fault` at parameter values in `range`, bisecting to the value
@@ -411,6 +416,10 @@ pub struct CaseDef {
     pub rig: Option<At<String>>,
     #[serde(default)]
     pub traces: Vec<At<String>>,
+    /// The real flight log of this case (ULog, TrueData folder or data-set case folder),
+    /// relative to the campaign file: the SIL flight is compared with it (`credibility:`).
+    #[serde(default)]
+    pub real_log: Option<At<String>>,
 }
 
 /// A population density: exactly one of `people_per_km2` or `people_per_m2`.

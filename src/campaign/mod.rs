@@ -16,8 +16,9 @@ pub use expand::{DEFAULT_MAX_TIME_S, MAX_CASES, all_trace_items, sanitize};
 pub use file::CampaignFile;
 pub use hash::{HASH_HEX_LEN, canonical_flight_json, case_hash};
 pub use model::{
-    Assessment, Autopilot, Criterion, Density, Elos, FallRule, FallRuleKind, Gates, Indicator,
-    Level, MonteCarlo, Quantity, Rig, SearchSpec, TraceItem, Transport,
+    Assessment, Autopilot, CampaignCredibility, CredibilityMetric, CredibilitySettings, Criterion,
+    Density, Elos, FallRule, FallRuleKind, Gates, Indicator, Level, MonteCarlo, Quantity, Rig,
+    SearchSpec, TraceItem, Transport,
 };
 
 use crate::case::Case;
@@ -54,6 +55,10 @@ pub struct Campaign {
     /// Monte Carlo aggregation settings, if the campaign sets them (`monte_carlo:`).
     #[serde(default)]
     pub monte_carlo: Option<MonteCarlo>,
+    /// Simulated-versus-real credibility, if the campaign names real logs (`credibility:`,
+    /// case `real_log:`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub credibility: Option<CampaignCredibility>,
 }
 
 /// Load, validate and expand a campaign file. Every problem found is returned, each located

@@ -277,3 +277,53 @@ pub struct SearchSpec {
     pub max_flights: u32,
     pub case: crate::case::Case,
 }
+
+/// The metric of the tracking error compared by a campaign's credibility check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CredibilityMetric {
+    /// Mean tracking error (the default).
+    #[default]
+    Mean,
+    /// Standard deviation of the tracking error.
+    Std,
+}
+
+/// Simulated-versus-real credibility (campaign `credibility:`): each case that has a real
+/// flight log is flown in SIL as usual, then compared with its log — fall / no-fall
+/// agreement, and paper Eq. 7 on the pre-fault trajectory-tracking error (the two flights
+/// aligned at their arms, compared up to the real injection), per axis and overall, passing
+/// at 60 %. A missing log never fails the run: the case's entry says `real log not found`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct CredibilitySettings {
+    /// Real log of every case: a PX4 ULog, a TrueData folder or a data-set case folder, relative
+    /// to the campaign file; `{id}` stands for the case id. A case's own `real_log:` wins.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub real_log: Option<String>,
+    pub metric: CredibilityMetric,
+    /// K_p of Eq. 7 in percent: the tolerance is K_p % of the real metric (default 50).
+    pub threshold_percent: f64,
+    /// K_e of Eq. 7 (default 0.74).
+    pub mapping_coefficient: f64,
+}
+
+impl Default for CredibilitySettings {
+    fn default() -> Self {
+        CredibilitySettings {
+            real_log: None,
+            metric: CredibilityMetric::Mean,
+            threshold_percent: 50.0,
+            mapping_coefficient: crate::assess::credibility::DEFAULT_MAPPING_COEFFICIENT,
+        }
+    }
+}
+
+/// The resolved credibility settings of a campaign: the settings, and the real log (as the
+/// campaign writes it, relative to the campaign file) of every case that has one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CampaignCredibility {
+    pub settings: CredibilitySettings,
+    /// Case id → real log path as written (`{id}` substituted).
+    pub real_logs: std::collections::BTreeMap<String, String>,
+}

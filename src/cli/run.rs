@@ -284,6 +284,9 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
         }
     }
     super::gate::print_summary(&results);
+    if let Some(c) = crate::logs::compare::CredibilitySummary::of(&results.cases) {
+        eprintln!("{}", c.line());
+    }
     let beyond_failed = print_beyond_summary(&results);
     eprintln!("results: {}", out.join("results.json").display());
     let code = super::gate::exit_code(&results, output.counts.not_run);

@@ -415,6 +415,69 @@ fn s<'a>(name: &str, t: &'a [f64], y: &'a [f64]) -> Series<'a> {
 }
 
 /// Renders `report.html`.
+#[derive(Serialize)]
+struct CredRow {
+    id: String,
+    real_log: String,
+    status: String,
+    sim_fall: String,
+    real_fall: String,
+    agrees: String,
+    /// η north, east, down, overall (percent text, `-` where undefined).
+    eta: Vec<String>,
+    passed: String,
+    note: String,
+}
+
+#[derive(Serialize)]
+struct CredTable {
+    summary: crate::logs::compare::CredibilitySummary,
+    metric: String,
+    threshold: String,
+    rows: Vec<CredRow>,
+}
+
+/// The simulated-versus-real section (cases with a `credibility` entry), if any.
+fn credibility_table(results: &Results) -> Option<CredTable> {
+    let summary = crate::logs::compare::CredibilitySummary::of(&results.cases)?;
+    let with: Vec<(&CaseResult, &crate::results::CaseCredibility)> = results
+        .cases
+        .iter()
+        .filter_map(|c| Some((c, c.assessment.as_ref()?.credibility.as_ref()?)))
+        .collect();
+    let yn = |b: Option<bool>| yes_no(b).to_string();
+    let rows = with
+        .iter()
+        .map(|(c, k)| CredRow {
+            id: c.id.clone(),
+            real_log: k.real_log.clone(),
+            status: k.status.clone(),
+            sim_fall: yes_no(Some(k.sim_is_fall)).to_string(),
+            real_fall: yn(k.real_is_fall),
+            agrees: yn(k.fall_agrees),
+            eta: ["north", "east", "down", "overall"]
+                .iter()
+                .map(|n| {
+                    k.axes
+                        .iter()
+                        .find(|a| a.axis == *n)
+                        .and_then(|a| a.eta)
+                        .map_or("-".to_string(), |e| format!("{:.1} %", 100.0 * e))
+                })
+                .collect(),
+            passed: yn(k.passed),
+            note: k.note.clone().unwrap_or_default(),
+        })
+        .collect();
+    let first = with.first().map(|(_, k)| *k);
+    Some(CredTable {
+        summary,
+        metric: first.map(|k| k.metric.clone()).unwrap_or_default(),
+        threshold: first.map(|k| format!("{}", k.threshold_percent)).unwrap_or_default(),
+        rows,
+    })
+}
+
 pub fn render(
     results: &Results,
     fmea: &FmeaTable,
@@ -473,6 +536,7 @@ pub fn render(
         mtbf => v(mtbf_table(results)),
         fmea => v(fmea),
         cert => v(cert),
+        cred => v(credibility_table(results)),
     };
     super::templates::environment()?
         .get_template("report.html")?

@@ -7,6 +7,8 @@ use crate::assess::plots::{PlotPolicy, ReportSink};
 use crate::campaign::Campaign;
 use crate::case::Case;
 use crate::flight::{self, FlightOptions};
+use crate::logs::compare::{self, TrackSink};
+use crate::trace::Tee;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
 use std::collections::HashMap;
 
@@ -103,13 +105,35 @@ impl CaseExecutor for SilExecutor<'_> {
         let index = self.index_of.get(&case.id).copied().unwrap_or(usize::MAX);
         let shell = result_shell(index, case);
         let mut sink = ReportSink::new(self.plots);
-        let outcome = match flight::fly_with(case, &self.options, &mut sink) {
+        // The flown track, only for cases compared with a real log (`credibility:`).
+        let mut track = compare::wants_track(self.campaign, &case.id).then(TrackSink::default);
+        let flown = match track.as_mut() {
+            Some(t) => flight::fly_with(
+                case,
+                &self.options,
+                &mut Tee {
+                    sinks: vec![&mut sink, t],
+                },
+            ),
+            None => flight::fly_with(case, &self.options, &mut sink),
+        };
+        let outcome = match flown {
             Ok(o) => o,
             Err(e) => return with_error(shell, Verdict::Error, format!("flight: {e}")),
         };
         let (plots, events) = sink.into_parts();
         match assess(case, &outcome, events, plots, &self.context()) {
-            Ok(a) => with_assessment(shell, a, self.campaign),
+            Ok(mut a) => {
+                if let Some(t) = track {
+                    a.credibility = compare::campaign_case_credibility(
+                        self.campaign,
+                        &case.id,
+                        &t.into_track(),
+                        a.is_fall,
+                    );
+                }
+                with_assessment(shell, a, self.campaign)
+            }
             Err(e) => with_error(shell, Verdict::Error, e),
         }
     }
