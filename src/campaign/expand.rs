@@ -363,6 +363,15 @@ fn resolve_credibility(
                 ),
             );
         }
+        if v.from_s.is_some_and(|t| !(t.is_finite() && t >= 0.0)) {
+            cx.err(
+                c,
+                format!(
+                    "credibility.from_s {:?} must be a time in s since the arm (>= 0)",
+                    v.from_s
+                ),
+            );
+        }
         if v.real_log.as_ref().is_some_and(|p| p.trim().is_empty()) {
             cx.err(c, "credibility.real_log must not be empty");
         }

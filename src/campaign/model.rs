@@ -306,6 +306,11 @@ pub struct CredibilitySettings {
     pub threshold_percent: f64,
     /// K_e of Eq. 7 (default 0.74).
     pub mapping_coefficient: f64,
+    /// Start of the compared window, seconds since the arm (default: the arm, so the take-off
+    /// is compared too; e.g. the end of the climb compares the hover only). The window
+    /// always ends at the real flight's injection.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub from_s: Option<f64>,
 }
 
 impl Default for CredibilitySettings {
@@ -315,6 +320,7 @@ impl Default for CredibilitySettings {
             metric: CredibilityMetric::Mean,
             threshold_percent: 50.0,
             mapping_coefficient: crate::assess::credibility::DEFAULT_MAPPING_COEFFICIENT,
+            from_s: None,
         }
     }
 }

@@ -126,6 +126,7 @@ pub fn case_credibility(
         },
         threshold_percent: settings.threshold_percent,
         mapping_coefficient: settings.mapping_coefficient,
+        from_s: settings.from_s,
         ..CompareOptions::default()
     };
     let mut c = CaseCredibility {
