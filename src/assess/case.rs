@@ -62,10 +62,7 @@ pub fn assess_faults(
     ctx: &AssessContext<'_>,
 ) -> Result<CaseAssessment, String> {
     let pf = profust_of(outcome, ctx.assessment)?;
-    let largest = faults
-        .iter()
-        .map(|f| f.penalty_k)
-        .fold(f64::NAN, f64::max);
+    let largest = faults.iter().map(|f| f.penalty_k).fold(f64::NAN, f64::max);
     let penalty_k = match penalty_k {
         Some(k) => k,
         None if largest.is_finite() => largest,
@@ -250,10 +247,7 @@ fn fmea_row(
     outcome: &FlightOutcome,
     claimed_mtbf_h: Option<f64>,
 ) -> Result<FmeaRecord, String> {
-    let info = faults
-        .first()
-        .map(|f| f.fmea.clone())
-        .unwrap_or_default();
+    let info = faults.first().map(|f| f.fmea.clone()).unwrap_or_default();
     let status = outcome.status_after_fault;
     let s = status
         .map(|s| s.severity())

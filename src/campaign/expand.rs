@@ -7,8 +7,8 @@ use super::file::{
 };
 use super::legacy::{self, LegacyCmd};
 use super::model::{
-    CampaignCredibility,
-    Assessment, Criterion, Density, Elos, Gates, Rig, SearchSpec, TraceItem, Transport,
+    Assessment, CampaignCredibility, Criterion, Density, Elos, Gates, Rig, SearchSpec, TraceItem,
+    Transport,
 };
 use super::yaml::{self, At};
 use super::{Campaign, hash};
@@ -399,7 +399,12 @@ fn resolve_credibility(
     let mut real_logs = std::collections::BTreeMap::new();
     for case in cases {
         let mine = own.iter().find(|(id, seeded, _)| {
-            case.id == *id || (*seeded && case.id.strip_prefix(*id).is_some_and(|r| r.starts_with("-s")))
+            case.id == *id
+                || (*seeded
+                    && case
+                        .id
+                        .strip_prefix(*id)
+                        .is_some_and(|r| r.starts_with("-s")))
         });
         let log = match (mine, &settings.real_log) {
             (Some((_, _, p)), _) => Some(p.value.clone()),

@@ -3,11 +3,11 @@
 
 use super::LogError;
 use super::credibility::{CompareOptions, Metric, TrackCredibility, compare_tracks};
+use super::offline::{OfflineOptions, assess_log};
+use super::track::{Track, read_track};
 use crate::campaign::{Campaign, CredibilityMetric, CredibilitySettings};
 use crate::results::{AxisCredibilityRecord, CaseCredibility, CaseResult};
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
-use super::offline::{OfflineOptions, assess_log};
-use super::track::{Track, read_track};
 use serde::Serialize;
 use std::path::Path;
 

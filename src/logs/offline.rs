@@ -278,7 +278,10 @@ pub fn assess_flight(
         ));
     }
     if !(opt.mass_kg > 0.0 && opt.mass_kg.is_finite()) {
-        return Err(format!("mass {} kg: expected a positive number", opt.mass_kg));
+        return Err(format!(
+            "mass {} kg: expected a positive number",
+            opt.mass_kg
+        ));
     }
     let (injection_t_s, injection_source) = match opt.injection {
         InjectionTime::At(t) => (t, "given"),

@@ -473,7 +473,9 @@ fn credibility_table(results: &Results) -> Option<CredTable> {
     Some(CredTable {
         summary,
         metric: first.map(|k| k.metric.clone()).unwrap_or_default(),
-        threshold: first.map(|k| format!("{}", k.threshold_percent)).unwrap_or_default(),
+        threshold: first
+            .map(|k| format!("{}", k.threshold_percent))
+            .unwrap_or_default(),
         rows,
     })
 }

@@ -8,8 +8,8 @@ use crate::campaign::Campaign;
 use crate::case::Case;
 use crate::flight::{self, FlightOptions};
 use crate::logs::compare::{self, TrackSink};
-use crate::trace::Tee;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
+use crate::trace::Tee;
 use std::collections::HashMap;
 
 /// Flies SIL cases of one campaign.
