@@ -651,6 +651,38 @@ mod tests {
         assert!((o.profust.vel.len() as i64 - 626).abs() <= 1);
     }
 
+    /// A real log's samples are its recording: one row per tick, however they are spaced,
+    /// with the zero row first and the inject index at the last row before the injection.
+    #[test]
+    fn recording_every_tick_keeps_one_row_per_log_sample() {
+        let mut acc = OutcomeAccumulator::new(1.515, OutcomeParams::default(), vec![])
+            .recording_every_tick(40.0);
+        acc.event(&ev(0.0, EventKind::Armed));
+        // Irregular spacing, 10 samples before the injection and 20 after.
+        let mut t = 0.0;
+        for i in 0..30 {
+            t += if i % 2 == 0 { 0.02 } else { 0.03 };
+            if i == 10 {
+                acc.event(&ev(
+                    t,
+                    EventKind::FaultInjected {
+                        slot: 0,
+                        kind: "log",
+                    },
+                ));
+            }
+            acc.tick(&truth(t, -15.0, 0.0, false), None, false);
+        }
+        let o = acc.finish("L", 0, "log_end", vec![]);
+        let s = &o.profust;
+        assert_eq!(s.vel.len(), 31);
+        assert_eq!(s.inject_index, 10);
+        assert_eq!(s.exit_index, 30);
+        assert_eq!(s.rate_hz, 40.0);
+        assert!(!o.is_fall);
+        assert_eq!(o.status_after_fault, Some(StatusAfterFault::Stable));
+    }
+
     #[test]
     fn a_gentle_commanded_landing_is_not_a_fall() {
         let mut acc = OutcomeAccumulator::new(1.0, OutcomeParams::default(), vec![]);

@@ -35,7 +35,8 @@ pub struct LogArgs {
     /// Take the injection from the log's fault marker (vehicle_command 183; the default).
     #[arg(long)]
     pub fault_marker: bool,
-    /// Campaign file: its population densities, mitigations, ELOS parameters and η.
+    /// Campaign file: its assessment (profust indicators, η), population densities,
+    /// mitigations, ELOS parameters and largest fault penalty k.
     #[arg(long, value_name = "FILE")]
     pub campaign: Option<PathBuf>,
     /// Penalty k of Eq. 5 (default 0.6).
