@@ -211,6 +211,8 @@ pub struct OutcomeAccumulator {
     last_t: f64,
     prev_t: f64,
     rate_mean: Vector3<f64>,
+    /// Record a row at every tick (real logs) instead of at `recording_hz`.
+    every_tick: bool,
 }
 
 impl OutcomeAccumulator {
@@ -253,7 +255,26 @@ impl OutcomeAccumulator {
             last_t: 0.0,
             prev_t: 0.0,
             rate_mean: Vector3::zeros(),
+            every_tick: false,
         }
+    }
+
+    /// Records one row per [`tick`](Self::tick) instead of one per `1/recording_hz`: for a
+    /// real log, whose samples already are the recording (one log sample = one row, as the
+    /// reference replays a log). `rate_hz` is the log's sample rate: the profust DataFreq and
+    /// the size of the 5 s pre-injection window. Every fall and status rule stays the same.
+    pub fn recording_every_tick(mut self, rate_hz: f64) -> Self {
+        let rate = if rate_hz.is_finite() {
+            rate_hz.clamp(1.0, 10_000.0)
+        } else {
+            1.0
+        };
+        self.every_tick = true;
+        self.series.rate_hz = rate;
+        self.pre_ring = vec![0.0; (5.0 * rate) as usize + 1].into_boxed_slice();
+        self.pre_i = 0;
+        self.pre_n = 0;
+        self
     }
 
     pub fn fall(&self) -> Option<(&'static str, f64)> {
@@ -296,7 +317,7 @@ impl OutcomeAccumulator {
         let jitter = (tr.rates_radps - self.rate_mean).norm();
         let mut fired = None;
         // Recording at the fixed rate, from the first tick after the arm.
-        let rec_tick = self.recording && t + 1e-9 >= self.next_rec_t;
+        let rec_tick = self.recording && (self.every_tick || t + 1e-9 >= self.next_rec_t);
         if rec_tick {
             self.record(tr);
             self.next_rec_t += 1.0 / self.series.rate_hz;
@@ -628,6 +649,38 @@ mod tests {
         assert_eq!(o.status_after_fault, None);
         // 5 s at 125 Hz from the arm: ≈ 625 rows plus the zero row.
         assert!((o.profust.vel.len() as i64 - 626).abs() <= 1);
+    }
+
+    /// A real log's samples are its recording: one row per tick, however they are spaced,
+    /// with the zero row first and the inject index at the last row before the injection.
+    #[test]
+    fn recording_every_tick_keeps_one_row_per_log_sample() {
+        let mut acc = OutcomeAccumulator::new(1.515, OutcomeParams::default(), vec![])
+            .recording_every_tick(40.0);
+        acc.event(&ev(0.0, EventKind::Armed));
+        // Irregular spacing, 10 samples before the injection and 20 after.
+        let mut t = 0.0;
+        for i in 0..30 {
+            t += if i % 2 == 0 { 0.02 } else { 0.03 };
+            if i == 10 {
+                acc.event(&ev(
+                    t,
+                    EventKind::FaultInjected {
+                        slot: 0,
+                        kind: "log",
+                    },
+                ));
+            }
+            acc.tick(&truth(t, -15.0, 0.0, false), None, false);
+        }
+        let o = acc.finish("L", 0, "log_end", vec![]);
+        let s = &o.profust;
+        assert_eq!(s.vel.len(), 31);
+        assert_eq!(s.inject_index, 10);
+        assert_eq!(s.exit_index, 30);
+        assert_eq!(s.rate_hz, 40.0);
+        assert!(!o.is_fall);
+        assert_eq!(o.status_after_fault, Some(StatusAfterFault::Stable));
     }
 
     #[test]
