@@ -1,21 +1,24 @@
 # Safety margins of the RflySim default quad (rflysim-quadx-default) at hover, found by
 # bisection in closed loop (every probe is a real SIL flight):
-#  - the least motor-1 efficiency at which the vehicle still avoids a fall. The open-loop static
-#    balance (shared/spec/vehicle-model.md) is 0.559: below it the three healthy motors at the
-#    0.95 command limit cannot carry the weight and balance the torque. Closed loop needs margin
-#    on top (attitude and yaw authority under saturation, the transient at injection), so the
-#    threshold found is expected a little above 0.559.
+#  - the least motor-1 efficiency at which the vehicle still HOVERS (criterion `hover`: no fall,
+#    station and heading held after settling). The static all-axis torque balance (vehicle-model
+#    spec, "least motor efficiency that still hovers | 0.559") needs every rotor at hover thrust:
+#    e >= u_hover / u_max = 0.5309 / 0.95 = 0.559 (derivation in src/search.rs).
+#  - the least motor-1 efficiency at which it still avoids a FALL (criterion `no_fall`): lower,
+#    because below 0.559 the vehicle survives by giving up yaw and spinning. Both are reported;
+#    the gap between them is the margin in which the vehicle can still land but not hover.
 #  - the largest gyroscope noise gain (RflySim gain law) the vehicle survives without falling.
 name: Safety margins, RflySim default quad at hover
 id: safety-margin
 description: >
-  Bisects the motor-1 efficiency and the gyroscope noise gain to the value where the vehicle
-  first falls, to 0.01 (efficiency) and 0.5 (gain), on rflysim-quadx-default.
+  Bisects the motor-1 efficiency to the value where the vehicle stops hovering and where it
+  first falls (to 0.01), and the gyroscope noise gain to where it first falls (to 0.5), on
+  rflysim-quadx-default.
 
 defaults:
   mode: sil
   seed: 1
-  max_time_s: 30
+  max_time_s: 50
 
 frames: [rflysim-quadx-default]
 
@@ -33,7 +36,7 @@ sequences:
     - takeoff: {alt_m: 5}
     - wait: {s: 8}               # settle at hover
     - inject: {fault: motor1_weak}
-    - wait: {s: 12}              # long enough for a fall from 5 m to register
+    - wait: {s: 30}              # a fall registers in seconds; a hover is judged after 20 s
   hover_inject_gyro:
     - arm
     - takeoff: {alt_m: 5}
@@ -47,6 +50,20 @@ search:
     fault: motor1_weak
     parameter: "efficiency[0]"
     range: [0.3, 1.0]            # falls at 0.3, hovers at 1.0
+    criterion: hover
+    hover:                       # the documented defaults (src/campaign/model.rs HoverLimits)
+      settle_s: 20
+      max_hold_error_m: 1.0
+      max_yaw_rate_radps: 0.3
+      max_heading_error_deg: 30
+    tolerance: 0.01
+    sequence: hover_inject
+    seed: 1
+  - name: motor1_least_efficiency_no_fall
+    frame: rflysim-quadx-default
+    fault: motor1_weak
+    parameter: "efficiency[0]"
+    range: [0.3, 1.0]
     criterion: no_fall
     tolerance: 0.01
     sequence: hover_inject

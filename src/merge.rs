@@ -54,7 +54,7 @@ pub fn merge(inputs: Vec<Results>) -> Result<Results, MergeError> {
     let mut meta = first.campaign.clone();
     let mut groups: BTreeMap<(usize, String, String), Vec<CaseResult>> = BTreeMap::new();
     // Searches run once (unsharded or shard 1): keep the first input's that has them. Monte
-    // Carlo families need the cases and are not recomputed here.
+    // Carlo families need the campaign's cases: see [`recompute_monte_carlo`].
     let mut searches = Vec::new();
     let mut add = |r: Results| {
         if searches.is_empty() {
@@ -101,6 +101,33 @@ pub fn merge(inputs: Vec<Results>) -> Result<Results, MergeError> {
         searches,
         monte_carlo: vec![],
     })
+}
+
+/// Recompute the Monte Carlo families of merged results from the campaign they came from, so
+/// a family whose seeds were split across shards is aggregated whole (a shard alone sees only
+/// its part, and drops a family with fewer than `min_seeds` members there). Every campaign
+/// case that has a merged result takes part, in campaign order, exactly as in an unsharded
+/// run. `Err` if the campaign is not the one the results came from.
+pub fn recompute_monte_carlo(
+    campaign: &crate::campaign::Campaign,
+    campaign_sha256: &str,
+    merged: &mut Results,
+) -> Result<(), String> {
+    if campaign.id != merged.campaign.id || campaign_sha256 != merged.campaign.source_sha256 {
+        return Err(format!(
+            "campaign {} (sha256 {campaign_sha256}) is not the one the results came from ({}, sha256 {})",
+            campaign.id, merged.campaign.id, merged.campaign.source_sha256
+        ));
+    }
+    let by_id: std::collections::HashMap<&str, &CaseResult> =
+        merged.cases.iter().map(|c| (c.id.as_str(), c)).collect();
+    let pairs: Vec<(&crate::case::Case, Option<&CaseResult>)> = campaign
+        .cases
+        .iter()
+        .filter_map(|c| by_id.get(c.id.as_str()).map(|r| (c, Some(*r))))
+        .collect();
+    merged.monte_carlo = crate::montecarlo::aggregate(campaign, &pairs);
+    Ok(())
 }
 
 fn keep_worst(mut attempts: Vec<CaseResult>) -> CaseResult {

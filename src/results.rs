@@ -214,6 +214,10 @@ pub struct CaseAssessment {
     pub impact_energy_j: Option<f64>,
     /// `stable` / `shakes` / `drifts_off_track` / `failsafe_landing` / `lost_control_crashed`.
     pub status_after_fault: Option<String>,
+    /// Station and heading keeping after the injection, per second (absent without an
+    /// injection); what the search criterion `hover` reads.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold: Option<crate::assess::outcome::HoldProfile>,
     /// Whether every injected fault visibly acted (None when no fault was injected).
     pub fault_effective: Option<bool>,
     pub effect_checks: Vec<EffectCheck>,
@@ -320,6 +324,7 @@ pub mod sample {
                 }
                 .to_string(),
             ),
+            hold: None,
             fault_effective: Some(true),
             effect_checks: vec![],
             detected: false,

@@ -6,8 +6,27 @@
 //! bracket replaces the end with the same outcome until the bracket is no wider than the
 //! tolerance. `threshold` is the last value at which the criterion held (the safe side of the
 //! bracket). Every flight is a real case flown by the caller's flyer (the SIL executor).
+//!
+//! # `no_fall` and `hover` differ, and both are findings
+//!
+//! On a quad X a weak motor is first a **yaw** problem. Roll and pitch balance force the two
+//! diagonal pairs to equal thrust (T1 = T2, T3 = T4); the rotors' reaction torque is κ·T
+//! (κ = Cm/Ct), so yaw balance adds T1 + T2 = T3 + T4: all four rotors must carry a quarter
+//! of the weight. The motor fault scales the command (u_applied = e·u), so the weak motor
+//! hovers only if e·u_max ≥ u_hover, i.e. e ≥ u_hover / u_max. For the RflySim default quad
+//! (m 1.515 kg, g 9.80162, Ct 1.681e-5, ω = 842.1·u + 22.83, u_max 0.95) u_hover = 0.5309
+//! and the limit is 0.559 — the "least motor efficiency that still hovers" of the vehicle
+//! model spec. Below it the vehicle can still *avoid a fall*: giving up yaw, the healthy
+//! diagonal pair carries the rest of the weight and the vehicle spins at the rate where
+//! rotational drag c·r² balances κ·(W − 4·T1). So `no_fall` finds a lower threshold (the
+//! closed loop survives spinning down to about 0.43 on this frame), `hover` (no fall, station
+//! and heading held after settling, see [`HoverLimits`]) finds the torque-balance limit. The
+//! first is a real survival margin (a spinning vehicle can still land), the second the
+//! margin for continuing the mission.
+//!
+//! [`HoverLimits`]: crate::campaign::HoverLimits
 
-use crate::campaign::{Criterion, SearchSpec, hash::case_hash};
+use crate::campaign::{Criterion, HoverLimits, SearchSpec, hash::case_hash};
 use crate::case::Case;
 use crate::results::CaseResult;
 use crate::runner::Verdict;
@@ -95,8 +114,53 @@ pub struct SearchFlight {
     pub safety_score: Option<f64>,
     pub verdict: Verdict,
     pub case_hash: String,
+    /// What the `hover` criterion measured after settling (only for that criterion).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hover: Option<HoverCheck>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// The largest errors a flight showed after the settling time, against the `hover` limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HoverCheck {
+    pub max_hold_error_m: f64,
+    pub max_yaw_rate_radps: f64,
+    pub max_heading_error_deg: f64,
+}
+
+impl HoverCheck {
+    /// Whether every measured error is within its limit.
+    pub fn within(&self, l: &HoverLimits) -> bool {
+        self.max_hold_error_m <= l.max_hold_error_m
+            && self.max_yaw_rate_radps <= l.max_yaw_rate_radps
+            && self.max_heading_error_deg <= l.max_heading_error_deg
+    }
+}
+
+/// The `hover` measurements of a flown case: `Err` when the case has no hold profile (no
+/// injection) or ends before the settling time is over without having fallen.
+pub fn hover_check(l: &HoverLimits, r: &CaseResult) -> Result<Option<HoverCheck>, String> {
+    let Some(a) = r.assessment.as_ref() else {
+        return Ok(None);
+    };
+    let Some(h) = a.hold.as_ref() else {
+        return Err("criterion hover: the flight has no injection to hold against".into());
+    };
+    match h.max_from(l.settle_s) {
+        Some((hold, yaw, heading)) => Ok(Some(HoverCheck {
+            max_hold_error_m: hold,
+            max_yaw_rate_radps: yaw,
+            max_heading_error_deg: heading,
+        })),
+        // A fall within the settling time: no hover, nothing measured after it.
+        None if a.is_fall => Ok(None),
+        None => Err(format!(
+            "criterion hover: the flight ends {:.1} s after the injection, before settle_s {} s; lengthen the sequence",
+            h.span_s(),
+            l.settle_s
+        )),
+    }
 }
 
 /// Result of one search on one frame.
@@ -127,13 +191,18 @@ pub struct SearchResult {
     pub message: String,
 }
 
-/// Does the criterion hold for a flown case? `None` if the case produced no assessment.
-pub fn holds(criterion: &Criterion, r: &CaseResult) -> Option<bool> {
+/// Does the criterion hold for a flown case? `None` if the case produced no assessment or
+/// the `hover` criterion cannot be evaluated on it (see [`hover_check`]).
+pub fn holds(criterion: &Criterion, limits: &HoverLimits, r: &CaseResult) -> Option<bool> {
     let a = r.assessment.as_ref()?;
     Some(match criterion {
         Criterion::NoFall => !a.is_fall,
         Criterion::ScoreGe(x) => a.safety_score >= *x,
         Criterion::VerdictPass => r.verdict == Verdict::Pass,
+        Criterion::Hover => {
+            let check = hover_check(limits, r).ok()?;
+            !a.is_fall && check.is_some_and(|c| c.within(limits))
+        }
     })
 }
 
@@ -152,19 +221,29 @@ fn flight(
                 safety_score: None,
                 verdict: Verdict::Error,
                 case_hash: String::new(),
+                hover: None,
                 error: Some(e),
             };
         }
     };
     let r = fly(&case);
+    let (hover, hover_err) = if spec.criterion == Criterion::Hover {
+        match hover_check(&spec.hover, &r) {
+            Ok(c) => (c, None),
+            Err(e) => (None, Some(e)),
+        }
+    } else {
+        (None, None)
+    };
     SearchFlight {
         value,
-        holds: holds(&spec.criterion, &r),
+        holds: holds(&spec.criterion, &spec.hover, &r),
         is_fall: r.assessment.as_ref().map(|a| a.is_fall),
         safety_score: r.assessment.as_ref().map(|a| a.safety_score),
         verdict: r.verdict,
         case_hash: case.hash,
-        error: r.error,
+        hover,
+        error: r.error.or(hover_err),
     }
 }
 

@@ -112,6 +112,9 @@ pub fn assess(
         status_after_fault: outcome
             .status_after_fault
             .map(|s| status_name(s).to_string()),
+        hold: outcome
+            .injection_t_s
+            .map(|_| outcome.post_fault.hold.clone()),
         fault_effective: outcome.fault_effective,
         effect_checks: outcome
             .fault_effects

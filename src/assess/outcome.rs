@@ -31,6 +31,13 @@
 //!   RMS over the last 5 s before the injection); `drifts_off_track` (true position ever more than
 //!   `drift_m` from the mission's position setpoint while that setpoint lies within 5 m of
 //!   where the vehicle was at injection, i.e. while holding station); otherwise `stable`.
+//! * **hold profile** ([`HoldProfile`]) from the first injection to the fall or the end, in
+//!   bins of [`HOLD_BIN_S`]: per bin the largest position error (m) from the hold point (the
+//!   mission setpoint while it lies within 5 m of the injection position, else the injection
+//!   position itself), the largest |body yaw rate| (rad/s) and the largest |heading change|
+//!   (deg, wrapped to ±180) since the injection. It lets a criterion ask "does it still
+//!   *hover*" (hold station and heading after a settling time), not only "does it not fall":
+//!   a quadrotor that lost yaw authority can survive spinning (see `crate::search`).
 //! * **Profust series** (reference conventions, profust.md §6): rows of true NED velocity,
 //!   NED position and body rates recorded at `recording_hz` from the first tick after the
 //!   arm; index 0 is an artificial zero row; `inject_index` = the last row recorded before
@@ -40,7 +47,79 @@
 use crate::signals::TruthState;
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// Width of a [`HoldProfile`] bin, s.
+pub const HOLD_BIN_S: f64 = 1.0;
+
+/// How well the vehicle held station and heading after the injection, per [`HOLD_BIN_S`] bin
+/// (bin k covers k·bin_s ≤ t − t_injection < (k+1)·bin_s), up to the fall or the end of the
+/// flight. Values are rounded to 4 decimals (results.json stays compact and diffable).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct HoldProfile {
+    pub bin_s: f64,
+    /// Largest distance (m) from the hold point in each bin.
+    pub hold_error_m: Vec<f64>,
+    /// Largest |body z rate| (rad/s) in each bin.
+    pub yaw_rate_radps: Vec<f64>,
+    /// Largest |heading − heading at injection| (deg, wrapped to ±180) in each bin.
+    pub heading_error_deg: Vec<f64>,
+}
+
+impl HoldProfile {
+    /// Post-injection time covered, s.
+    pub fn span_s(&self) -> f64 {
+        self.bin_s * self.hold_error_m.len() as f64
+    }
+
+    /// Largest values (hold error m, yaw rate rad/s, heading error deg) over the bins that
+    /// start at or after `from_s` past the injection; `None` if no bin does.
+    pub fn max_from(&self, from_s: f64) -> Option<(f64, f64, f64)> {
+        let k0 = if self.bin_s > 0.0 {
+            (from_s.max(0.0) / self.bin_s - 1e-9).ceil() as usize
+        } else {
+            0
+        };
+        if k0 >= self.hold_error_m.len() {
+            return None;
+        }
+        let m = |v: &[f64]| v.iter().skip(k0).copied().fold(0.0f64, f64::max);
+        Some((
+            m(&self.hold_error_m),
+            m(&self.yaw_rate_radps),
+            m(&self.heading_error_deg),
+        ))
+    }
+
+    fn push_max(&mut self, k: usize, hold_m: f64, yaw_radps: f64, heading_deg: f64) {
+        while self.hold_error_m.len() <= k {
+            self.hold_error_m.push(0.0);
+            self.yaw_rate_radps.push(0.0);
+            self.heading_error_deg.push(0.0);
+        }
+        self.hold_error_m[k] = self.hold_error_m[k].max(hold_m);
+        self.yaw_rate_radps[k] = self.yaw_rate_radps[k].max(yaw_radps);
+        self.heading_error_deg[k] = self.heading_error_deg[k].max(heading_deg);
+    }
+
+    fn rounded(mut self) -> Self {
+        for v in [
+            &mut self.hold_error_m,
+            &mut self.yaw_rate_radps,
+            &mut self.heading_error_deg,
+        ] {
+            for x in v.iter_mut() {
+                *x = round_np(*x, 4);
+            }
+        }
+        self
+    }
+}
+
+/// Heading (yaw, rad) of a body→NED attitude.
+fn heading_rad(att: &nalgebra::UnitQuaternion<f64>) -> f64 {
+    att.euler_angles().2
+}
 
 /// Thresholds of the outcome rules.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -142,6 +221,8 @@ pub struct PostFaultMetrics {
     pub pre_rate_rms_radps: f64,
     pub max_hold_error_m: f64,
     pub max_tilt_deg: f64,
+    /// Station and heading keeping per bin after the injection (empty without injection).
+    pub hold: HoldProfile,
 }
 
 /// Everything known about one flight's outcome.
@@ -194,6 +275,8 @@ pub struct OutcomeAccumulator {
     prev_on_ground: bool,
     injection_t: Option<f64>,
     inject_pos: Option<Vector3<f64>>,
+    inject_heading_rad: f64,
+    hold: HoldProfile,
     fall: Option<(&'static str, f64)>,
     contact_t: Option<f64>,
     contact_planned: bool,
@@ -235,6 +318,11 @@ impl OutcomeAccumulator {
             prev_on_ground: true,
             injection_t: None,
             inject_pos: None,
+            inject_heading_rad: 0.0,
+            hold: HoldProfile {
+                bin_s: HOLD_BIN_S,
+                ..Default::default()
+            },
             fall: None,
             contact_t: None,
             contact_planned: false,
@@ -367,9 +455,24 @@ impl OutcomeAccumulator {
             self.impact_speed = Some(self.prev_vel.norm());
         }
         // Post-injection statistics (up to the fall).
-        if let Some(_ti) = self.injection_t
+        if let Some(ti) = self.injection_t
             && self.fall.is_none()
         {
+            if let Some(p0) = self.inject_pos {
+                let hold_point = match mission_sp {
+                    Some(sp) if sp.iter().all(|v| v.is_finite()) && (sp - p0).norm() < 5.0 => sp,
+                    _ => p0,
+                };
+                let d_heading = heading_rad(&tr.att) - self.inject_heading_rad;
+                let wrapped = d_heading.sin().atan2(d_heading.cos());
+                let k = ((t - ti).max(0.0) / HOLD_BIN_S) as usize;
+                self.hold.push_max(
+                    k,
+                    (tr.pos_ned_m - hold_point).norm(),
+                    tr.rates_radps.z.abs(),
+                    wrapped.abs().to_degrees(),
+                );
+            }
             let wn = jitter;
             self.post_sq += wn * wn;
             self.post_n += 1;
@@ -385,6 +488,7 @@ impl OutcomeAccumulator {
         self.prev_on_ground = tr.on_ground;
         if self.injection_t.is_some() && self.inject_pos.is_none() {
             self.inject_pos = Some(tr.pos_ned_m);
+            self.inject_heading_rad = heading_rad(&tr.att);
         }
         fired
     }
@@ -480,6 +584,7 @@ impl OutcomeAccumulator {
                 pre_rate_rms_radps: pre_rms,
                 max_hold_error_m: self.max_hold_err,
                 max_tilt_deg: self.max_tilt.to_degrees(),
+                hold: std::mem::take(&mut self.hold).rounded(),
             },
             fault_effective,
             fault_effects: effects,

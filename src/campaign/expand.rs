@@ -7,7 +7,7 @@ use super::file::{
 };
 use super::legacy::{self, LegacyCmd};
 use super::model::{
-    Assessment, Criterion, Density, Elos, Gates, Rig, SearchSpec, TraceItem, Transport,
+    Assessment, Criterion, Density, Elos, Gates, HoverLimits, Rig, SearchSpec, TraceItem, Transport,
 };
 use super::yaml::{self, At};
 use super::{Campaign, hash};
@@ -1338,6 +1338,26 @@ fn resolve_searches(
                 format!("criterion score_ge {x} out of range: expected 0 to 1"),
             );
         }
+        let hover = v
+            .hover
+            .as_ref()
+            .map_or_else(HoverLimits::default, |h| h.value);
+        if let Some(h) = &v.hover {
+            if v.criterion.value != Criterion::Hover {
+                cx.err(h, "`hover` limits are only read by `criterion: hover`");
+            }
+            let l = h.value;
+            for (name, x) in [
+                ("settle_s", l.settle_s),
+                ("max_hold_error_m", l.max_hold_error_m),
+                ("max_yaw_rate_radps", l.max_yaw_rate_radps),
+                ("max_heading_error_deg", l.max_heading_error_deg),
+            ] {
+                if !(x.is_finite() && x >= 0.0) {
+                    cx.err(h, format!("hover {name} {x}: expected a finite number ≥ 0"));
+                }
+            }
+        }
         let max_flights = v.max_flights.as_ref().map_or(64, |m| m.value);
         if let Some(m) = &v.max_flights
             && m.value < 3
@@ -1394,6 +1414,7 @@ fn resolve_searches(
                 parameter: v.parameter.value.clone(),
                 range: [lo, hi],
                 criterion: v.criterion.value.clone(),
+                hover,
                 tolerance: tol,
                 max_flights,
                 case,

@@ -2,7 +2,7 @@
 //! values keep their source locations for error messages. `rflysat schema` prints the JSON
 //! Schema of [`CampaignFile`].
 
-use super::model::{Assessment, Criterion, Elos, Gates, MonteCarlo, Rig, TraceItem};
+use super::model::{Assessment, Criterion, Elos, Gates, HoverLimits, MonteCarlo, Rig, TraceItem};
 use super::yaml::{At, Scalar};
 use crate::case::{Condition, Mode};
 use crate::frame::Frame;
@@ -85,8 +85,12 @@ pub struct SearchDef {
     pub parameter: At<String>,
     /// `[lo, hi]`: the criterion must hold at one end and break at the other.
     pub range: At<[f64; 2]>,
-    /// `no_fall`, `{score_ge: 0.7}` or `verdict_pass`.
+    /// `no_fall`, `hover`, `{score_ge: 0.7}` or `verdict_pass`.
     pub criterion: At<Criterion>,
+    /// Limits of the `hover` criterion (settle_s, max_hold_error_m, max_yaw_rate_radps,
+    /// max_heading_error_deg); each defaults as documented in `HoverLimits`.
+    #[serde(default)]
+    pub hover: Option<At<HoverLimits>>,
     /// Stop when the bracket is at most this wide.
     pub tolerance: At<f64>,
     /// Sequence flown (it must inject the fault).

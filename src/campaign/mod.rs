@@ -16,8 +16,8 @@ pub use expand::{DEFAULT_MAX_TIME_S, MAX_CASES, all_trace_items, sanitize};
 pub use file::CampaignFile;
 pub use hash::{HASH_HEX_LEN, canonical_flight_json, case_hash};
 pub use model::{
-    Assessment, Autopilot, Criterion, Density, Elos, FallRule, FallRuleKind, Gates, Indicator,
-    Level, MonteCarlo, Quantity, Rig, SearchSpec, TraceItem, Transport,
+    Assessment, Autopilot, Criterion, Density, Elos, FallRule, FallRuleKind, Gates, HoverLimits,
+    Indicator, Level, MonteCarlo, Quantity, Rig, SearchSpec, TraceItem, Transport,
 };
 
 use crate::case::Case;

@@ -247,6 +247,55 @@ pub enum Criterion {
     ScoreGe(f64),
     /// The case passes the campaign's gates.
     VerdictPass,
+    /// The vehicle still *hovers*: no fall, and after a settling time it holds station and
+    /// heading within the search's [`HoverLimits`]. Stricter than `no_fall`: a quadrotor that
+    /// lost yaw authority (one weak motor) can survive by spinning, which is no hover.
+    Hover,
+}
+
+/// Limits of the `hover` criterion, read from the flight's [`HoldProfile`] bins that start
+/// at least `settle_s` after the injection.
+///
+/// Defaults and why (reference quad `rflysim-quadx-default` hovering at 5 m, motor 1 weakened;
+/// measured with seeds 1–3, 30 s flown after the injection):
+/// * `settle_s` 20 s: far from the limit the injection transient is over in 2–3 s, but near
+///   the torque-balance limit the yaw recovery is slow because the yaw authority left is
+///   small — heading regained about 8 s after injection at e = 0.58, 10 s at 0.575, 14 s at
+///   0.57. 20 s lets every vehicle that will hover get there. Fly at least a few seconds more
+///   than `settle_s` after the injection (the campaign flies 30 s).
+/// * `max_yaw_rate_radps` 0.3: without yaw authority the vehicle spins until rotor reaction
+///   torque κ·ΔT (κ = Cm/Ct = 0.0166 m) equals rotational drag c·r² (c = 0.0034 N·m·s²),
+///   r = √(κ·ΔT/c); 0.3 rad/s is a thrust imbalance ΔT of only 0.018 N, a motor efficiency
+///   within 0.0004 of the balance limit. Measured: spinning vehicles 2.6–2.9 rad/s, settled
+///   ones below 0.01 rad/s.
+/// * `max_heading_error_deg` 30: a spinning vehicle sweeps ±180°; settled ones held heading
+///   within 2°.
+/// * `max_hold_error_m` 1.0: half the `drifts_off_track` distance (2 m); settled vehicles
+///   held their setpoint within 0.25 m, spinning ones wandered 1.0–1.4 m.
+///
+/// [`HoldProfile`]: crate::assess::outcome::HoldProfile
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct HoverLimits {
+    /// Seconds after the injection before the limits apply.
+    pub settle_s: f64,
+    /// Largest distance from the hold point, m.
+    pub max_hold_error_m: f64,
+    /// Largest |yaw rate|, rad/s.
+    pub max_yaw_rate_radps: f64,
+    /// Largest |heading change| since the injection, deg.
+    pub max_heading_error_deg: f64,
+}
+
+impl Default for HoverLimits {
+    fn default() -> Self {
+        HoverLimits {
+            settle_s: 20.0,
+            max_hold_error_m: 1.0,
+            max_yaw_rate_radps: 0.3,
+            max_heading_error_deg: 30.0,
+        }
+    }
 }
 
 impl std::fmt::Display for Criterion {
@@ -255,6 +304,7 @@ impl std::fmt::Display for Criterion {
             Criterion::NoFall => f.write_str("no_fall"),
             Criterion::ScoreGe(x) => write!(f, "score_ge {x}"),
             Criterion::VerdictPass => f.write_str("verdict_pass"),
+            Criterion::Hover => f.write_str("hover"),
         }
     }
 }
@@ -272,6 +322,8 @@ pub struct SearchSpec {
     pub parameter: String,
     pub range: [f64; 2],
     pub criterion: Criterion,
+    /// Limits of the `hover` criterion (defaults unless the search sets `hover:`).
+    pub hover: HoverLimits,
     pub tolerance: f64,
     /// Upper bound on flights, bracket included.
     pub max_flights: u32,

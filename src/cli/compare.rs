@@ -21,6 +21,10 @@ pub struct CompareArgs {
     /// Print the comparison as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Also write every report of the NEW results into this directory, report.html with a
+    /// "Regression against baseline" section.
+    #[arg(long, value_name = "DIR")]
+    pub html: Option<PathBuf>,
 }
 
 pub fn run(args: CompareArgs) -> ExitCode {
@@ -66,6 +70,28 @@ pub fn run(args: CompareArgs) -> ExitCode {
                 ch.id,
                 ch.reasons.join(", ")
             );
+        }
+    }
+    if let Some(dir) = &args.html {
+        let label = args.baseline.display().to_string();
+        let written = crate::report::results_bytes(&new).and_then(|bytes| {
+            crate::report::write_all_compared(
+                &new,
+                &bytes,
+                dir,
+                &crate::report::ReportOptions::default(),
+                Some(crate::report::html::Baseline {
+                    label: &label,
+                    comparison: &c,
+                }),
+            )
+        });
+        match written {
+            Ok(_) => eprintln!("report: {}", dir.join(crate::report::HTML_FILE).display()),
+            Err(e) => {
+                eprintln!("writing reports to {}: {e}", dir.display());
+                return ExitCode::from(crate::diag::EXIT_INFRA);
+            }
         }
     }
     if args.fail_on_regression && c.regressions > 0 {

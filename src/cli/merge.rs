@@ -15,6 +15,10 @@ pub struct MergeArgs {
     /// Output directory for the merged results.json.
     #[arg(long)]
     pub out: PathBuf,
+    /// The campaign file the shards ran, to recompute the Monte Carlo families over the merged
+    /// cases (default: the results' `campaign.source`, if it still exists unchanged).
+    #[arg(long)]
+    pub campaign: Option<PathBuf>,
 }
 
 /// Read a results file, given either the file or its directory.
@@ -35,6 +39,50 @@ pub fn read_results(path: &Path) -> Result<Results, String> {
     })
 }
 
+/// Recompute the merged results' Monte Carlo families from the campaign: the one given with
+/// `--campaign` (an error if it cannot be used), else the results' source file when it still
+/// hashes the same (a warning if not, and the families are left out rather than reported
+/// from partial shards).
+fn monte_carlo(args: &MergeArgs, had_families: bool, merged: &mut Results) -> Result<(), u8> {
+    let (path, explicit) = match &args.campaign {
+        Some(p) => (p.clone(), true),
+        None => (PathBuf::from(&merged.campaign.source), false),
+    };
+    let mut load = || -> Result<(), String> {
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let sha = crate::report::sha256_hex(&bytes);
+        if sha != merged.campaign.source_sha256 {
+            return Err(format!(
+                "{}: sha256 {sha} differs from the campaign the shards ran ({})",
+                path.display(),
+                merged.campaign.source_sha256
+            ));
+        }
+        let campaign = crate::campaign::load(&path).map_err(|d| {
+            d.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        })?;
+        crate::merge::recompute_monte_carlo(&campaign, &sha, merged)
+    };
+    match load() {
+        Ok(()) => Ok(()),
+        Err(e) if explicit => {
+            eprintln!("--campaign {e}");
+            Err(EXIT_INVALID_INPUT)
+        }
+        Err(e) => {
+            if had_families {
+                eprintln!(
+                    "warning: Monte Carlo families not recomputed ({e}); pass --campaign FILE"
+                );
+            }
+            Ok(())
+        }
+    }
+}
+
 pub fn run(args: MergeArgs) -> ExitCode {
     let mut inputs = Vec::new();
     for p in &args.inputs {
@@ -46,13 +94,17 @@ pub fn run(args: MergeArgs) -> ExitCode {
             }
         }
     }
-    let merged = match merge(inputs) {
+    let had_families = inputs.iter().any(|r| !r.monte_carlo.is_empty());
+    let mut merged = match merge(inputs) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("merge: {e}");
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
     };
+    if let Err(code) = monte_carlo(&args, had_families, &mut merged) {
+        return ExitCode::from(code);
+    }
     if let Err(e) = std::fs::create_dir_all(&args.out).and_then(|_| merged.write_to_dir(&args.out))
     {
         eprintln!("writing {}: {e}", args.out.display());

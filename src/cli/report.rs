@@ -20,6 +20,16 @@ pub struct ReportArgs {
     /// FMEA rating scale: the paper's 1–5, or AIAG-VDA 1–10 (ratings mapped by level meaning).
     #[arg(long, value_enum, default_value_t = ScaleArg::Paper)]
     pub fmea_scale: ScaleArg,
+    /// Baseline results (results.json or its directory): report.html gets a "Regression
+    /// against baseline" section.
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
+    /// Score changes within ± this are not changes (with --baseline).
+    #[arg(long, default_value_t = 0.05)]
+    pub score_tolerance: f64,
+    /// Exit 1 when a case regressed against --baseline (the reports are written first).
+    #[arg(long)]
+    pub fail_on_regression: bool,
 }
 
 /// Runs `rflysat report`.
@@ -57,12 +67,58 @@ pub fn run(args: ReportArgs) -> ExitCode {
     let opts = ReportOptions {
         fmea_scale: Scale::from(args.fmea_scale),
     };
-    match report::write_all_with(&results, &bytes, &out, &opts) {
+    if args.fail_on_regression && args.baseline.is_none() {
+        eprintln!("--fail-on-regression needs --baseline");
+        return ExitCode::from(EXIT_INVALID_INPUT);
+    }
+    if !(args.score_tolerance.is_finite() && args.score_tolerance >= 0.0) {
+        eprintln!("--score-tolerance must be a finite number ≥ 0");
+        return ExitCode::from(EXIT_INVALID_INPUT);
+    }
+    let comparison = match &args.baseline {
+        None => None,
+        Some(b) => match super::merge::read_results(b) {
+            Ok(base) => Some(crate::compare::compare(
+                &base,
+                &results,
+                crate::compare::CompareOptions {
+                    score_tolerance: args.score_tolerance,
+                },
+            )),
+            Err(e) => {
+                eprintln!("--baseline {e}");
+                return ExitCode::from(EXIT_INVALID_INPUT);
+            }
+        },
+    };
+    let label = args
+        .baseline
+        .as_ref()
+        .map(|b| b.display().to_string())
+        .unwrap_or_default();
+    let baseline = comparison.as_ref().map(|c| report::html::Baseline {
+        label: &label,
+        comparison: c,
+    });
+    match report::write_all_compared(&results, &bytes, &out, &opts, baseline) {
         Ok(paths) => {
             for p in paths {
                 println!("{}", p.display());
             }
-            ExitCode::SUCCESS
+            match &comparison {
+                Some(c) => {
+                    eprintln!(
+                        "{} regressions, {} improvements against {label}",
+                        c.regressions, c.improvements
+                    );
+                    if args.fail_on_regression && c.regressions > 0 {
+                        ExitCode::from(crate::diag::EXIT_GATE_FAILED)
+                    } else {
+                        ExitCode::SUCCESS
+                    }
+                }
+                None => ExitCode::SUCCESS,
+            }
         }
         Err(e) => {
             eprintln!("writing reports to {}: {e}", out.display());

@@ -414,11 +414,69 @@ fn s<'a>(name: &str, t: &'a [f64], y: &'a [f64]) -> Series<'a> {
     }
 }
 
+/// A baseline the results are compared against, for the "Regression against baseline"
+/// section: how to name it on the page (the path given) and the comparison itself.
+#[derive(Debug, Clone, Copy)]
+pub struct Baseline<'a> {
+    pub label: &'a str,
+    pub comparison: &'a crate::compare::Comparison,
+}
+
+/// One row of the regression table, with the numbers formatted for display.
+#[derive(Debug, Serialize)]
+struct RegressionRow {
+    id: String,
+    change: &'static str,
+    verdict: String,
+    level: String,
+    score: String,
+    fall: String,
+    case_changed: bool,
+    reasons: String,
+}
+
+fn before_after<T>(b: Option<T>, n: Option<T>, f: impl Fn(T) -> String) -> String {
+    let show = |x: Option<T>| x.map_or_else(|| "—".to_string(), &f);
+    format!("{} → {}", show(b), show(n))
+}
+
+fn regression_rows(c: &crate::compare::Comparison) -> Vec<RegressionRow> {
+    c.changes
+        .iter()
+        .map(|ch| RegressionRow {
+            id: ch.id.clone(),
+            change: ch.change,
+            verdict: before_after(ch.baseline_verdict, ch.new_verdict, |v| {
+                v.as_str().to_string()
+            }),
+            level: before_after(ch.baseline_level.clone(), ch.new_level.clone(), |l| l),
+            score: before_after(ch.baseline_score, ch.new_score, |x| fixed(x, 3)),
+            fall: before_after(ch.baseline_fall, ch.new_fall, |b| {
+                yes_no(Some(b)).to_string()
+            }),
+            case_changed: ch.case_changed,
+            reasons: ch.reasons.join(", "),
+        })
+        .collect()
+}
+
 /// Renders `report.html`.
 pub fn render(
     results: &Results,
     fmea: &FmeaTable,
     cert: &Certification,
+) -> Result<String, minijinja::Error> {
+    render_compared(results, fmea, cert, None)
+}
+
+/// Renders `report.html` with a "Regression against baseline" section when `baseline` is
+/// given: counts, then every case whose verdict, fall, level or score changed (beyond the
+/// comparison's score tolerance), regressions first, and cases added or removed.
+pub fn render_compared(
+    results: &Results,
+    fmea: &FmeaTable,
+    cert: &Certification,
+    baseline: Option<Baseline<'_>>,
 ) -> Result<String, minijinja::Error> {
     let worst: Vec<WorstRow> = worst_first(results)
         .into_iter()
@@ -462,7 +520,24 @@ pub fn render(
         .map(|c| c.id.clone())
         .collect();
     let counts = VerdictCounts::of(results);
+    let regression = baseline.map(|b| {
+        let mut rows = regression_rows(b.comparison);
+        // Regressions first, then the rest in comparison order (stable sort).
+        rows.sort_by_key(|r| r.change != "regression");
+        minijinja::context! {
+            label => b.label,
+            baseline_id => b.comparison.baseline.clone(),
+            score_tolerance => b.comparison.score_tolerance,
+            regressions => b.comparison.regressions,
+            improvements => b.comparison.improvements,
+            added => b.comparison.changes.iter().filter(|c| c.change == "added").count(),
+            removed => b.comparison.changes.iter().filter(|c| c.change == "removed").count(),
+            unchanged => b.comparison.unchanged,
+            rows => v(&rows),
+        }
+    });
     let ctx = minijinja::context! {
+        regression => regression,
         meta => v(&results.campaign),
         counts => v(counts),
         worst => v(&worst),

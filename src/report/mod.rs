@@ -76,7 +76,27 @@ pub fn write_all_with(
     out_dir: &Path,
     opts: &ReportOptions,
 ) -> io::Result<Vec<PathBuf>> {
-    let rendered = render_all(results, results_json, opts)?;
+    write_all_compared(results, results_json, out_dir, opts, None)
+}
+
+/// Renders every output in memory, in the order they are written.
+pub fn render_all(
+    results: &Results,
+    results_json: &[u8],
+    opts: &ReportOptions,
+) -> io::Result<Rendered> {
+    render_all_compared(results, results_json, opts, None)
+}
+
+/// [`write_all_with`], the HTML report also showing the comparison against a baseline.
+pub fn write_all_compared(
+    results: &Results,
+    results_json: &[u8],
+    out_dir: &Path,
+    opts: &ReportOptions,
+    baseline: Option<html::Baseline<'_>>,
+) -> io::Result<Vec<PathBuf>> {
+    let rendered = render_all_compared(results, results_json, opts, baseline)?;
     std::fs::create_dir_all(out_dir)?;
     let mut paths = Vec::with_capacity(rendered.files.len());
     for (name, bytes) in &rendered.files {
@@ -87,11 +107,12 @@ pub fn write_all_with(
     Ok(paths)
 }
 
-/// Renders every output in memory, in the order they are written.
-pub fn render_all(
+/// [`render_all`] with an optional baseline comparison in `report.html`.
+pub fn render_all_compared(
     results: &Results,
     results_json: &[u8],
     opts: &ReportOptions,
+    baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Rendered> {
     let junit = junit::render(results).map_err(io::Error::other)?;
     let table = fmea::FmeaTable::from_results(results, opts.fmea_scale);
@@ -105,7 +126,7 @@ pub fn render_all(
     ];
     let cert = certification::Certification::build(results, results_json, &table, digests);
     let cert_md = certification::render_markdown(&cert).map_err(io::Error::other)?;
-    let html = html::render(results, &table, &cert).map_err(io::Error::other)?;
+    let html = html::render_compared(results, &table, &cert, baseline).map_err(io::Error::other)?;
     Ok(Rendered {
         files: vec![
             (JUNIT_FILE, junit.into_bytes()),

@@ -263,6 +263,7 @@ fn assessment(
         fall_energy_j: 0.13,
         impact_energy_j: None,
         status_after_fault: Some("shakes".into()),
+        hold: None,
         fault_effective: Some(true),
         effect_checks: vec![EffectCheck {
             fault: 0,
