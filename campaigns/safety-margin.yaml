@@ -7,7 +7,11 @@
 #  - the least motor-1 efficiency at which it still avoids a FALL (criterion `no_fall`): lower,
 #    because below 0.559 the vehicle survives by giving up yaw and spinning. Both are reported;
 #    the gap between them is the margin in which the vehicle can still land but not hover.
-#  - the largest gyroscope noise gain (RflySim gain law) the vehicle survives without falling.
+#  - the largest gyroscope noise gain (RflySim gain law) the vehicle survives without falling,
+#    and the largest at which it still hovers. These differ by an order of magnitude: above a
+#    gain of about 15 the noisy attitude corrupts the position estimate, the autopilot rejects
+#    GPS as inconsistent, holds altitude without it and drifts tens of metres (no fall, but no
+#    hover either).
 name: Safety margins, RflySim default quad at hover
 id: safety-margin
 description: >
@@ -43,6 +47,12 @@ sequences:
     - wait: {s: 8}
     - inject: {fault: gyro_noisy}
     - wait: {s: 12}
+  hover_inject_gyro_long:        # long enough for the hover criterion (settle_s 20)
+    - arm
+    - takeoff: {alt_m: 5}
+    - wait: {s: 8}
+    - inject: {fault: gyro_noisy}
+    - wait: {s: 30}
 
 search:
   - name: motor1_least_efficiency
@@ -76,4 +86,13 @@ search:
     criterion: no_fall
     tolerance: 0.5
     sequence: hover_inject_gyro
+    seed: 1
+  - name: gyro_noise_largest_gain_hover
+    frame: rflysim-quadx-default
+    fault: gyro_noisy
+    parameter: gain
+    range: [0, 200]
+    criterion: hover
+    tolerance: 0.5
+    sequence: hover_inject_gyro_long
     seed: 1

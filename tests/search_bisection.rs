@@ -50,7 +50,8 @@ fn shipped_campaign_declares_both_searches_on_the_default_quad() {
         [
             "motor1_least_efficiency",
             "motor1_least_efficiency_no_fall",
-            "gyro_noise_largest_gain"
+            "gyro_noise_largest_gain",
+            "gyro_noise_largest_gain_hover"
         ]
     );
     let s = &c.searches[0];
@@ -65,6 +66,7 @@ fn shipped_campaign_declares_both_searches_on_the_default_quad() {
     assert_eq!(s.hover, campaign::HoverLimits::default());
     assert_eq!(c.searches[1].criterion, Criterion::NoFall);
     assert_eq!(c.searches[2].fault_kind, "gyro_noise");
+    assert_eq!(c.searches[3].criterion, Criterion::Hover);
 }
 
 #[test]
