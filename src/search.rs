@@ -19,7 +19,8 @@
 //! model spec. Below it the vehicle can still *avoid a fall*: giving up yaw, the healthy
 //! diagonal pair carries the rest of the weight and the vehicle spins at the rate where
 //! rotational drag c·r² balances κ·(W − 4·T1). So `no_fall` finds a lower threshold (the
-//! closed loop survives spinning down to about 0.43 on this frame), `hover` (no fall, station
+//! closed loop survives spinning down to about 0.44 over 30 s after the injection on this
+//! frame; 0.43 over 12 s, as some spinning vehicles fall later), `hover` (no fall, station
 //! and heading held after settling, see [`HoverLimits`]) finds the torque-balance limit. The
 //! first is a real survival margin (a spinning vehicle can still land), the second the
 //! margin for continuing the mission.

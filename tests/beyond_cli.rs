@@ -131,7 +131,8 @@ defaults: {mode: sil, max_time_s: 20}\n\
 faults:\n  m1: {kind: motor_efficiency, with: {efficiency: [0.423, 1.0, 1.0, 1.0]}}\n\
 sequences:\n  hover: [arm, {takeoff: {alt_m: 5}}, {wait: {s: 4}}, {inject: {fault: m1}}, {wait: {s: 8}}]\n\
 cases:\n  - {id: weak, frame: rflysim-quadx-default, faults: [m1], sequence: hover, seeds: {start: 1, count: 8}}\n\
-monte_carlo: {min_seeds: 2, histogram_bins: 5}\n";
+monte_carlo: {min_seeds: 2, histogram_bins: 5}\n\
+gates: {max_crash_rate_upper: 0.01}\n";
 
 fn monte_carlo_of(dir: &Path) -> serde_json::Value {
     let r: serde_json::Value =
@@ -171,8 +172,13 @@ fn merge_aggregates_a_monte_carlo_family_split_across_shards_whole() {
         ];
         args.extend(extra.iter().copied());
         let o = rflysat(&args);
-        assert!(code(&o) <= 1, "{}", text(&o));
-        assert!(!text(&o).contains("warning"), "{}", text(&o));
+        // 8 flights cannot show a Wilson upper bound ≤ 0.01: the merged gate fails.
+        assert_eq!(code(&o), 1, "{}", text(&o));
+        assert!(
+            text(&o).contains("FAIL monte carlo") && !text(&o).contains("warning"),
+            "{}",
+            text(&o)
+        );
         assert_eq!(monte_carlo_of(&out), expected);
     }
     // A campaign that is not the one the shards ran is refused.

@@ -126,5 +126,13 @@ pub fn run(args: MergeArgs) -> ExitCode {
             merged.campaign.cases_in_campaign
         );
     }
-    ExitCode::from(super::gate::exit_code(&merged, 0))
+    // Searches that found nothing and Monte Carlo families over `max_crash_rate_upper` fail
+    // the merged run as they fail an unsharded one.
+    let beyond_failed = super::run::print_beyond_summary(&merged);
+    let code = super::gate::exit_code(&merged, 0);
+    ExitCode::from(if code == crate::diag::EXIT_OK && beyond_failed {
+        crate::diag::EXIT_GATE_FAILED
+    } else {
+        code
+    })
 }

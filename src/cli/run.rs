@@ -331,7 +331,7 @@ fn run_searches(
 
 /// Report searches that found no threshold and Monte Carlo families that broke
 /// `max_crash_rate_upper`; true if any did.
-fn print_beyond_summary(results: &Results) -> bool {
+pub(crate) fn print_beyond_summary(results: &Results) -> bool {
     let mut failed = false;
     for s in results.searches.iter().filter(|s| s.status != "found") {
         eprintln!(
