@@ -288,8 +288,12 @@ impl OutcomeAccumulator {
         if alt > self.prm.airborne_alt_m {
             self.airborne = true;
         }
-        let up = tr.att.transform_vector(&Vector3::new(0.0, 0.0, -1.0));
-        let tilt = (-up.z).clamp(-1.0, 1.0).acos();
+        // Tilt from the vertical, rad; computed only where a rule needs it (acos is a
+        // library call, and most steps need none).
+        let tilt = || {
+            let up = tr.att.transform_vector(&Vector3::new(0.0, 0.0, -1.0));
+            (-up.z).clamp(-1.0, 1.0).acos()
+        };
         let dt = (t - self.prev_t).max(0.0);
         self.prev_t = t;
         self.rate_mean += (tr.rates_radps - self.rate_mean) * (dt / 0.5).min(1.0);
@@ -327,7 +331,7 @@ impl OutcomeAccumulator {
                 if speed > self.prm.fall_descent_mps {
                     fired = Some("impact");
                 } else if !landing
-                    && (speed > self.prm.unplanned_contact_mps || tilt > self.prm.loss_tilt_rad)
+                    && (speed > self.prm.unplanned_contact_mps || tilt() > self.prm.loss_tilt_rad)
                 {
                     fired = Some("loss_of_control");
                 }
@@ -339,7 +343,7 @@ impl OutcomeAccumulator {
             && tr.on_ground
             && !self.contact_planned
             && t - tc <= 0.5
-            && tilt > self.prm.loss_tilt_rad
+            && tilt() > self.prm.loss_tilt_rad
         {
             fired = Some("loss_of_control");
         }
@@ -373,7 +377,7 @@ impl OutcomeAccumulator {
             let wn = jitter;
             self.post_sq += wn * wn;
             self.post_n += 1;
-            self.max_tilt = self.max_tilt.max(tilt);
+            self.max_tilt = self.max_tilt.max(tilt());
             if let (Some(sp), Some(p0)) = (mission_sp, self.inject_pos)
                 && (sp - p0).norm() < 5.0
                 && sp.iter().all(|v| v.is_finite())

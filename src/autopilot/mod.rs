@@ -229,6 +229,9 @@ pub struct Autopilot {
     battery: Option<(f64, f64)>,
     now_us: u64,
     hover_thrust_n: f64,
+    /// cos(crash tilt) plus a margin far above acos/cos rounding: a tilt cosine above this
+    /// is certainly below the crash tilt, so the monitor skips the acos.
+    crash_cos_margin: f64,
 }
 
 impl Autopilot {
@@ -269,6 +272,12 @@ impl Autopilot {
             battery: None,
             now_us: 0,
             hover_thrust_n: frame.mass_kg * g,
+            // (cos is decreasing on [0, π] only; a non-positive threshold always compares.)
+            crash_cos_margin: if prm.crash_tilt_rad > 0.0 {
+                prm.crash_tilt_rad.cos() + 1e-9
+            } else {
+                f64::INFINITY
+            },
             prm,
         }
     }
@@ -505,8 +514,13 @@ impl Autopilot {
         let flags = *self.est.flags();
         // Crash: tilt or impact.
         let up = e.att.transform_vector(&Vector3::new(0.0, 0.0, -1.0));
-        let tilt = (-up.z).clamp(-1.0, 1.0).acos();
-        if !self.landed && tilt > self.prm.crash_tilt_rad {
+        let cos_tilt = (-up.z).clamp(-1.0, 1.0);
+        // acos is a library call: skip it when the tilt is clearly below the crash tilt
+        // (cos well above its cosine); near the threshold the exact comparison decides.
+        let tilted = !self.landed
+            && cos_tilt <= self.crash_cos_margin
+            && cos_tilt.acos() > self.prm.crash_tilt_rad;
+        if tilted {
             let since = *self.tilt_since_us.get_or_insert(t);
             if t - since > 300_000 {
                 self.failsafe = Some(Failsafe::Crash);

@@ -98,8 +98,21 @@ fn drag(model: DragModel, c: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
     }
 }
 
-/// Forces, moments and accelerations at state `x`.
-pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) -> Loads {
+/// The forces at one state, and what the moments need from them.
+struct Forces {
+    r: nalgebra::Rotation3<f64>,
+    /// Total body force (rotors, drag, ground), body FRD, N.
+    force_b: Vector3<f64>,
+    f_drag_b: Vector3<f64>,
+    ground_n: f64,
+    /// The ground's levelling moment, `Some` only while the ground pushes.
+    ground_moment_b: Option<Vector3<f64>>,
+}
+
+/// Forces at state `x` (no moments): shared by [`loads`] and [`specific_force`], so the truth
+/// output computes exactly the same specific force without the moment and inertia terms.
+#[inline(always)]
+fn forces(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) -> Forces {
     let q = UnitQuaternion::new_unchecked(x.att);
     let r = q.to_rotation_matrix();
     let w = x.rates_radps;
@@ -110,18 +123,11 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
         r.inverse_transform_vector(&(x.vel_ned_mps - inp.wind_ned_mps)) * inp.airspeed_factor;
     let f_drag_b = drag(aero.drag_model, &aero.cd, &v_air_b);
     let mut force_b = inp.rotor_force_b + f_drag_b;
-    // RflySim's drag moment [F_y·D, −F_x·D, 0] (QuadModelv), D = aero_center_below_cg_m.
-    let d = aero.aero_center_m;
-    let mut moment_b = inp.rotor_moment_b
-        + Vector3::new(f_drag_b.y * d, -f_drag_b.x * d, 0.0)
-        + drag(aero.rot_model, &aero.ccm, &w);
-    // Gyroscopic moment of the rotors (RflySim's sign convention: [q·h, −p·h, 0]).
-    let h = inp.rotor_momentum_z;
-    moment_b += Vector3::new(w.y * h, -w.x * h, 0.0);
 
     // Ground contact at z ≥ 0 (NED; the ground is the take-off plane).
     let g = inp.gravity_mps2;
     let mut ground_n = 0.0;
+    let mut ground_moment_b = None;
     let pen = x.pos_ned_m.z;
     if pen >= 0.0 {
         let other_z = m * g + (r * force_b).z;
@@ -139,12 +145,60 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
             let roll = down_b.y.atan2(down_b.z);
             let pitch = (-down_b.x).clamp(-1.0, 1.0).asin();
             let scale = m * g * 0.0333;
-            moment_b += Vector3::new(
-                -20.0 * roll - 5.0 * w.x,
-                -20.0 * pitch - 5.0 * w.y,
-                -5.0 * w.z,
-            ) * scale;
+            ground_moment_b = Some(
+                Vector3::new(
+                    -20.0 * roll - 5.0 * w.x,
+                    -20.0 * pitch - 5.0 * w.y,
+                    -5.0 * w.z,
+                ) * scale,
+            );
         }
+    }
+    Forces {
+        r,
+        force_b,
+        f_drag_b,
+        ground_n,
+        ground_moment_b,
+    }
+}
+
+/// Specific force (body FRD, m/s²) and ground normal force (N) at state `x`: the parts of
+/// [`loads`] the truth output needs, bit-identical to them.
+pub fn specific_force(
+    x: &BodyState,
+    inp: &StepInputs,
+    mp: &MassProps,
+    aero: &AeroParams,
+) -> (Vector3<f64>, f64) {
+    let f = forces(x, inp, mp, aero);
+    (f.force_b / mp.mass_kg, f.ground_n)
+}
+
+/// Forces, moments and accelerations at state `x`.
+#[inline]
+pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) -> Loads {
+    let Forces {
+        r,
+        force_b,
+        f_drag_b,
+        ground_n,
+        ground_moment_b,
+    } = forces(x, inp, mp, aero);
+    let w = x.rates_radps;
+    let m = mp.mass_kg;
+    let g = inp.gravity_mps2;
+    // RflySim's drag moment [F_y·D, −F_x·D, 0] (QuadModelv), D = aero_center_below_cg_m.
+    let d = aero.aero_center_m;
+    let mut moment_b = inp.rotor_moment_b
+        + Vector3::new(f_drag_b.y * d, -f_drag_b.x * d, 0.0)
+        + drag(aero.rot_model, &aero.ccm, &w);
+    // Gyroscopic moment of the rotors (RflySim's sign convention: [q·h, −p·h, 0]).
+    let h = inp.rotor_momentum_z;
+    moment_b += Vector3::new(w.y * h, -w.x * h, 0.0);
+    // Ground levelling moment while the ground pushes.
+    if let Some(gm) = ground_moment_b {
+        moment_b += gm;
     }
     // Moments of the body forces about the centre of mass when it is off the geometric centre
     // (load shift): the forces act at the geometric centre.

@@ -475,7 +475,7 @@ impl Simulator {
         let power: f64 = out[..n].iter().map(|o| o.power_w).sum();
         self.battery.advance(self.dt_s, mean_cmd, power);
         self.steps += 1;
-        self.time_us = (self.steps as f64 * self.dt_s * 1e6).round() as u64;
+        self.time_us = round_u64(self.steps as f64 * self.dt_s * 1e6);
         self.sensors.advance(
             self.time_us,
             &start_loads.specific_force_b,
@@ -489,20 +489,17 @@ impl Simulator {
     /// The specific force is that of the current state under the rotor forces of the last
     /// step (RflySim's output convention; the reference CSVs' `acc` columns are this).
     pub fn truth(&self) -> TruthState {
-        let l = body::loads(&self.body, &self.inputs, &self.mass, &self.aero);
-        let mut out = [RotorOut::default(); MAX_MOTORS];
-        self.motors.outputs(&self.agg.prop_factor, &mut out);
+        let (specific_force_b, ground_normal_n) =
+            body::specific_force(&self.body, &self.inputs, &self.mass, &self.aero);
         let mut speeds = [0.0; MAX_MOTORS];
-        for (s, o) in speeds.iter_mut().zip(out.iter()).take(self.motors.count) {
-            *s = o.speed_radps;
-        }
+        self.motors.speeds(&self.agg.prop_factor, &mut speeds);
         TruthState {
             t_s: self.time_us as f64 * 1e-6,
             pos_ned_m: self.body.pos_ned_m,
             vel_ned_mps: self.body.vel_ned_mps,
             att: self.body.unit_att(),
             rates_radps: self.body.rates_radps,
-            specific_force_mps2: l.specific_force_b,
+            specific_force_mps2: specific_force_b,
             rotor_speed_radps: speeds,
             motor_cmd: self.applied,
             motor_count: self.motors.count,
@@ -510,12 +507,20 @@ impl Simulator {
             battery_soc: self.battery.soc(),
             mass_kg: self.mass.mass_kg,
             wind_ned_mps: self.inputs.wind_ned_mps,
-            on_ground: l.ground_normal_n > 0.0,
+            on_ground: ground_normal_n > 0.0,
         }
     }
 
     /// The sensor samples due at the current time (`None` = not due, or dropped by a fault).
     pub fn sensors(&mut self) -> SensorFrame {
+        if !self.sensors.any_due(self.time_us) {
+            // Nothing due: an empty frame (what `sample` returns then, without building the
+            // sample inputs; the effect monitors see no sample either way).
+            return SensorFrame {
+                time_us: self.time_us,
+                ..SensorFrame::default()
+            };
+        }
         let att = self.body.unit_att();
         let airspeed = (self.body.vel_ned_mps - self.inputs.wind_ned_mps).norm();
         let x = SampleInputs {
@@ -555,6 +560,20 @@ impl Simulator {
     /// `link_loss` has none: it is the mission executor's effect, not the vehicle's.
     pub fn effect_checks(&self) -> Vec<EffectCheck> {
         self.faults.iter().filter_map(|f| f.check(self)).collect()
+    }
+}
+
+/// `x.round() as u64` without the float rounding call (the default x86-64 target has no
+/// rounding instruction, so `f64::round` is a library call on the per-step path). Exact: for
+/// 0 ≤ x < 2⁵³ the fractional part `x − trunc(x)` is representable, and ties round up (away
+/// from zero) as `f64::round` does; NaN and negatives give 0, huge values saturate.
+#[inline]
+pub(crate) fn round_u64(x: f64) -> u64 {
+    let i = x as u64;
+    if x - i as f64 >= 0.5 {
+        i.saturating_add(1)
+    } else {
+        i
     }
 }
 

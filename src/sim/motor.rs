@@ -355,6 +355,26 @@ impl MotorBank {
         }
     }
 
+    /// Rotor speeds only (rad/s, motor order; 0 past `count`): the `speed_radps` of
+    /// [`Self::outputs`] without the thrust, torque and power terms.
+    pub fn speeds(&self, factor: &[f64; MAX_MOTORS], out: &mut [f64; MAX_MOTORS]) {
+        for i in 0..self.count {
+            out[i] = match self.law {
+                Law::Affine { .. } => self.state[i] * factor[i],
+                Law::Static { poly, min_u, .. } => {
+                    let s = self.state[i];
+                    if s < min_u {
+                        0.0
+                    } else {
+                        poly.map(|[w1, w2, w3]| (w1 * s * s * s + w2 * s * s + w3 * s).max(0.0))
+                            .unwrap_or(0.0)
+                            * factor[i]
+                    }
+                }
+            };
+        }
+    }
+
     /// Whether the state must be advanced before the step's outputs (static law: the thrust
     /// responds to this step's command) or after (affine law: delayed first-order speed).
     pub fn advance_first(&self) -> bool {

@@ -125,23 +125,26 @@ pub struct SampleInputs<'a> {
 #[derive(Debug, Clone, Copy)]
 struct Schedule {
     period_us: f64,
-    k: u64,
+    /// Due time of the next sample, µs: round(k·period) for the next sample index k, kept
+    /// as an integer so the per-step check is one comparison (no float rounding per step).
+    next_us: u64,
 }
 
 impl Schedule {
     fn new(hz: f64) -> Schedule {
         Schedule {
             period_us: 1e6 / hz,
-            k: 0,
+            next_us: 0,
         }
     }
     /// Whether a sample is due at `t_us`; consumes it.
+    #[inline]
     fn due(&mut self, t_us: u64) -> bool {
-        let next = (self.k as f64 * self.period_us).round() as u64;
-        if t_us < next {
+        if t_us < self.next_us {
             return false;
         }
-        self.k = (t_us as f64 / self.period_us).floor() as u64 + 1;
+        let k = (t_us as f64 / self.period_us).floor() as u64 + 1;
+        self.next_us = super::round_u64(k as f64 * self.period_us);
         true
     }
 }
@@ -301,6 +304,19 @@ impl Sensors {
         }
     }
 
+    /// Whether any sensor has a sample due at `t_us` (a cheap test so that the steps
+    /// between samples skip building the sample inputs).
+    #[inline]
+    pub fn any_due(&self, t_us: u64) -> bool {
+        let next = self
+            .imu_sched
+            .next_us
+            .min(self.mag_sched.next_us)
+            .min(self.baro_sched.next_us)
+            .min(self.gps_sched.next_us);
+        t_us >= next
+    }
+
     /// The samples due at `t_us`, and their errors against the ideal sensor.
     pub fn sample(&mut self, t_us: u64, x: &SampleInputs<'_>) -> (SensorFrame, SampleErrors) {
         let mut frame = SensorFrame {
@@ -308,7 +324,7 @@ impl Sensors {
             ..SensorFrame::default()
         };
         let mut err = SampleErrors::default();
-        let f = self.faults;
+        let f = &self.faults;
         if self.imu_sched.due(t_us) {
             if t_us >= self.imu_noise_next_us {
                 while self.imu_noise_next_us <= t_us {
