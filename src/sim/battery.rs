@@ -127,6 +127,7 @@ impl Battery {
 
     /// Advances one step: `mean_cmd` is the mean motor command (normalised model), `shaft_w`
     /// the total shaft power (circuit).
+    #[inline]
     pub fn advance(&mut self, dt_s: f64, mean_cmd: f64, shaft_w: f64) {
         match &mut self.model {
             Model::Circuit {
@@ -192,6 +193,7 @@ impl Battery {
     }
 
     /// Factor on every motor command: V_cell/4.2, × the low-voltage ratio, 0 when off.
+    #[inline]
     pub fn command_factor(&self) -> f64 {
         if self.power_off {
             0.0

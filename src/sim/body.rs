@@ -75,8 +75,6 @@ pub struct StepInputs {
 pub struct Loads {
     /// Specific force, body FRD (non-gravitational force / mass), m/s².
     pub specific_force_b: Vector3<f64>,
-    /// Ground normal force, N (0 off the ground).
-    pub ground_normal_n: f64,
     pub accel_ned: Vector3<f64>,
     pub ang_accel_b: Vector3<f64>,
 }
@@ -175,15 +173,16 @@ pub fn specific_force(
     (f.force_b / mp.mass_kg, f.ground_n)
 }
 
-/// Forces, moments and accelerations at state `x`.
-#[inline]
+/// Forces, moments and accelerations at state `x`. Inlined into each RK4 stage: the call
+/// and the returned struct cost more than a tenth of the evaluation.
+#[inline(always)]
 pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) -> Loads {
     let Forces {
         r,
         force_b,
         f_drag_b,
-        ground_n,
         ground_moment_b,
+        ..
     } = forces(x, inp, mp, aero);
     let w = x.rates_radps;
     let m = mp.mass_kg;
@@ -208,7 +207,6 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
     let ang_accel_b = mp.inertia_inv * (moment_b - w.cross(&(mp.inertia * w)));
     Loads {
         specific_force_b: force_b / m,
-        ground_normal_n: ground_n,
         accel_ned,
         ang_accel_b,
     }

@@ -237,6 +237,7 @@ impl MotorBank {
 
     /// Steady rotor state for a constant command `u` (speed for the affine law, the clamped
     /// command for the static law).
+    #[inline]
     pub fn steady_state(&self, u: f64) -> f64 {
         match self.law {
             Law::Affine {
@@ -299,6 +300,7 @@ impl MotorBank {
     }
 
     /// Output of motor `i` for rotor state `s`, with speed factor `factor` (prop damage).
+    #[inline]
     fn output_of(&self, s: f64, i: usize, factor: f64) -> RotorOut {
         match self.law {
             Law::Affine { ct, cm, .. } => {
@@ -349,6 +351,7 @@ impl MotorBank {
     /// The rotors' outputs for this step, from the current state (held over the step).
     /// `factor` scales each rotor's speed (prop damage). For the static law without lag the
     /// state is first brought to the command (`advance` is applied before output).
+    #[inline]
     pub fn outputs(&self, factor: &[f64; MAX_MOTORS], out: &mut [RotorOut; MAX_MOTORS]) {
         for i in 0..self.count {
             out[i] = self.output_of(self.state[i], i, factor[i]);
@@ -357,6 +360,7 @@ impl MotorBank {
 
     /// Rotor speeds only (rad/s, motor order; 0 past `count`): the `speed_radps` of
     /// [`Self::outputs`] without the thrust, torque and power terms.
+    #[inline]
     pub fn speeds(&self, factor: &[f64; MAX_MOTORS], out: &mut [f64; MAX_MOTORS]) {
         for i in 0..self.count {
             out[i] = match self.law {
@@ -377,11 +381,13 @@ impl MotorBank {
 
     /// Whether the state must be advanced before the step's outputs (static law: the thrust
     /// responds to this step's command) or after (affine law: delayed first-order speed).
+    #[inline]
     pub fn advance_first(&self) -> bool {
         matches!(self.law, Law::Static { .. })
     }
 
     /// Advances every motor by one physics step under the applied commands `u`.
+    #[inline]
     pub fn advance(&mut self, u: &[f64; MAX_MOTORS], dt_s: f64) {
         match self.law {
             Law::Affine {
