@@ -260,16 +260,19 @@ impl<P: Plant> Loop<'_, P> {
         if !prev.landed && st.landed {
             self.emit(EventKind::Landed);
         }
-        for s in Sensor::ALL {
-            if st.sensors.is_flagged(s) && !prev.sensors.is_flagged(s) {
-                let reason = match st.sensors.reason(s) {
-                    Some(r) => flag_reason_name(r),
-                    None => "unknown",
-                };
-                self.emit(EventKind::FaultDetected {
-                    sensor: s.name(),
-                    reason,
-                });
+        // Flags rarely change: compare the whole set before looking at each sensor.
+        if st.sensors != prev.sensors {
+            for s in Sensor::ALL {
+                if st.sensors.is_flagged(s) && !prev.sensors.is_flagged(s) {
+                    let reason = match st.sensors.reason(s) {
+                        Some(r) => flag_reason_name(r),
+                        None => "unknown",
+                    };
+                    self.emit(EventKind::FaultDetected {
+                        sensor: s.name(),
+                        reason,
+                    });
+                }
             }
         }
         self.prev = Some(*st);

@@ -44,6 +44,34 @@ pub struct MassProps {
     pub cg_body_m: Vector3<f64>,
 }
 
+impl MassProps {
+    /// Mass properties with the centre of mass at the geometric centre and a diagonal
+    /// inertia (the frame's principal moments, kg·m²).
+    pub fn principal(mass_kg: f64, inertia_kg_m2: [f64; 3]) -> MassProps {
+        MassProps {
+            mass_kg,
+            inertia: Matrix3::from_diagonal(&Vector3::from(inertia_kg_m2)),
+            inertia_inv: Matrix3::from_diagonal(&Vector3::from(inertia_kg_m2.map(|j| 1.0 / j))),
+            cg_body_m: Vector3::zeros(),
+        }
+    }
+
+    /// Whether both inertia matrices are diagonal (no load shift): the products in
+    /// [`loads`] then reduce to per-axis ones with the same values.
+    #[inline]
+    fn is_diagonal(&self) -> bool {
+        let off = |m: &Matrix3<f64>| {
+            m[(0, 1)] == 0.0
+                && m[(0, 2)] == 0.0
+                && m[(1, 0)] == 0.0
+                && m[(1, 2)] == 0.0
+                && m[(2, 0)] == 0.0
+                && m[(2, 1)] == 0.0
+        };
+        off(&self.inertia) && off(&self.inertia_inv)
+    }
+}
+
 /// Aerodynamic and ground constants of the frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AeroParams {
@@ -200,15 +228,38 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
         moment_b += gm;
     }
     // Moments of the body forces about the centre of mass when it is off the geometric centre
-    // (load shift): the forces act at the geometric centre.
-    moment_b += (-mp.cg_body_m).cross(&force_b);
+    // (load shift): the forces act at the geometric centre. (A centred mass adds only zeros.)
+    if mp.cg_body_m != Vector3::zeros() {
+        moment_b += (-mp.cg_body_m).cross(&force_b);
+    }
 
     let accel_ned = r * force_b / m + Vector3::new(0.0, 0.0, g);
-    let ang_accel_b = mp.inertia_inv * (moment_b - w.cross(&(mp.inertia * w)));
+    // Euler's equation. Without a load shift the inertia is diagonal: the per-axis products
+    // equal the matrix products (whose off-diagonal terms are exact zeros) and cost a third.
+    let ang_accel_b = ang_accel(mp, &moment_b, &w, mp.is_diagonal());
     Loads {
         specific_force_b: force_b / m,
         accel_ned,
         ang_accel_b,
+    }
+}
+
+/// Euler's equation J⁻¹(M − ω × Jω). `diagonal`: use per-axis products (valid only when
+/// [`MassProps::is_diagonal`]; then equal to the matrix products, whose off-diagonal terms
+/// are exact zeros, at a third of the cost).
+#[inline(always)]
+fn ang_accel(
+    mp: &MassProps,
+    moment_b: &Vector3<f64>,
+    w: &Vector3<f64>,
+    diagonal: bool,
+) -> Vector3<f64> {
+    if diagonal {
+        let j = mp.inertia.diagonal();
+        let j_inv = mp.inertia_inv.diagonal();
+        j_inv.component_mul(&(moment_b - w.cross(&j.component_mul(w))))
+    } else {
+        mp.inertia_inv * (moment_b - w.cross(&(mp.inertia * w)))
     }
 }
 
@@ -274,4 +325,78 @@ pub fn rotor_wrench(
         m.z += yaw_nm[i];
     }
     (f, m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> BodyState {
+        BodyState {
+            pos_ned_m: Vector3::new(1.0, -2.0, -3.0),
+            vel_ned_mps: Vector3::new(0.7, -1.3, 0.4),
+            att: *UnitQuaternion::from_euler_angles(0.2, -0.1, 1.1).quaternion(),
+            rates_radps: Vector3::new(0.3, -0.5, 0.9),
+        }
+    }
+
+    fn inputs() -> StepInputs {
+        StepInputs {
+            rotor_force_b: Vector3::new(0.01, -0.02, -14.0),
+            rotor_moment_b: Vector3::new(0.05, -0.03, 0.01),
+            rotor_momentum_z: 0.002,
+            wind_ned_mps: Vector3::new(1.0, 0.5, 0.0),
+            airspeed_factor: 1.0,
+            gravity_mps2: 9.8,
+        }
+    }
+
+    fn aero() -> AeroParams {
+        AeroParams {
+            drag_model: DragModel::Quadratic,
+            cd: Vector3::new(0.05, 0.05, 0.1),
+            rot_model: DragModel::Linear,
+            ccm: Vector3::new(0.01, 0.01, 0.02),
+            aero_center_m: 0.05,
+        }
+    }
+
+    #[test]
+    fn diagonal_fast_path_matches_the_matrix_products_bit_for_bit() {
+        let mp = MassProps::principal(1.5, [0.021, 0.022, 0.037]);
+        assert!(mp.is_diagonal());
+        let mut rng = crate::sim::Rng::new(3, 0);
+        for _ in 0..1000 {
+            let v = |r: &mut crate::sim::Rng| {
+                Vector3::new(r.range(-5.0, 5.0), r.range(-5.0, 5.0), r.range(-5.0, 5.0))
+            };
+            let (m, w) = (v(&mut rng), v(&mut rng));
+            let fast = ang_accel(&mp, &m, &w, true);
+            let full = ang_accel(&mp, &m, &w, false);
+            assert_eq!(fast.map(f64::to_bits), full.map(f64::to_bits));
+        }
+        // A load shift makes the inertia non-diagonal: the matrix path is taken.
+        let mut off = mp;
+        off.inertia[(0, 1)] = 1e-4;
+        off.inertia[(1, 0)] = 1e-4;
+        off.inertia_inv = off.inertia.try_inverse().unwrap();
+        assert!(!off.is_diagonal());
+    }
+
+    #[test]
+    fn specific_force_is_that_of_loads() {
+        let mp = MassProps::principal(1.5, [0.021, 0.022, 0.037]);
+        for z in [-3.0, 0.01] {
+            let mut x = state();
+            x.pos_ned_m.z = z;
+            let l = loads(&x, &inputs(), &mp, &aero());
+            let (f, n) = specific_force(&x, &inputs(), &mp, &aero());
+            assert_eq!(f.map(f64::to_bits), l.specific_force_b.map(f64::to_bits));
+            assert_eq!(
+                n > 0.0,
+                z > 0.0,
+                "ground force only on the ground (z = {z})"
+            );
+        }
+    }
 }

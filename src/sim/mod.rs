@@ -256,14 +256,7 @@ impl Simulator {
         let env = SiteEnv::new(site);
         let mut motors = MotorBank::new(frame, dt_s).map_err(SimError::Frame)?;
         let inertia0 = Matrix3::from_diagonal(&Vector3::from(frame.inertia_kg_m2));
-        let mass = MassProps {
-            mass_kg: frame.mass_kg,
-            inertia: inertia0,
-            inertia_inv: Matrix3::from_diagonal(&Vector3::from(
-                frame.inertia_kg_m2.map(|j| 1.0 / j),
-            )),
-            cg_body_m: Vector3::zeros(),
-        };
+        let mass = MassProps::principal(frame.mass_kg, frame.inertia_kg_m2);
         let body = BodyState {
             pos_ned_m: init.pos_ned_m,
             vel_ned_mps: init.vel_ned_mps,
@@ -604,5 +597,41 @@ fn hover_command(motors: &MotorBank, weight_n: f64, factor: f64) -> f64 {
         (u / factor).min(1.0)
     } else {
         1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_u64_is_f64_round_for_every_kind_of_input() {
+        let mut rng = Rng::new(11, 0);
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            0.49999999999999994,
+            4503599627370495.5,
+            4503599627370497.0,
+            9007199254740993.0,
+            -0.4,
+            -0.6,
+            -7.0,
+            1e30,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            18446744073709551615.0,
+        ];
+        for _ in 0..100_000 {
+            xs.push(rng.range(0.0, 1e9));
+            xs.push((rng.range(0.0, 1e7)).floor() + 0.5);
+        }
+        for x in xs {
+            assert_eq!(round_u64(x), x.round() as u64, "{x:?}");
+        }
     }
 }

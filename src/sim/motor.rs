@@ -358,8 +358,9 @@ impl MotorBank {
         }
     }
 
-    /// Rotor speeds only (rad/s, motor order; 0 past `count`): the `speed_radps` of
-    /// [`Self::outputs`] without the thrust, torque and power terms.
+    /// Rotor speeds only (rad/s, motor order; entries past `count` are left as they are):
+    /// the `speed_radps` of [`Self::outputs`] without the thrust, torque and power terms
+    /// (the truth output needs only these).
     #[inline]
     pub fn speeds(&self, factor: &[f64; MAX_MOTORS], out: &mut [f64; MAX_MOTORS]) {
         for i in 0..self.count {
@@ -443,6 +444,30 @@ impl MotorBank {
 mod tests {
     use super::*;
     use crate::sim::reference_frames::rflysim_quadx;
+
+    #[test]
+    fn speeds_are_the_speeds_of_outputs() {
+        use crate::sim::reference_frames::{feisi_x200, feisi_x450};
+        for frame in [rflysim_quadx(), feisi_x200(), feisi_x450()] {
+            let mut m = MotorBank::new(&frame, 0.001).unwrap();
+            for u in [0.0, 0.03, 0.3, 0.61, 0.95] {
+                m.set_steady(u);
+                let factor = [1.0, 0.8, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0];
+                let mut out = [RotorOut::default(); MAX_MOTORS];
+                m.outputs(&factor, &mut out);
+                let mut w = [0.0; MAX_MOTORS];
+                m.speeds(&factor, &mut w);
+                for i in 0..MAX_MOTORS {
+                    assert_eq!(
+                        w[i].to_bits(),
+                        out[i].speed_radps.to_bits(),
+                        "{} u {u} motor {i}",
+                        frame.name
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn affine_law_is_zero_below_min_throttle_and_saturates() {
