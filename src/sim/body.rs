@@ -55,21 +55,6 @@ impl MassProps {
             cg_body_m: Vector3::zeros(),
         }
     }
-
-    /// Whether both inertia matrices are diagonal (no load shift): the products in
-    /// [`loads`] then reduce to per-axis ones with the same values.
-    #[inline]
-    fn is_diagonal(&self) -> bool {
-        let off = |m: &Matrix3<f64>| {
-            m[(0, 1)] == 0.0
-                && m[(0, 2)] == 0.0
-                && m[(1, 0)] == 0.0
-                && m[(1, 2)] == 0.0
-                && m[(2, 0)] == 0.0
-                && m[(2, 1)] == 0.0
-        };
-        off(&self.inertia) && off(&self.inertia_inv)
-    }
 }
 
 /// Aerodynamic and ground constants of the frame.
@@ -228,38 +213,15 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
         moment_b += gm;
     }
     // Moments of the body forces about the centre of mass when it is off the geometric centre
-    // (load shift): the forces act at the geometric centre. (A centred mass adds only zeros.)
-    if mp.cg_body_m != Vector3::zeros() {
-        moment_b += (-mp.cg_body_m).cross(&force_b);
-    }
+    // (load shift): the forces act at the geometric centre.
+    moment_b += (-mp.cg_body_m).cross(&force_b);
 
     let accel_ned = r * force_b / m + Vector3::new(0.0, 0.0, g);
-    // Euler's equation. Without a load shift the inertia is diagonal: the per-axis products
-    // equal the matrix products (whose off-diagonal terms are exact zeros) and cost a third.
-    let ang_accel_b = ang_accel(mp, &moment_b, &w, mp.is_diagonal());
+    let ang_accel_b = mp.inertia_inv * (moment_b - w.cross(&(mp.inertia * w)));
     Loads {
         specific_force_b: force_b / m,
         accel_ned,
         ang_accel_b,
-    }
-}
-
-/// Euler's equation J⁻¹(M − ω × Jω). `diagonal`: use per-axis products (valid only when
-/// [`MassProps::is_diagonal`]; then equal to the matrix products, whose off-diagonal terms
-/// are exact zeros, at a third of the cost).
-#[inline(always)]
-fn ang_accel(
-    mp: &MassProps,
-    moment_b: &Vector3<f64>,
-    w: &Vector3<f64>,
-    diagonal: bool,
-) -> Vector3<f64> {
-    if diagonal {
-        let j = mp.inertia.diagonal();
-        let j_inv = mp.inertia_inv.diagonal();
-        j_inv.component_mul(&(moment_b - w.cross(&j.component_mul(w))))
-    } else {
-        mp.inertia_inv * (moment_b - w.cross(&(mp.inertia * w)))
     }
 }
 
@@ -359,28 +321,6 @@ mod tests {
             ccm: Vector3::new(0.01, 0.01, 0.02),
             aero_center_m: 0.05,
         }
-    }
-
-    #[test]
-    fn diagonal_fast_path_matches_the_matrix_products_bit_for_bit() {
-        let mp = MassProps::principal(1.5, [0.021, 0.022, 0.037]);
-        assert!(mp.is_diagonal());
-        let mut rng = crate::sim::Rng::new(3, 0);
-        for _ in 0..1000 {
-            let v = |r: &mut crate::sim::Rng| {
-                Vector3::new(r.range(-5.0, 5.0), r.range(-5.0, 5.0), r.range(-5.0, 5.0))
-            };
-            let (m, w) = (v(&mut rng), v(&mut rng));
-            let fast = ang_accel(&mp, &m, &w, true);
-            let full = ang_accel(&mp, &m, &w, false);
-            assert_eq!(fast.map(f64::to_bits), full.map(f64::to_bits));
-        }
-        // A load shift makes the inertia non-diagonal: the matrix path is taken.
-        let mut off = mp;
-        off.inertia[(0, 1)] = 1e-4;
-        off.inertia[(1, 0)] = 1e-4;
-        off.inertia_inv = off.inertia.try_inverse().unwrap();
-        assert!(!off.is_diagonal());
     }
 
     #[test]
