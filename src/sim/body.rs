@@ -44,6 +44,19 @@ pub struct MassProps {
     pub cg_body_m: Vector3<f64>,
 }
 
+impl MassProps {
+    /// Mass properties with the centre of mass at the geometric centre and a diagonal
+    /// inertia (the frame's principal moments, kg·m²).
+    pub fn principal(mass_kg: f64, inertia_kg_m2: [f64; 3]) -> MassProps {
+        MassProps {
+            mass_kg,
+            inertia: Matrix3::from_diagonal(&Vector3::from(inertia_kg_m2)),
+            inertia_inv: Matrix3::from_diagonal(&Vector3::from(inertia_kg_m2.map(|j| 1.0 / j))),
+            cg_body_m: Vector3::zeros(),
+        }
+    }
+}
+
 /// Aerodynamic and ground constants of the frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AeroParams {
@@ -75,8 +88,6 @@ pub struct StepInputs {
 pub struct Loads {
     /// Specific force, body FRD (non-gravitational force / mass), m/s².
     pub specific_force_b: Vector3<f64>,
-    /// Ground normal force, N (0 off the ground).
-    pub ground_normal_n: f64,
     pub accel_ned: Vector3<f64>,
     pub ang_accel_b: Vector3<f64>,
 }
@@ -98,8 +109,21 @@ fn drag(model: DragModel, c: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
     }
 }
 
-/// Forces, moments and accelerations at state `x`.
-pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) -> Loads {
+/// The forces at one state, and what the moments need from them.
+struct Forces {
+    r: nalgebra::Rotation3<f64>,
+    /// Total body force (rotors, drag, ground), body FRD, N.
+    force_b: Vector3<f64>,
+    f_drag_b: Vector3<f64>,
+    ground_n: f64,
+    /// The ground's levelling moment, `Some` only while the ground pushes.
+    ground_moment_b: Option<Vector3<f64>>,
+}
+
+/// Forces at state `x` (no moments): shared by [`loads`] and [`specific_force`], so the truth
+/// output computes exactly the same specific force without the moment and inertia terms.
+#[inline(always)]
+fn forces(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) -> Forces {
     let q = UnitQuaternion::new_unchecked(x.att);
     let r = q.to_rotation_matrix();
     let w = x.rates_radps;
@@ -110,18 +134,11 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
         r.inverse_transform_vector(&(x.vel_ned_mps - inp.wind_ned_mps)) * inp.airspeed_factor;
     let f_drag_b = drag(aero.drag_model, &aero.cd, &v_air_b);
     let mut force_b = inp.rotor_force_b + f_drag_b;
-    // RflySim's drag moment [F_y·D, −F_x·D, 0] (QuadModelv), D = aero_center_below_cg_m.
-    let d = aero.aero_center_m;
-    let mut moment_b = inp.rotor_moment_b
-        + Vector3::new(f_drag_b.y * d, -f_drag_b.x * d, 0.0)
-        + drag(aero.rot_model, &aero.ccm, &w);
-    // Gyroscopic moment of the rotors (RflySim's sign convention: [q·h, −p·h, 0]).
-    let h = inp.rotor_momentum_z;
-    moment_b += Vector3::new(w.y * h, -w.x * h, 0.0);
 
     // Ground contact at z ≥ 0 (NED; the ground is the take-off plane).
     let g = inp.gravity_mps2;
     let mut ground_n = 0.0;
+    let mut ground_moment_b = None;
     let pen = x.pos_ned_m.z;
     if pen >= 0.0 {
         let other_z = m * g + (r * force_b).z;
@@ -139,12 +156,61 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
             let roll = down_b.y.atan2(down_b.z);
             let pitch = (-down_b.x).clamp(-1.0, 1.0).asin();
             let scale = m * g * 0.0333;
-            moment_b += Vector3::new(
-                -20.0 * roll - 5.0 * w.x,
-                -20.0 * pitch - 5.0 * w.y,
-                -5.0 * w.z,
-            ) * scale;
+            ground_moment_b = Some(
+                Vector3::new(
+                    -20.0 * roll - 5.0 * w.x,
+                    -20.0 * pitch - 5.0 * w.y,
+                    -5.0 * w.z,
+                ) * scale,
+            );
         }
+    }
+    Forces {
+        r,
+        force_b,
+        f_drag_b,
+        ground_n,
+        ground_moment_b,
+    }
+}
+
+/// Specific force (body FRD, m/s²) and ground normal force (N) at state `x`: the parts of
+/// [`loads`] the truth output needs, bit-identical to them.
+pub fn specific_force(
+    x: &BodyState,
+    inp: &StepInputs,
+    mp: &MassProps,
+    aero: &AeroParams,
+) -> (Vector3<f64>, f64) {
+    let f = forces(x, inp, mp, aero);
+    (f.force_b / mp.mass_kg, f.ground_n)
+}
+
+/// Forces, moments and accelerations at state `x`. Inlined into each RK4 stage: the call
+/// and the returned struct cost more than a tenth of the evaluation.
+#[inline(always)]
+pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) -> Loads {
+    let Forces {
+        r,
+        force_b,
+        f_drag_b,
+        ground_moment_b,
+        ..
+    } = forces(x, inp, mp, aero);
+    let w = x.rates_radps;
+    let m = mp.mass_kg;
+    let g = inp.gravity_mps2;
+    // RflySim's drag moment [F_y·D, −F_x·D, 0] (QuadModelv), D = aero_center_below_cg_m.
+    let d = aero.aero_center_m;
+    let mut moment_b = inp.rotor_moment_b
+        + Vector3::new(f_drag_b.y * d, -f_drag_b.x * d, 0.0)
+        + drag(aero.rot_model, &aero.ccm, &w);
+    // Gyroscopic moment of the rotors (RflySim's sign convention: [q·h, −p·h, 0]).
+    let h = inp.rotor_momentum_z;
+    moment_b += Vector3::new(w.y * h, -w.x * h, 0.0);
+    // Ground levelling moment while the ground pushes.
+    if let Some(gm) = ground_moment_b {
+        moment_b += gm;
     }
     // Moments of the body forces about the centre of mass when it is off the geometric centre
     // (load shift): the forces act at the geometric centre.
@@ -154,7 +220,6 @@ pub fn loads(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams)
     let ang_accel_b = mp.inertia_inv * (moment_b - w.cross(&(mp.inertia * w)));
     Loads {
         specific_force_b: force_b / m,
-        ground_normal_n: ground_n,
         accel_ned,
         ang_accel_b,
     }
@@ -222,4 +287,56 @@ pub fn rotor_wrench(
         m.z += yaw_nm[i];
     }
     (f, m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> BodyState {
+        BodyState {
+            pos_ned_m: Vector3::new(1.0, -2.0, -3.0),
+            vel_ned_mps: Vector3::new(0.7, -1.3, 0.4),
+            att: *UnitQuaternion::from_euler_angles(0.2, -0.1, 1.1).quaternion(),
+            rates_radps: Vector3::new(0.3, -0.5, 0.9),
+        }
+    }
+
+    fn inputs() -> StepInputs {
+        StepInputs {
+            rotor_force_b: Vector3::new(0.01, -0.02, -14.0),
+            rotor_moment_b: Vector3::new(0.05, -0.03, 0.01),
+            rotor_momentum_z: 0.002,
+            wind_ned_mps: Vector3::new(1.0, 0.5, 0.0),
+            airspeed_factor: 1.0,
+            gravity_mps2: 9.8,
+        }
+    }
+
+    fn aero() -> AeroParams {
+        AeroParams {
+            drag_model: DragModel::Quadratic,
+            cd: Vector3::new(0.05, 0.05, 0.1),
+            rot_model: DragModel::Linear,
+            ccm: Vector3::new(0.01, 0.01, 0.02),
+            aero_center_m: 0.05,
+        }
+    }
+
+    #[test]
+    fn specific_force_is_that_of_loads() {
+        let mp = MassProps::principal(1.5, [0.021, 0.022, 0.037]);
+        for z in [-3.0, 0.01] {
+            let mut x = state();
+            x.pos_ned_m.z = z;
+            let l = loads(&x, &inputs(), &mp, &aero());
+            let (f, n) = specific_force(&x, &inputs(), &mp, &aero());
+            assert_eq!(f.map(f64::to_bits), l.specific_force_b.map(f64::to_bits));
+            assert_eq!(
+                n > 0.0,
+                z > 0.0,
+                "ground force only on the ground (z = {z})"
+            );
+        }
+    }
 }

@@ -256,14 +256,7 @@ impl Simulator {
         let env = SiteEnv::new(site);
         let mut motors = MotorBank::new(frame, dt_s).map_err(SimError::Frame)?;
         let inertia0 = Matrix3::from_diagonal(&Vector3::from(frame.inertia_kg_m2));
-        let mass = MassProps {
-            mass_kg: frame.mass_kg,
-            inertia: inertia0,
-            inertia_inv: Matrix3::from_diagonal(&Vector3::from(
-                frame.inertia_kg_m2.map(|j| 1.0 / j),
-            )),
-            cg_body_m: Vector3::zeros(),
-        };
+        let mass = MassProps::principal(frame.mass_kg, frame.inertia_kg_m2);
         let body = BodyState {
             pos_ned_m: init.pos_ned_m,
             vel_ned_mps: init.vel_ned_mps,
@@ -475,7 +468,7 @@ impl Simulator {
         let power: f64 = out[..n].iter().map(|o| o.power_w).sum();
         self.battery.advance(self.dt_s, mean_cmd, power);
         self.steps += 1;
-        self.time_us = (self.steps as f64 * self.dt_s * 1e6).round() as u64;
+        self.time_us = round_u64(self.steps as f64 * self.dt_s * 1e6);
         self.sensors.advance(
             self.time_us,
             &start_loads.specific_force_b,
@@ -489,20 +482,17 @@ impl Simulator {
     /// The specific force is that of the current state under the rotor forces of the last
     /// step (RflySim's output convention; the reference CSVs' `acc` columns are this).
     pub fn truth(&self) -> TruthState {
-        let l = body::loads(&self.body, &self.inputs, &self.mass, &self.aero);
-        let mut out = [RotorOut::default(); MAX_MOTORS];
-        self.motors.outputs(&self.agg.prop_factor, &mut out);
+        let (specific_force_b, ground_normal_n) =
+            body::specific_force(&self.body, &self.inputs, &self.mass, &self.aero);
         let mut speeds = [0.0; MAX_MOTORS];
-        for (s, o) in speeds.iter_mut().zip(out.iter()).take(self.motors.count) {
-            *s = o.speed_radps;
-        }
+        self.motors.speeds(&self.agg.prop_factor, &mut speeds);
         TruthState {
             t_s: self.time_us as f64 * 1e-6,
             pos_ned_m: self.body.pos_ned_m,
             vel_ned_mps: self.body.vel_ned_mps,
             att: self.body.unit_att(),
             rates_radps: self.body.rates_radps,
-            specific_force_mps2: l.specific_force_b,
+            specific_force_mps2: specific_force_b,
             rotor_speed_radps: speeds,
             motor_cmd: self.applied,
             motor_count: self.motors.count,
@@ -510,12 +500,20 @@ impl Simulator {
             battery_soc: self.battery.soc(),
             mass_kg: self.mass.mass_kg,
             wind_ned_mps: self.inputs.wind_ned_mps,
-            on_ground: l.ground_normal_n > 0.0,
+            on_ground: ground_normal_n > 0.0,
         }
     }
 
     /// The sensor samples due at the current time (`None` = not due, or dropped by a fault).
     pub fn sensors(&mut self) -> SensorFrame {
+        if !self.sensors.any_due(self.time_us) {
+            // Nothing due: an empty frame (what `sample` returns then, without building the
+            // sample inputs; the effect monitors see no sample either way).
+            return SensorFrame {
+                time_us: self.time_us,
+                ..SensorFrame::default()
+            };
+        }
         let att = self.body.unit_att();
         let airspeed = (self.body.vel_ned_mps - self.inputs.wind_ned_mps).norm();
         let x = SampleInputs {
@@ -558,6 +556,20 @@ impl Simulator {
     }
 }
 
+/// `x.round() as u64` without the float rounding call (the default x86-64 target has no
+/// rounding instruction, so `f64::round` is a library call on the per-step path). Exact: for
+/// 0 ≤ x < 2⁵³ the fractional part `x − trunc(x)` is representable, and ties round up (away
+/// from zero) as `f64::round` does; NaN and negatives give 0, huge values saturate.
+#[inline]
+pub(crate) fn round_u64(x: f64) -> u64 {
+    let i = x as u64;
+    if x - i as f64 >= 0.5 {
+        i.saturating_add(1)
+    } else {
+        i
+    }
+}
+
 /// Hover command for total weight `weight_n` with command factor `factor` (battery).
 fn hover_command(motors: &MotorBank, weight_n: f64, factor: f64) -> f64 {
     let per_rotor = weight_n / motors.count as f64;
@@ -585,5 +597,41 @@ fn hover_command(motors: &MotorBank, weight_n: f64, factor: f64) -> f64 {
         (u / factor).min(1.0)
     } else {
         1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_u64_is_f64_round_for_every_kind_of_input() {
+        let mut rng = Rng::new(11, 0);
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            0.49999999999999994,
+            4503599627370495.5,
+            4503599627370497.0,
+            9007199254740993.0,
+            -0.4,
+            -0.6,
+            -7.0,
+            1e30,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            18446744073709551615.0,
+        ];
+        for _ in 0..100_000 {
+            xs.push(rng.range(0.0, 1e9));
+            xs.push((rng.range(0.0, 1e7)).floor() + 0.5);
+        }
+        for x in xs {
+            assert_eq!(round_u64(x), x.round() as u64, "{x:?}");
+        }
     }
 }

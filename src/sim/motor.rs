@@ -237,6 +237,7 @@ impl MotorBank {
 
     /// Steady rotor state for a constant command `u` (speed for the affine law, the clamped
     /// command for the static law).
+    #[inline]
     pub fn steady_state(&self, u: f64) -> f64 {
         match self.law {
             Law::Affine {
@@ -299,6 +300,7 @@ impl MotorBank {
     }
 
     /// Output of motor `i` for rotor state `s`, with speed factor `factor` (prop damage).
+    #[inline]
     fn output_of(&self, s: f64, i: usize, factor: f64) -> RotorOut {
         match self.law {
             Law::Affine { ct, cm, .. } => {
@@ -349,19 +351,44 @@ impl MotorBank {
     /// The rotors' outputs for this step, from the current state (held over the step).
     /// `factor` scales each rotor's speed (prop damage). For the static law without lag the
     /// state is first brought to the command (`advance` is applied before output).
+    #[inline]
     pub fn outputs(&self, factor: &[f64; MAX_MOTORS], out: &mut [RotorOut; MAX_MOTORS]) {
         for i in 0..self.count {
             out[i] = self.output_of(self.state[i], i, factor[i]);
         }
     }
 
+    /// Rotor speeds only (rad/s, motor order; entries past `count` are left as they are):
+    /// the `speed_radps` of [`Self::outputs`] without the thrust, torque and power terms
+    /// (the truth output needs only these).
+    #[inline]
+    pub fn speeds(&self, factor: &[f64; MAX_MOTORS], out: &mut [f64; MAX_MOTORS]) {
+        for i in 0..self.count {
+            out[i] = match self.law {
+                Law::Affine { .. } => self.state[i] * factor[i],
+                Law::Static { poly, min_u, .. } => {
+                    let s = self.state[i];
+                    if s < min_u {
+                        0.0
+                    } else {
+                        poly.map(|[w1, w2, w3]| (w1 * s * s * s + w2 * s * s + w3 * s).max(0.0))
+                            .unwrap_or(0.0)
+                            * factor[i]
+                    }
+                }
+            };
+        }
+    }
+
     /// Whether the state must be advanced before the step's outputs (static law: the thrust
     /// responds to this step's command) or after (affine law: delayed first-order speed).
+    #[inline]
     pub fn advance_first(&self) -> bool {
         matches!(self.law, Law::Static { .. })
     }
 
     /// Advances every motor by one physics step under the applied commands `u`.
+    #[inline]
     pub fn advance(&mut self, u: &[f64; MAX_MOTORS], dt_s: f64) {
         match self.law {
             Law::Affine {
@@ -417,6 +444,30 @@ impl MotorBank {
 mod tests {
     use super::*;
     use crate::sim::reference_frames::rflysim_quadx;
+
+    #[test]
+    fn speeds_are_the_speeds_of_outputs() {
+        use crate::sim::reference_frames::{feisi_x200, feisi_x450};
+        for frame in [rflysim_quadx(), feisi_x200(), feisi_x450()] {
+            let mut m = MotorBank::new(&frame, 0.001).unwrap();
+            for u in [0.0, 0.03, 0.3, 0.61, 0.95] {
+                m.set_steady(u);
+                let factor = [1.0, 0.8, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0];
+                let mut out = [RotorOut::default(); MAX_MOTORS];
+                m.outputs(&factor, &mut out);
+                let mut w = [0.0; MAX_MOTORS];
+                m.speeds(&factor, &mut w);
+                for i in 0..MAX_MOTORS {
+                    assert_eq!(
+                        w[i].to_bits(),
+                        out[i].speed_radps.to_bits(),
+                        "{} u {u} motor {i}",
+                        frame.name
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn affine_law_is_zero_below_min_throttle_and_saturates() {
