@@ -42,6 +42,14 @@ pub struct EmulateArgs {
     /// Seconds to wait for the connection.
     #[arg(long, default_value_t = 30.0)]
     pub timeout_s: f64,
+    /// Serve this many flights one after the other (the simulator side opens a fresh
+    /// connection per case); each gets a freshly booted autopilot.
+    #[arg(long, default_value_t = 1)]
+    pub flights: u32,
+    /// Act out a rig failure to test the simulator side: KIND@T_S, KIND one of stall,
+    /// hangup, garbage, slow:DELAY_S (e.g. `stall@3`: stop answering at t = 3 s).
+    #[arg(long)]
+    pub misbehave: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -120,13 +128,26 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
         eprintln!("error: --timeout-s must be a positive number of seconds");
         return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
     }
-    let cfg = match emulator_config(args) {
+    let mut cfg = match emulator_config(args) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
         }
     };
+    if let Some(m) = &args.misbehave {
+        match m.parse() {
+            Ok(m) => cfg.misbehave = Some(m),
+            Err(e) => {
+                eprintln!("error: --misbehave: {e}");
+                return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+            }
+        }
+    }
+    if args.flights == 0 {
+        eprintln!("error: --flights must be at least 1");
+        return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+    }
     let spec = match args.connect.parse::<LinkSpec>() {
         Ok(s) => s,
         Err(e) => {
@@ -142,18 +163,18 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
         ..LinkOptions::default()
     };
     let stop = std::sync::atomic::AtomicBool::new(false);
-    let result = crate::hil::link::open(&spec, &opts)
-        .and_then(|(r, w, _closer)| crate::hil::emulator::serve(r, w, &cfg, &stop));
-    match result {
-        Ok(rep) => {
-            println!("{}", serde_json::to_string(&rep).unwrap_or_default());
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(e.exit_code())
+    for _ in 0..args.flights {
+        let result = crate::hil::link::open(&spec, &opts)
+            .and_then(|(r, w, _closer)| crate::hil::emulator::serve(r, w, &cfg, &stop));
+        match result {
+            Ok(rep) => println!("{}", serde_json::to_string(&rep).unwrap_or_default()),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(e.exit_code());
+            }
         }
     }
+    ExitCode::SUCCESS
 }
 
 fn run_probe(args: &ProbeArgs) -> ExitCode {

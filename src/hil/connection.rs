@@ -40,6 +40,30 @@ pub struct PeerStatus {
     /// All messages received, and the decoder's counters.
     pub messages: u64,
     pub decode: DecodeStats,
+    /// What the autopilot last reported about its own state (its estimate, not truth).
+    pub telemetry: Telemetry,
+}
+
+/// The autopilot's own view of the flight, from its telemetry stream (LOCAL_POSITION_NED,
+/// ATTITUDE, EXTENDED_SYS_STATE): what a ground station evaluates mission conditions on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Telemetry {
+    /// Estimated position (m) and velocity (m/s), local NED, with the autopilot's boot time (ms).
+    pub local_position: Option<LocalPosition>,
+    /// Estimated roll, pitch, yaw (rad).
+    pub euler_rad: Option<[f32; 3]>,
+    /// MAV_LANDED_STATE (1 on ground, 2 in air, 3 taking off, 4 landing).
+    pub landed_state: Option<u8>,
+    /// Telemetry messages received.
+    pub updates: u64,
+}
+
+/// One LOCAL_POSITION_NED.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct LocalPosition {
+    pub time_boot_ms: u32,
+    pub pos_ned_m: [f32; 3],
+    pub vel_ned_mps: [f32; 3],
 }
 
 impl PeerStatus {
@@ -264,6 +288,25 @@ fn dispatch(
             st.custom_mode = hb.custom_mode;
             drop(st);
             shared.heartbeat.notify_all();
+        }
+        MavMessage::LOCAL_POSITION_NED(p) => {
+            let mut st = lock(&shared.status);
+            st.telemetry.local_position = Some(LocalPosition {
+                time_boot_ms: p.time_boot_ms,
+                pos_ned_m: [p.x, p.y, p.z],
+                vel_ned_mps: [p.vx, p.vy, p.vz],
+            });
+            st.telemetry.updates += 1;
+        }
+        MavMessage::ATTITUDE(a) => {
+            let mut st = lock(&shared.status);
+            st.telemetry.euler_rad = Some([a.roll, a.pitch, a.yaw]);
+            st.telemetry.updates += 1;
+        }
+        MavMessage::EXTENDED_SYS_STATE(x) => {
+            let mut st = lock(&shared.status);
+            st.telemetry.landed_state = Some(x.landed_state as u8);
+            st.telemetry.updates += 1;
         }
         MavMessage::COMMAND_LONG(cmd)
             if cmd.command == MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL

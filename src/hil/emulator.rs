@@ -12,9 +12,11 @@ use crate::autopilot::{ApCommand, ApMode, ApReject, Autopilot, AutopilotParams};
 use crate::case::{Case, Rates, Site};
 use crate::signals::{BaroSample, GpsSample, ImuSample, MagSample, SensorFrame};
 use mavlink::dialects::common::{
-    COMMAND_ACK_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA,
-    HIL_SENSOR_DATA, HilActuatorControlsFlags, MavAutopilot, MavCmd, MavMessage, MavModeFlag,
-    MavResult, MavState, MavType, PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    ATTITUDE_DATA, COMMAND_ACK_DATA, COMMAND_LONG_DATA, EXTENDED_SYS_STATE_DATA, HEARTBEAT_DATA,
+    HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA, HilActuatorControlsFlags,
+    LOCAL_POSITION_NED_DATA, MavAutopilot, MavCmd, MavLandedState, MavMessage, MavModeFlag,
+    MavResult, MavState, MavType, MavVtolState, PositionTargetTypemask,
+    SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -38,6 +40,59 @@ pub struct EmulatorConfig {
     pub frame: crate::frame::Frame,
     /// Home altitude, m AMSL: MAV_CMD_NAV_TAKEOFF's param7 is AMSL.
     pub home_alt_msl_m: f64,
+    /// A deliberate rig failure, to exercise the simulator side's rig-error handling.
+    pub misbehave: Option<Misbehave>,
+}
+
+/// A rig failure the emulator can act out once simulated time reaches `at_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Misbehave {
+    pub kind: MisbehaveKind,
+    /// Simulated time (from HIL_SENSOR) at which the failure starts, s.
+    pub at_s: f64,
+}
+
+/// How the emulated rig fails.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MisbehaveKind {
+    /// Stop answering (no replies, no heartbeats) but keep the connection open.
+    Stall,
+    /// Close the connection.
+    HangUp,
+    /// Answer every HIL_SENSOR with random bytes instead of MAVLink, and stop heartbeats.
+    Garbage,
+    /// Keep answering, but wait this long before every reply (a peer too slow to keep up).
+    Slow { delay_s: f64 },
+}
+
+impl std::str::FromStr for Misbehave {
+    type Err = String;
+
+    /// `KIND@T_S` with KIND one of `stall`, `hangup`, `garbage`, `slow:DELAY_S`, e.g. `stall@3`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || {
+            format!("misbehaviour `{s}`: expected KIND@T_S, KIND one of stall, hangup, garbage, slow:DELAY_S (e.g. stall@3, slow:0.05@1)")
+        };
+        let (kind, at) = s.split_once('@').ok_or_else(bad)?;
+        let at_s: f64 = at.trim().parse().map_err(|_| bad())?;
+        if !(at_s.is_finite() && at_s >= 0.0) {
+            return Err(bad());
+        }
+        let kind = match kind.trim() {
+            "stall" => MisbehaveKind::Stall,
+            "hangup" => MisbehaveKind::HangUp,
+            "garbage" => MisbehaveKind::Garbage,
+            k => {
+                let d = k.strip_prefix("slow:").ok_or_else(bad)?;
+                let delay_s: f64 = d.parse().map_err(|_| bad())?;
+                if !(delay_s.is_finite() && delay_s > 0.0 && delay_s <= 10.0) {
+                    return Err(bad());
+                }
+                MisbehaveKind::Slow { delay_s }
+            }
+        };
+        Ok(Misbehave { kind, at_s })
+    }
 }
 
 impl EmulatorConfig {
@@ -55,6 +110,7 @@ impl EmulatorConfig {
             params,
             frame: frame.clone(),
             home_alt_msl_m: site.alt_m,
+            misbehave: None,
         }
     }
 }
@@ -84,6 +140,10 @@ pub fn serve(
         offboard: false,
         setpoint: None,
         rep: EmulatorReport::default(),
+        misbehave: cfg.misbehave,
+        next_telemetry_us: 0,
+        reported: None,
+        noise: 0x9E37_79B9_7F4A_7C15,
     };
     match em.run(r, w, stop) {
         Ok(()) | Err(LinkError::Closed) => Ok(em.rep),
@@ -99,7 +159,19 @@ struct Emulator {
     offboard: bool,
     setpoint: Option<ApCommand>,
     rep: EmulatorReport,
+    misbehave: Option<Misbehave>,
+    /// Simulated time of the next telemetry burst, µs (PX4 streams on its own clock, which
+    /// in lockstep is the simulator's).
+    next_telemetry_us: u64,
+    /// (armed, custom mode) of the last HEARTBEAT sent: a change is reported at once.
+    reported: Option<(bool, u32)>,
+    /// State of the garbage generator (xorshift).
+    noise: u64,
 }
+
+/// Telemetry period, µs of simulated time (50 Hz, like PX4's LOCAL_POSITION_NED on a
+/// companion link).
+const TELEMETRY_PERIOD_US: u64 = 20_000;
 
 impl Emulator {
     fn heartbeat(&self) -> MavMessage {
@@ -151,9 +223,24 @@ impl Emulator {
                     self.gps = Some(gps_sample(&g));
                 }
                 MavMessage::HIL_SENSOR(s) => {
+                    if let Some(m) = self.misbehave
+                        && s.time_usec as f64 * 1e-6 + 1e-9 >= m.at_s
+                    {
+                        match m.kind {
+                            MisbehaveKind::Stall => return Self::stall(&mut r, stop),
+                            MisbehaveKind::HangUp => return Ok(()),
+                            MisbehaveKind::Garbage => {
+                                return self.babble(&mut r, &mut w, stop);
+                            }
+                            MisbehaveKind::Slow { delay_s } => {
+                                std::thread::sleep(Duration::from_secs_f64(delay_s));
+                            }
+                        }
+                    }
                     self.rep.sensors += 1;
                     let frame = sensor_frame(&s, self.gps.take());
                     let cmd = self.ap.update(&frame);
+                    self.telemetry(&mut w, s.time_usec)?;
                     let mut controls = [0.0f32; 16];
                     for (c, m) in controls.iter_mut().zip(cmd.as_slice()) {
                         *c = *m as f32;
@@ -198,6 +285,92 @@ impl Emulator {
                 }
                 _ => {}
             }
+        }
+        Ok(())
+    }
+
+    /// Telemetry due at `t_us` (estimate, attitude, landed state) and a HEARTBEAT when the
+    /// armed state or mode changed since the last one.
+    fn telemetry(&mut self, w: &mut LinkWriter, t_us: u64) -> Result<(), LinkError> {
+        let hb = self.heartbeat();
+        if let MavMessage::HEARTBEAT(h) = &hb {
+            let now = (
+                h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+                h.custom_mode,
+            );
+            if self.reported != Some(now) {
+                self.reported = Some(now);
+                w.send(&hb)?;
+            }
+        }
+        if t_us < self.next_telemetry_us {
+            return Ok(());
+        }
+        self.next_telemetry_us = t_us + TELEMETRY_PERIOD_US;
+        let st = self.ap.status();
+        let ms = (t_us / 1000) as u32;
+        let e = &st.estimate;
+        w.send(&MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: ms,
+            x: e.pos_ned_m.x as f32,
+            y: e.pos_ned_m.y as f32,
+            z: e.pos_ned_m.z as f32,
+            vx: e.vel_ned_mps.x as f32,
+            vy: e.vel_ned_mps.y as f32,
+            vz: e.vel_ned_mps.z as f32,
+        }))?;
+        let (roll, pitch, yaw) = e.att.euler_angles();
+        w.send(&MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: ms,
+            roll: roll as f32,
+            pitch: pitch as f32,
+            yaw: yaw as f32,
+            rollspeed: e.rates_radps.x as f32,
+            pitchspeed: e.rates_radps.y as f32,
+            yawspeed: e.rates_radps.z as f32,
+        }))?;
+        let landed_state = match st.mode {
+            _ if st.landed => MavLandedState::MAV_LANDED_STATE_ON_GROUND,
+            ApMode::Takeoff => MavLandedState::MAV_LANDED_STATE_TAKEOFF,
+            ApMode::Land => MavLandedState::MAV_LANDED_STATE_LANDING,
+            _ => MavLandedState::MAV_LANDED_STATE_IN_AIR,
+        };
+        w.send(&MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+            vtol_state: MavVtolState::MAV_VTOL_STATE_MC,
+            landed_state,
+        }))
+    }
+
+    /// Misbehaviour `stall`: read and drop everything, answer nothing, until told to stop
+    /// or the other side hangs up.
+    fn stall(r: &mut LinkReader, stop: &AtomicBool) -> Result<(), LinkError> {
+        while !stop.load(Ordering::SeqCst) {
+            r.poll()?;
+        }
+        Ok(())
+    }
+
+    /// Misbehaviour `garbage`: answer each frame received with bytes that are not MAVLink.
+    fn babble(
+        &mut self,
+        r: &mut LinkReader,
+        w: &mut LinkWriter,
+        stop: &AtomicBool,
+    ) -> Result<(), LinkError> {
+        let mut buf = [0u8; 64];
+        while !stop.load(Ordering::SeqCst) {
+            if r.poll()?.is_none() {
+                continue;
+            }
+            for b in buf.iter_mut() {
+                // xorshift64; 0xFD/0xFE (MAVLink start bytes) are avoided so nothing decodes.
+                self.noise ^= self.noise << 13;
+                self.noise ^= self.noise >> 7;
+                self.noise ^= self.noise << 17;
+                let v = (self.noise >> 24) as u8;
+                *b = if v >= 0xFD { v - 3 } else { v };
+            }
+            w.send_raw(&buf)?;
         }
         Ok(())
     }
