@@ -9,16 +9,23 @@
 //! The flight ends when the sequence ends, at `max_time_s`, or once the vehicle has fallen
 //! and come to rest (on the ground, speed < 0.1 m/s and rates < 0.2 rad/s for 0.5 s, or
 //! 10 s after the fall at the latest).
+//!
+//! The loop is shared by every autopilot: a [`Pilot`] is either the built-in autopilot
+//! in-process ([`BuiltinPilot`], SIL) or a remote autopilot behind a MAVLink HIL link
+//! ([`remote::RemotePilot`], PX4 SITL/HITL or an emulated rig). The simulator, the mission
+//! sequence, the simulator-side fault injection, the outcome accumulator and the trace are
+//! the same code either way.
 
+pub mod remote;
 mod sim_plant;
 #[cfg(test)]
 mod testplant;
 
 use crate::assess::outcome::{FaultEffect, FlightOutcome, OutcomeAccumulator, OutcomeParams};
 use crate::autopilot::{ApMode, ApStatus, Autopilot, AutopilotParams};
-use crate::case::{Case, Trigger};
+use crate::case::{Case, CaseFault, Trigger};
 use crate::fault::{FaultKind, Sensor};
-use crate::mission::{Actions, MissionAction, MissionExecutor};
+use crate::mission::{Actions, CommandTarget, MissionAction, MissionExecutor};
 use crate::signals::{ActuatorCommand, MAX_MOTORS, SensorFrame, TruthState};
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
 use nalgebra::Vector3;
@@ -47,6 +54,106 @@ pub enum FlightError {
     /// A trace sink failed (exit code 3).
     #[error("trace output: {0}")]
     Io(#[from] std::io::Error),
+    /// The autopilot rig failed during the flight (link lost, stalled, no heartbeat,
+    /// watchdog): the flight is no evidence about the vehicle (exit code 3).
+    #[error("{message} (at t={t_s:.1} s)")]
+    Rig { t_s: f64, message: String },
+}
+
+/// Something the autopilot side reports to the loop between steps.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PilotNote {
+    /// The autopilot refused (or did not carry out) a command after it had been sent.
+    Rejected {
+        command: &'static str,
+        reason: String,
+    },
+    /// The autopilot refused an autopilot-internal injection of fault `slot`: inject it on
+    /// the simulator side instead.
+    InjectOnSimulator { slot: usize },
+}
+
+/// The autopilot side of a flight: who turns sensors into motor commands and carries out
+/// the mission's commands. The flight loop is written once against this trait.
+pub trait Pilot: CommandTarget {
+    /// Simulated time one loop iteration advances, s, given the plant's physics step.
+    fn period_s(&self, plant_dt_s: f64) -> f64;
+    /// What the autopilot reports about itself (mission conditions are evaluated on it).
+    fn status(&self) -> ApStatus;
+    /// Before the mission ticks at `t_s`: take in what the autopilot sent since the last
+    /// iteration (acknowledgements, telemetry) and report it in `notes`.
+    /// An `Err` is a rig failure.
+    fn poll(&mut self, t_s: f64, notes: &mut Vec<PilotNote>) -> Result<(), String>;
+    /// The lower controller at the plant's present time: the motor command to apply next.
+    /// `battery_due`: time to pass the battery reading to the autopilot.
+    fn control<P: Plant>(&mut self, plant: &mut P, battery_due: bool) -> ActuatorCommand;
+    /// Apply `cmd` and integrate one iteration of [`Pilot::period_s`].
+    fn actuate<P: Plant>(&mut self, plant: &mut P, cmd: &ActuatorCommand) -> Result<(), String>;
+    /// Offer fault `slot` to the autopilot for an autopilot-internal injection; `true` if
+    /// the autopilot takes it (then the simulator does not inject it).
+    fn inject_internal(&mut self, _slot: usize, _fault: &CaseFault) -> bool {
+        false
+    }
+    /// End an autopilot-internal injection; `true` if `slot` was one.
+    fn clear_internal(&mut self, _slot: usize) -> bool {
+        false
+    }
+    /// Effect checks of autopilot-internal injections.
+    fn internal_effects(&self) -> Vec<FaultEffect> {
+        Vec::new()
+    }
+}
+
+/// The built-in autopilot, in-process (SIL): one physics step per iteration.
+pub struct BuiltinPilot {
+    pub ap: Autopilot,
+}
+
+impl BuiltinPilot {
+    /// The autopilot a SIL flight of `case` uses (gains for the frame, site gravity and
+    /// magnetic declination).
+    pub fn for_case(case: &Case) -> BuiltinPilot {
+        let g = site_gravity(&case.site);
+        let mut prm = AutopilotParams::for_frame(&case.frame, &case.rates, g);
+        prm.estimator.mag_declination_rad = site_declination_rad(&case.site);
+        BuiltinPilot {
+            ap: Autopilot::new(&case.frame, prm),
+        }
+    }
+}
+
+impl CommandTarget for BuiltinPilot {
+    fn send(&mut self, c: crate::autopilot::ApCommand) -> Result<(), crate::autopilot::ApReject> {
+        self.ap.command(c)
+    }
+}
+
+impl Pilot for BuiltinPilot {
+    fn period_s(&self, plant_dt_s: f64) -> f64 {
+        plant_dt_s
+    }
+
+    fn status(&self) -> ApStatus {
+        self.ap.status()
+    }
+
+    fn poll(&mut self, _t_s: f64, _notes: &mut Vec<PilotNote>) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn control<P: Plant>(&mut self, plant: &mut P, battery_due: bool) -> ActuatorCommand {
+        let sensors = plant.sensors();
+        if battery_due {
+            let tr = plant.truth();
+            self.ap.battery(tr.battery_v, tr.battery_soc);
+        }
+        self.ap.update(&sensors)
+    }
+
+    fn actuate<P: Plant>(&mut self, plant: &mut P, cmd: &ActuatorCommand) -> Result<(), String> {
+        plant.step(cmd);
+        Ok(())
+    }
 }
 
 impl FlightError {
@@ -131,10 +238,10 @@ struct SlotState {
     cleared: bool,
 }
 
-struct Loop<'a, P: Plant> {
+struct Loop<'a, P: Plant, A: Pilot> {
     case: &'a Case,
     plant: &'a mut P,
-    ap: Autopilot,
+    pilot: &'a mut A,
     mission: MissionExecutor,
     acc: OutcomeAccumulator,
     sinks: &'a mut dyn TraceSink,
@@ -143,7 +250,7 @@ struct Loop<'a, P: Plant> {
     t_s: f64,
 }
 
-impl<P: Plant> Loop<'_, P> {
+impl<P: Plant, A: Pilot> Loop<'_, P, A> {
     fn emit(&mut self, kind: EventKind) {
         let ev = TraceEvent {
             t_s: self.t_s,
@@ -157,8 +264,10 @@ impl<P: Plant> Loop<'_, P> {
         let Some(f) = self.case.faults.get(slot) else {
             return;
         };
-        for k in &f.effects {
-            self.plant.inject(slot, k);
+        if !self.pilot.inject_internal(slot, f) {
+            for k in &f.effects {
+                self.plant.inject(slot, k);
+            }
         }
         let st = &mut self.slots[slot];
         st.active = true;
@@ -172,7 +281,9 @@ impl<P: Plant> Loop<'_, P> {
         if slot >= self.slots.len() || !self.slots[slot].active {
             return;
         }
-        self.plant.clear(slot);
+        if !self.pilot.clear_internal(slot) {
+            self.plant.clear(slot);
+        }
         self.slots[slot].active = false;
         self.slots[slot].cleared = true;
         self.emit(EventKind::FaultCleared { slot });
@@ -352,10 +463,20 @@ pub fn fly_on<P: Plant>(
     sinks: &mut dyn TraceSink,
 ) -> Result<FlightOutcome, FlightError> {
     validate(case)?;
-    let g = site_gravity(&case.site);
-    let mut prm = AutopilotParams::for_frame(&case.frame, &case.rates, g);
-    prm.estimator.mag_declination_rad = site_declination_rad(&case.site);
-    let ap = Autopilot::new(&case.frame, prm);
+    let mut pilot = BuiltinPilot::for_case(case);
+    fly_with_pilot(case, plant, &mut pilot, opts, sinks)
+}
+
+/// Flies `case` on `plant` with the autopilot `pilot` (built-in or remote), streaming the
+/// trace to `sinks`.
+pub fn fly_with_pilot<P: Plant, A: Pilot>(
+    case: &Case,
+    plant: &mut P,
+    pilot: &mut A,
+    opts: &FlightOptions,
+    sinks: &mut dyn TraceSink,
+) -> Result<FlightOutcome, FlightError> {
+    validate(case)?;
     let faulted: Vec<&'static str> = case
         .faults
         .iter()
@@ -366,13 +487,13 @@ pub fn fly_on<P: Plant>(
         })
         .collect();
     let acc = OutcomeAccumulator::new(case.frame.mass_kg, opts.outcome.clone(), faulted);
-    let dt = plant.dt_s();
+    let dt = pilot.period_s(plant.dt_s());
     let trace_every = ((1.0 / case.rates.trace_hz) / dt).round().max(1.0) as u64;
     let battery_every = (0.1 / dt).round().max(1.0) as u64;
     let mut lp = Loop {
         case,
         plant,
-        ap,
+        pilot,
         mission: MissionExecutor::new(case.sequence.clone()),
         acc,
         sinks,
@@ -381,20 +502,41 @@ pub fn fly_on<P: Plant>(
         t_s: 0.0,
     };
     let mut actions = Actions::default();
+    let mut notes: Vec<PilotNote> = Vec::new();
     let mut step: u64 = 0;
     let mut rest_since: Option<f64> = None;
     let mut prev_ground = true;
     let mut prev_speed = 0.0;
     let mut airborne = false;
+    let rig_error = |t_s: f64, message: String| FlightError::Rig { t_s, message };
     let end_reason;
     loop {
         lp.t_s = lp.plant.time_us() as f64 * 1e-6;
+        notes.clear();
+        lp.pilot
+            .poll(lp.t_s, &mut notes)
+            .map_err(|m| rig_error(lp.t_s, m))?;
+        for n in notes.drain(..) {
+            match n {
+                PilotNote::Rejected { command, reason } => {
+                    lp.emit(EventKind::CommandRejected { command, reason })
+                }
+                PilotNote::InjectOnSimulator { slot } => {
+                    if lp.slots.get(slot).is_some_and(|s| s.active) {
+                        for k in &case.faults[slot].effects {
+                            lp.plant.inject(slot, k);
+                        }
+                    }
+                }
+            }
+        }
         lp.timed_faults();
         // Upper controller.
-        let st = lp.ap.status();
+        let st = lp.pilot.status();
         actions.clear();
         let link = lp.link_ok();
-        lp.mission.tick(lp.t_s, &st, link, &mut lp.ap, &mut actions);
+        lp.mission
+            .tick(lp.t_s, &st, link, &mut *lp.pilot, &mut actions);
         let mut seq_end = false;
         for a in actions.iter() {
             match a {
@@ -416,20 +558,17 @@ pub fn fly_on<P: Plant>(
             }
         }
         // Lower controller.
-        let sensors = lp.plant.sensors();
-        if step.is_multiple_of(battery_every) {
-            let tr = lp.plant.truth();
-            lp.ap.battery(tr.battery_v, tr.battery_soc);
-        }
-        let cmd = lp.ap.update(&sensors);
-        let st = lp.ap.status();
+        let cmd = lp.pilot.control(lp.plant, step.is_multiple_of(battery_every));
+        let st = lp.pilot.status();
         lp.status_events(&st);
         if seq_end {
             lp.emit(EventKind::SequenceEnd);
             end_reason = "sequence_end";
             break;
         }
-        lp.plant.step(&cmd);
+        lp.pilot
+            .actuate(lp.plant, &cmd)
+            .map_err(|m| rig_error(lp.t_s, m))?;
         step += 1;
         let tr = lp.plant.truth();
         lp.t_s = tr.t_s;
@@ -473,7 +612,8 @@ pub fn fly_on<P: Plant>(
     }
     lp.emit(EventKind::FlightEnd { reason: end_reason });
     lp.sinks.finish()?;
-    let effects = lp.plant.effect_checks();
+    let mut effects = lp.plant.effect_checks();
+    effects.extend(lp.pilot.internal_effects());
     Ok(lp.acc.finish(&case.id, case.seed, end_reason, effects))
 }
 

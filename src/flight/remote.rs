@@ -1,0 +1,781 @@
+//! A remote autopilot behind a MAVLink HIL link as the flight loop's [`Pilot`]: PX4 SITL
+//! (lockstep over TCP), PX4 HITL (real time over serial) or an emulated rig.
+//!
+//! Nothing here blocks the stepping thread for longer than one lockstep reply: in lockstep
+//! PX4's clock only advances when the simulator steps, so a command that waited for its
+//! COMMAND_ACK would wait forever. Commands are sent at once and their acknowledgements
+//! collected at the start of later iterations; each is retransmitted after
+//! `ack_timeout` and, with no answer after `ack_attempts` transmissions, ends the flight as a
+//! rig failure. Offboard setpoints and the GCS heartbeat are streamed on simulated time (the
+//! autopilot's clock in lockstep).
+//!
+//! Mission conditions are evaluated on what the autopilot reports: armed state from
+//! HIL_ACTUATOR_CONTROLS, mode from HEARTBEAT, estimate from LOCAL_POSITION_NED/ATTITUDE,
+//! landed state from EXTENDED_SYS_STATE.
+
+use super::{Pilot, PilotNote, Plant};
+use crate::assess::outcome::FaultEffect;
+use crate::autopilot::estimator::{Estimate, SensorFlags};
+use crate::autopilot::{ApCommand, ApMode, ApReject, ApStatus};
+use crate::case::CaseFault;
+use crate::hil::commander::{FORCE_ARM_MAGIC, Setpoint};
+use crate::hil::connection::{self, CommandPort, PeerStatus};
+use crate::hil::link::{LinkError, LinkOptions, LinkSpec};
+use crate::hil::messages::GeoOrigin;
+use crate::hil::sim_side::{DriverConfig, HilDriver, Pacing};
+use crate::mission::CommandTarget;
+use crate::signals::{ActuatorCommand, SensorFrame, TruthState};
+use mavlink::dialects::common::{
+    COMMAND_LONG_DATA, HEARTBEAT_DATA, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult,
+    MavState, MavType,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+use std::time::{Duration, Instant};
+
+/// PX4 main/sub modes (`px4_custom_mode.h`) read from HEARTBEAT.custom_mode.
+const PX4_MAIN_POSCTL: u8 = 3;
+const PX4_MAIN_AUTO: u8 = 4;
+const PX4_MAIN_OFFBOARD: u8 = 6;
+const PX4_SUB_TAKEOFF: u8 = 2;
+const PX4_SUB_LOITER: u8 = 3;
+const PX4_SUB_LAND: u8 = 6;
+/// FAILURE_UNIT of a motor (MAV_CMD_INJECT_FAILURE param1).
+const FAILURE_UNIT_MOTOR: u16 = 101;
+
+/// Settings of a flight against a remote autopilot.
+#[derive(Debug, Clone, Copy)]
+pub struct RemoteConfig {
+    /// Lockstep (SITL) or real time (HITL).
+    pub pacing: Pacing,
+    /// HIL_SENSOR period, µs (one loop iteration).
+    pub sensor_period_us: u64,
+    /// Lockstep: longest wait for one reply; real time: longest gap between replies.
+    pub reply_timeout: Duration,
+    /// Wait for a COMMAND_ACK per transmission (wall clock).
+    pub ack_timeout: Duration,
+    /// Transmissions per command before the rig counts as failed.
+    pub ack_attempts: u8,
+    /// Longest wait for the first HEARTBEAT, and longest gap between two mid-flight.
+    pub heartbeat_timeout: Duration,
+    /// Wall-clock watchdog: the flight fails as a rig error past this instant.
+    pub deadline: Option<Instant>,
+    /// Use the catalog's MAV_CMD_INJECT_FAILURE mapping for faults that have one (PX4 rigs).
+    pub autopilot_failures: bool,
+    /// Home altitude, m AMSL (MAV_CMD_NAV_TAKEOFF's param7 is AMSL).
+    pub home_alt_msl_m: f64,
+    /// Offboard setpoints stream this long (simulated s) before OFFBOARD is requested.
+    pub offboard_warmup_s: f64,
+    /// Offboard setpoint period, simulated s (PX4 needs > 2 Hz).
+    pub setpoint_period_s: f64,
+    pub motor_count: usize,
+    /// The NED origin on the globe (HIL_STATE_QUATERNION).
+    pub origin: GeoOrigin,
+}
+
+impl Default for RemoteConfig {
+    fn default() -> Self {
+        RemoteConfig {
+            pacing: Pacing::Lockstep,
+            sensor_period_us: 4000,
+            reply_timeout: Duration::from_secs(2),
+            ack_timeout: Duration::from_secs(1),
+            ack_attempts: 3,
+            heartbeat_timeout: Duration::from_secs(5),
+            deadline: None,
+            autopilot_failures: false,
+            home_alt_msl_m: 0.0,
+            offboard_warmup_s: 0.5,
+            setpoint_period_s: 0.05,
+            motor_count: 4,
+            origin: GeoOrigin::default(),
+        }
+    }
+}
+
+/// A command sent and not yet acknowledged.
+#[derive(Debug, Clone)]
+struct Pending {
+    command: MavCmd,
+    name: &'static str,
+    msg: COMMAND_LONG_DATA,
+    last_sent: Instant,
+    attempts: u8,
+    in_progress: bool,
+    /// Fault slot of a MAV_CMD_INJECT_FAILURE.
+    slot: Option<usize>,
+    /// An arm (not a disarm) request.
+    arm: bool,
+}
+
+/// An autopilot-internal injection (MAV_CMD_INJECT_FAILURE) and what telemetry showed.
+#[derive(Debug, Clone)]
+struct Internal {
+    slot: usize,
+    kind: &'static str,
+    unit: u16,
+    failure_type: u16,
+    instance: u16,
+    /// `Some(true)` acknowledged, `Some(false)` refused (injected on the simulator instead).
+    accepted: Option<bool>,
+    cleared: bool,
+    /// Motor failures: lowest command of the failed motor while the others ran (> 0.2).
+    min_motor_cmd: Option<f64>,
+}
+
+/// The flight loop's view of a remote autopilot.
+pub struct RemotePilot {
+    driver: HilDriver,
+    port: CommandPort,
+    cfg: RemoteConfig,
+    target: (u8, u8),
+    t_s: f64,
+    steps: u64,
+    pending: Vec<Pending>,
+    /// Outcome of the last arm request not yet handed to the mission: `Ok` or the MAV_RESULT.
+    arm_result: Option<Result<(), u8>>,
+    arm_pending: bool,
+    arm_retry_s: f64,
+    setpoint: Option<Setpoint>,
+    setpoint_since_s: f64,
+    next_setpoint_s: f64,
+    offboard_requested: bool,
+    next_gcs_heartbeat_s: f64,
+    heartbeats_seen: u64,
+    last_heartbeat_at: Instant,
+    internal: Vec<Internal>,
+    /// Commands acknowledged, refused, retransmitted (for the attempt record).
+    pub counters: CommandCounters,
+}
+
+/// What happened to the commands of a flight.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct CommandCounters {
+    pub sent: u64,
+    pub accepted: u64,
+    pub refused: u64,
+    pub retransmitted: u64,
+}
+
+/// The full simulator (any flight [`Plant`]) as the HIL driver's plant.
+struct AsHil<'a, P: Plant>(&'a mut P);
+
+impl<P: Plant> crate::hil::Plant for AsHil<'_, P> {
+    fn dt_s(&self) -> f64 {
+        self.0.dt_s()
+    }
+    fn time_us(&self) -> u64 {
+        self.0.time_us()
+    }
+    fn step(&mut self, cmd: &ActuatorCommand) {
+        self.0.step(cmd)
+    }
+    fn sensors(&mut self) -> SensorFrame {
+        self.0.sensors()
+    }
+    fn truth(&self) -> TruthState {
+        self.0.truth()
+    }
+}
+
+fn gcs_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    })
+}
+
+fn link_lost(e: &LinkError) -> String {
+    match e {
+        LinkError::Timeout { .. } => format!("autopilot stalled: {e}"),
+        LinkError::Closed => format!("link lost: {e}"),
+        _ => format!("link failed: {e}"),
+    }
+}
+
+fn result_name(r: MavResult) -> String {
+    format!("{r:?}")
+        .trim_start_matches("MAV_RESULT_")
+        .to_ascii_lowercase()
+}
+
+impl RemotePilot {
+    /// Open `spec` (for TCP: listen and wait for the autopilot to connect), then check the
+    /// rig's health before the case: a HEARTBEAT arrives within `heartbeat_timeout` and
+    /// the autopilot is disarmed. Sensor/actuator flow is checked by the first step.
+    pub fn connect(
+        spec: &LinkSpec,
+        link: &LinkOptions,
+        cfg: RemoteConfig,
+    ) -> Result<RemotePilot, String> {
+        let (sim, port) =
+            connection::open(spec, link).map_err(|e| format!("connect {spec}: {e}"))?;
+        let driver = HilDriver::new(
+            sim,
+            DriverConfig {
+                pacing: cfg.pacing,
+                sensor_period_us: cfg.sensor_period_us,
+                reply_timeout: cfg.reply_timeout,
+                heartbeat_timeout: cfg.heartbeat_timeout,
+                motor_count: cfg.motor_count,
+                origin: cfg.origin,
+                ..DriverConfig::default()
+            },
+        );
+        let st = driver
+            .wait_for_autopilot()
+            .map_err(|e| format!("health check: no HEARTBEAT from the autopilot: {e}"))?;
+        if st.armed() {
+            return Err(
+                "health check: the autopilot is armed before the case (left over from an earlier flight?)"
+                    .into(),
+            );
+        }
+        port.send(&gcs_heartbeat())
+            .map_err(|e| format!("health check: {}", link_lost(&e)))?;
+        Ok(RemotePilot {
+            driver,
+            port,
+            cfg,
+            target: (st.system_id, st.component_id),
+            t_s: 0.0,
+            steps: 0,
+            pending: Vec::new(),
+            arm_result: None,
+            arm_pending: false,
+            arm_retry_s: 0.0,
+            setpoint: None,
+            setpoint_since_s: 0.0,
+            next_setpoint_s: 0.0,
+            offboard_requested: false,
+            next_gcs_heartbeat_s: 1.0,
+            heartbeats_seen: st.heartbeats,
+            last_heartbeat_at: Instant::now(),
+            internal: Vec::new(),
+            counters: CommandCounters::default(),
+        })
+    }
+
+    /// The autopilot and link as last seen.
+    pub fn peer(&self) -> PeerStatus {
+        self.driver.peer()
+    }
+
+    /// Lockstep/real-time counters of the HIL driver.
+    pub fn driver_stats(&self) -> crate::hil::DriverStats {
+        self.driver.stats()
+    }
+
+    fn send_link(&self, msg: &MavMessage) -> Result<(), ApReject> {
+        // A failed send is noticed (and reported) by the next poll or step.
+        self.port.send(msg).map_err(|_| ApReject::NotReady)
+    }
+
+    /// Send a COMMAND_LONG now and track its acknowledgement.
+    fn command(
+        &mut self,
+        command: MavCmd,
+        name: &'static str,
+        params: [f32; 7],
+        slot: Option<usize>,
+    ) -> Result<(), ApReject> {
+        let msg = COMMAND_LONG_DATA {
+            param1: params[0],
+            param2: params[1],
+            param3: params[2],
+            param4: params[3],
+            param5: params[4],
+            param6: params[5],
+            param7: params[6],
+            command,
+            target_system: self.target.0,
+            target_component: self.target.1,
+            confirmation: 0,
+        };
+        // A newer command of the same kind supersedes an unanswered one (ACKs name only the
+        // command), except fault injections, which are kept apart by slot.
+        if slot.is_none() {
+            self.pending.retain(|p| p.command != command);
+        }
+        self.counters.sent += 1;
+        let r = self.send_link(&MavMessage::COMMAND_LONG(msg.clone()));
+        self.pending.push(Pending {
+            command,
+            name,
+            msg,
+            last_sent: Instant::now(),
+            attempts: 1,
+            in_progress: false,
+            slot,
+            arm: command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM && params[0] >= 0.5,
+        });
+        r
+    }
+
+    fn set_mode(&mut self, name: &'static str, main: u8, sub: u8) -> Result<(), ApReject> {
+        self.command(
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            name,
+            [1.0, f32::from(main), f32::from(sub), 0.0, 0.0, 0.0, 0.0],
+            None,
+        )
+    }
+
+    fn stop_setpoints(&mut self) {
+        self.setpoint = None;
+        self.offboard_requested = false;
+    }
+
+    fn stream(&mut self, sp: Setpoint) {
+        if self.setpoint.is_none() {
+            self.setpoint_since_s = self.t_s;
+            self.next_setpoint_s = self.t_s;
+        }
+        self.setpoint = Some(sp);
+    }
+
+    fn handle_ack(
+        &mut self,
+        command: MavCmd,
+        result: MavResult,
+        notes: &mut Vec<PilotNote>,
+    ) -> Result<(), String> {
+        let Some(i) = self.pending.iter().position(|p| p.command == command) else {
+            return Ok(()); // an answer to something not (or no longer) asked
+        };
+        if result == MavResult::MAV_RESULT_IN_PROGRESS {
+            let p = &mut self.pending[i];
+            p.in_progress = true;
+            p.last_sent = Instant::now();
+            return Ok(());
+        }
+        let p = self.pending.remove(i);
+        let accepted = result == MavResult::MAV_RESULT_ACCEPTED;
+        if accepted {
+            self.counters.accepted += 1;
+        } else {
+            self.counters.refused += 1;
+        }
+        if p.arm {
+            self.arm_pending = false;
+            self.arm_result = Some(if accepted { Ok(()) } else { Err(result as u8) });
+            // Arm refusals are retried and reported by the mission executor.
+            return Ok(());
+        }
+        if let Some(slot) = p.slot {
+            if let Some(x) = self.internal.iter_mut().find(|x| x.slot == slot && !x.cleared) {
+                x.accepted.get_or_insert(accepted);
+            }
+            if !accepted && p.msg.param2 != 0.0 {
+                notes.push(PilotNote::Rejected {
+                    command: p.name,
+                    reason: format!(
+                        "{}: injecting fault slot {slot} on the simulator side instead",
+                        result_name(result)
+                    ),
+                });
+                notes.push(PilotNote::InjectOnSimulator { slot });
+            }
+            return Ok(());
+        }
+        if !accepted {
+            notes.push(PilotNote::Rejected {
+                command: p.name,
+                reason: result_name(result),
+            });
+        }
+        Ok(())
+    }
+
+    fn check_watchdog(&self) -> Result<(), String> {
+        if let Some(d) = self.cfg.deadline
+            && Instant::now() >= d
+        {
+            return Err("watchdog: the case ran past its wall-clock limit".into());
+        }
+        Ok(())
+    }
+
+    fn mode(&self, peer: &PeerStatus, armed: bool, landed: bool) -> ApMode {
+        if !armed {
+            return ApMode::Disarmed;
+        }
+        let main = ((peer.custom_mode >> 16) & 0xFF) as u8;
+        let sub = ((peer.custom_mode >> 24) & 0xFF) as u8;
+        match (main, sub) {
+            (PX4_MAIN_AUTO, PX4_SUB_TAKEOFF) => ApMode::Takeoff,
+            (PX4_MAIN_AUTO, PX4_SUB_LAND) => ApMode::Land,
+            (PX4_MAIN_OFFBOARD, _) => match self.setpoint {
+                Some(Setpoint::Velocity { .. }) => ApMode::Velocity,
+                _ => ApMode::Position,
+            },
+            _ if landed => ApMode::Idle,
+            (PX4_MAIN_AUTO, PX4_SUB_LOITER) => ApMode::Hold,
+            (PX4_MAIN_POSCTL, _) => ApMode::Position,
+            _ => ApMode::Hold,
+        }
+    }
+}
+
+impl CommandTarget for RemotePilot {
+    /// Mission commands as MAVLink. Arm completes only on an ACCEPTED acknowledgement
+    /// (until then: `NotReady`, so the mission retries as with the built-in autopilot);
+    /// the other commands are sent at once and refusals arrive later as notes.
+    fn send(&mut self, c: ApCommand) -> Result<(), ApReject> {
+        match c {
+            ApCommand::Arm => {
+                if let Some(r) = self.arm_result.take() {
+                    return match r {
+                        Ok(()) => Ok(()),
+                        Err(code) => {
+                            self.arm_retry_s = self.t_s + 0.1;
+                            Err(if code == MavResult::MAV_RESULT_TEMPORARILY_REJECTED as u8 {
+                                ApReject::NotReady
+                            } else {
+                                ApReject::InvalidParam
+                            })
+                        }
+                    };
+                }
+                if self.arm_pending || self.t_s < self.arm_retry_s {
+                    return Err(ApReject::NotReady);
+                }
+                self.arm_pending = true;
+                self.command(
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                    "arm",
+                    [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    None,
+                )?;
+                Err(ApReject::NotReady)
+            }
+            ApCommand::Disarm { force } => {
+                self.stop_setpoints();
+                let p2 = if force { FORCE_ARM_MAGIC } else { 0.0 };
+                self.command(
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                    "disarm",
+                    [0.0, p2, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    None,
+                )
+            }
+            ApCommand::Takeoff { alt_m } => {
+                self.stop_setpoints();
+                let mut p = [f32::NAN; 7];
+                p[..3].fill(0.0);
+                p[6] = (self.cfg.home_alt_msl_m + alt_m) as f32;
+                self.command(MavCmd::MAV_CMD_NAV_TAKEOFF, "takeoff", p, None)
+            }
+            ApCommand::Land => {
+                self.stop_setpoints();
+                let mut p = [f32::NAN; 7];
+                p[..3].fill(0.0);
+                self.command(MavCmd::MAV_CMD_NAV_LAND, "land", p, None)
+            }
+            ApCommand::Hold => {
+                self.stop_setpoints();
+                self.set_mode("hold", PX4_MAIN_AUTO, PX4_SUB_LOITER)
+            }
+            ApCommand::SetpointPosition { ned_m, yaw_rad } => {
+                self.stream(Setpoint::Position {
+                    pos_ned_m: Vector3::from(ned_m),
+                    yaw_rad,
+                });
+                Ok(())
+            }
+            ApCommand::SetpointVelocity { ned_mps } => {
+                self.stream(Setpoint::Velocity {
+                    vel_ned_mps: Vector3::from(ned_mps),
+                    yaw_rad: f64::NAN,
+                });
+                Ok(())
+            }
+        }
+    }
+}
+
+impl Pilot for RemotePilot {
+    fn period_s(&self, _plant_dt_s: f64) -> f64 {
+        self.cfg.sensor_period_us as f64 * 1e-6
+    }
+
+    fn status(&self) -> ApStatus {
+        let peer = self.driver.peer();
+        let tel = peer.telemetry;
+        let armed = self.driver.last_command().armed;
+        let landed = match tel.landed_state {
+            Some(s) => s == 1,
+            None => !armed,
+        };
+        let v = |a: [f32; 3]| Vector3::new(f64::from(a[0]), f64::from(a[1]), f64::from(a[2]));
+        let (pos, vel) = tel
+            .local_position
+            .map_or((Vector3::zeros(), Vector3::zeros()), |p| {
+                (v(p.pos_ned_m), v(p.vel_ned_mps))
+            });
+        let att = tel.euler_rad.map_or(UnitQuaternion::identity(), |e| {
+            UnitQuaternion::from_euler_angles(f64::from(e[0]), f64::from(e[1]), f64::from(e[2]))
+        });
+        ApStatus {
+            armed,
+            mode: self.mode(&peer, armed, landed),
+            failsafe: None,
+            landed,
+            estimate: Estimate {
+                att,
+                rates_radps: Vector3::zeros(),
+                pos_ned_m: pos,
+                vel_ned_mps: vel,
+                horizontal_valid: tel.local_position.is_some(),
+                valid: tel.euler_rad.is_some(),
+            },
+            sensors: SensorFlags::default(),
+            pos_sp_ned_m: match self.setpoint {
+                Some(Setpoint::Position { pos_ned_m, .. }) => Some(pos_ned_m),
+                _ => None,
+            },
+            vel_sp_ned_mps: match self.setpoint {
+                Some(Setpoint::Velocity { vel_ned_mps, .. }) => vel_ned_mps,
+                _ => Vector3::zeros(),
+            },
+        }
+    }
+
+    fn poll(&mut self, t_s: f64, notes: &mut Vec<PilotNote>) -> Result<(), String> {
+        self.t_s = t_s;
+        self.check_watchdog()?;
+        let now = Instant::now();
+        let peer = self.driver.peer();
+        if peer.heartbeats != self.heartbeats_seen {
+            self.heartbeats_seen = peer.heartbeats;
+            self.last_heartbeat_at = now;
+        } else if now.duration_since(self.last_heartbeat_at) > self.cfg.heartbeat_timeout {
+            return Err(format!(
+                "no HEARTBEAT from the autopilot for {:.1} s",
+                self.cfg.heartbeat_timeout.as_secs_f64()
+            ));
+        }
+        while let Some(a) = self
+            .port
+            .recv_ack(Duration::ZERO)
+            .map_err(|e| link_lost(&e))?
+        {
+            self.handle_ack(a.msg.command, a.msg.result, notes)?;
+        }
+        let now = Instant::now();
+        let mut resend = Vec::new();
+        for p in &mut self.pending {
+            let wait = if p.in_progress {
+                self.cfg.ack_timeout * 5
+            } else {
+                self.cfg.ack_timeout
+            };
+            if now.duration_since(p.last_sent) <= wait {
+                continue;
+            }
+            if p.in_progress || p.attempts >= self.cfg.ack_attempts.max(1) {
+                return Err(format!(
+                    "the autopilot did not acknowledge {} after {} transmission(s) ({:.1} s each)",
+                    p.name,
+                    p.attempts,
+                    self.cfg.ack_timeout.as_secs_f64()
+                ));
+            }
+            p.msg.confirmation = p.attempts;
+            p.attempts += 1;
+            p.last_sent = now;
+            resend.push(MavMessage::COMMAND_LONG(p.msg.clone()));
+        }
+        for m in &resend {
+            self.counters.retransmitted += 1;
+            self.port.send(m).map_err(|e| link_lost(&e))?;
+        }
+        if t_s + 1e-9 >= self.next_gcs_heartbeat_s {
+            self.next_gcs_heartbeat_s += 1.0;
+            self.port
+                .send(&gcs_heartbeat())
+                .map_err(|e| link_lost(&e))?;
+        }
+        if let Some(sp) = self.setpoint
+            && t_s + 1e-9 >= self.next_setpoint_s
+        {
+            self.next_setpoint_s += self.cfg.setpoint_period_s;
+            let ms = (t_s * 1000.0) as u32;
+            self.port
+                .send(&sp.to_message(ms, self.target))
+                .map_err(|e| link_lost(&e))?;
+            if !self.offboard_requested && t_s - self.setpoint_since_s + 1e-9 >= self.cfg.offboard_warmup_s
+            {
+                self.offboard_requested = true;
+                let _ = self.set_mode("offboard", PX4_MAIN_OFFBOARD, 0);
+            }
+        }
+        Ok(())
+    }
+
+    fn control<P: Plant>(&mut self, _plant: &mut P, _battery_due: bool) -> ActuatorCommand {
+        // The autopilot's outputs arrive with the reply to the next HIL_SENSOR.
+        self.driver.last_command()
+    }
+
+    fn actuate<P: Plant>(&mut self, plant: &mut P, _cmd: &ActuatorCommand) -> Result<(), String> {
+        self.check_watchdog()?;
+        let first = self.steps == 0;
+        self.driver.step(&mut AsHil(plant)).map_err(|e| {
+            if first {
+                format!(
+                    "health check: no HIL_ACTUATOR_CONTROLS in reply to the first HIL_SENSOR: {}",
+                    link_lost(&e)
+                )
+            } else {
+                link_lost(&e)
+            }
+        })?;
+        self.steps += 1;
+        let cmd = self.driver.last_command();
+        for x in &mut self.internal {
+            if x.unit != FAILURE_UNIT_MOTOR || x.accepted != Some(true) || x.cleared || !cmd.armed
+            {
+                continue;
+            }
+            let n = cmd.count.min(cmd.motors.len());
+            let failed: Vec<usize> = if x.instance == 0 {
+                (0..n).collect()
+            } else {
+                vec![usize::from(x.instance - 1)]
+            };
+            let others: Vec<f64> = (0..n)
+                .filter(|i| !failed.contains(i))
+                .map(|i| cmd.motors[i])
+                .collect();
+            let others_run = others.is_empty() || others.iter().sum::<f64>() / others.len() as f64 > 0.2;
+            if others_run && let Some(&f) = failed.first() && f < n {
+                let v = cmd.motors[f];
+                x.min_motor_cmd = Some(x.min_motor_cmd.map_or(v, |m: f64| m.min(v)));
+            }
+        }
+        Ok(())
+    }
+
+    fn inject_internal(&mut self, slot: usize, fault: &CaseFault) -> bool {
+        let Some([unit, failure_type, instance]) = fault.px4_failure else {
+            return false;
+        };
+        if !self.cfg.autopilot_failures {
+            return false;
+        }
+        self.internal.retain(|x| x.slot != slot);
+        self.internal.push(Internal {
+            slot,
+            kind: fault.effects.first().map_or("none", |k| k.name()),
+            unit,
+            failure_type,
+            instance,
+            accepted: None,
+            cleared: false,
+            min_motor_cmd: None,
+        });
+        let _ = self.command(
+            MavCmd::MAV_CMD_INJECT_FAILURE,
+            "inject_failure",
+            [
+                f32::from(unit),
+                f32::from(failure_type),
+                f32::from(instance),
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            Some(slot),
+        );
+        true
+    }
+
+    fn clear_internal(&mut self, slot: usize) -> bool {
+        let Some(i) = self
+            .internal
+            .iter()
+            .position(|x| x.slot == slot && !x.cleared)
+        else {
+            return false;
+        };
+        if self.internal[i].accepted == Some(false) {
+            return false; // it was injected on the simulator side
+        }
+        self.internal[i].cleared = true;
+        let (unit, instance) = (self.internal[i].unit, self.internal[i].instance);
+        let _ = self.command(
+            MavCmd::MAV_CMD_INJECT_FAILURE,
+            "clear_failure",
+            [
+                f32::from(unit),
+                0.0,
+                f32::from(instance),
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            Some(slot),
+        );
+        true
+    }
+
+    fn internal_effects(&self) -> Vec<FaultEffect> {
+        self.internal
+            .iter()
+            .filter(|x| x.accepted != Some(false))
+            .map(|x| {
+                let what = format!(
+                    "MAV_CMD_INJECT_FAILURE unit {} type {} instance {}",
+                    x.unit, x.failure_type, x.instance
+                );
+                let (effective, metric, evidence) = match (x.accepted, x.unit, x.min_motor_cmd) {
+                    (None, _, _) => (false, f64::NAN, format!("{what}: never acknowledged")),
+                    (Some(_), FAILURE_UNIT_MOTOR, Some(m)) => (
+                        m <= 0.05,
+                        m,
+                        format!(
+                            "{what} acknowledged; lowest command of the failed motor while the others ran: {m:.3}"
+                        ),
+                    ),
+                    (Some(_), FAILURE_UNIT_MOTOR, None) => (
+                        false,
+                        f64::NAN,
+                        format!("{what} acknowledged; no armed actuator output seen after it"),
+                    ),
+                    (Some(_), _, _) => (
+                        false,
+                        f64::NAN,
+                        format!(
+                            "{what} acknowledged; its effect is not observable in the telemetry rflysat reads (an ACK is no proof)"
+                        ),
+                    ),
+                };
+                FaultEffect {
+                    slot: x.slot,
+                    kind: x.kind.to_string(),
+                    effective,
+                    metric,
+                    evidence,
+                }
+            })
+            .collect()
+    }
+}
+
+impl RemotePilot {
+    /// Raw time of the driver's last step, µs (for tests and diagnostics).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    #[doc(hidden)]
+    pub fn target(&self) -> (u8, u8) {
+        self.target
+    }
+}
