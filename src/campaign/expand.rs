@@ -937,6 +937,14 @@ fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>]) -> Vec<Rig> {
                 ),
             );
         }
+        if let Some(t) = v.case_timeout_s
+            && !(t.is_finite() && t > 0.0)
+        {
+            cx.err(
+                r,
+                format!("rig `{}`: case_timeout_s must be positive seconds", v.name),
+            );
+        }
         for k in &v.supports {
             if !KIND_NAMES.contains(&k.as_str()) {
                 cx.err(

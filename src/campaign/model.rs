@@ -215,6 +215,10 @@ pub struct Rig {
     pub supports: Vec<String>,
     #[serde(default = "default_connect_timeout")]
     pub connect_timeout_s: f64,
+    /// Wall-clock limit of one attempt of a case on this rig, s (a watchdog so a rig can
+    /// never hang a run). Default: connect_timeout_s + 60 + 20 × the case's max_time_s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub case_timeout_s: Option<f64>,
 }
 
 /// Monte Carlo aggregation settings (`monte_carlo:`): cases that differ only in their seed are

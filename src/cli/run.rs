@@ -8,6 +8,7 @@ use crate::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
 use crate::runner::journal::write_atomic;
 use crate::runner::progress::Progress;
+use crate::runner::hil::{CampaignExecutor, HilExecutor, unsupported_kind};
 use crate::runner::sil::SilExecutor;
 use crate::runner::{self, Filter, RunOptions};
 use clap::{Args, ValueEnum};
@@ -183,17 +184,17 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
             campaign.cases.len()
         )));
     }
-    if let Some(c) = selected.iter().find(|c| c.mode == Mode::Hil) {
-        return Err(invalid(format!(
-            "{}: case {} is a HIL case; this build runs SIL cases only (the rig runner is not part of it yet)",
-            args.campaign.display(),
-            c.id
-        )));
-    }
+    check_rigs(&campaign, &selected).map_err(|m| invalid(format!("{}: {m}", args.campaign.display())))?;
+    let hil_only = !selected.is_empty() && selected.iter().all(|c| c.mode == Mode::Hil);
     let jobs = args.jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
+        if hil_only {
+            // Each rig flies one case at a time: more workers would only wait.
+            campaign.rigs.len().max(1)
+        } else {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        }
     });
     if jobs == 0 {
         return Err(invalid("--jobs must be at least 1".into()));
@@ -205,12 +206,17 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     std::fs::create_dir_all(&out)
         .map_err(|e| (EXIT_INFRA, format!("creating {}: {e}", out.display())))?;
 
-    let mut exec = SilExecutor::new(&campaign, selected.len());
-    exec.plots = match args.plots {
+    let plots = match args.plots {
         PlotsArg::Auto => PlotPolicy::auto(selected.len()),
         PlotsArg::All => PlotPolicy::All,
         PlotsArg::None => PlotPolicy::None,
     };
+    let mut exec = CampaignExecutor {
+        sil: SilExecutor::new(&campaign, selected.len()),
+        hil: HilExecutor::new(&campaign, selected.len()),
+    };
+    exec.sil.plots = plots;
+    exec.hil.plots = plots;
     let mut progress = Progress::new(args.quiet);
     let opts = RunOptions {
         jobs,
@@ -239,7 +245,7 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     let monte_carlo = crate::montecarlo::aggregate(&campaign, &pairs);
     // Searches run once: in an unsharded run, or in shard 1.
     let searches = if shard.is_none_or(|s| s.k == 1) {
-        run_searches(&campaign, &exec, jobs, args.quiet)?
+        run_searches(&campaign, &exec.sil, jobs, args.quiet)?
     } else {
         vec![]
     };
@@ -292,6 +298,59 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     } else {
         code
     })
+}
+
+/// Plan-time checks of HIL cases against the rigs (exit 2 before anything flies): a pinned
+/// rig must exist and support the case's fault kinds; an unpinned case needs at least one
+/// rig that supports them (an empty `supports` list means every simulator-side kind).
+fn check_rigs(campaign: &Campaign, selected: &[Case]) -> Result<(), String> {
+    let names = || {
+        let n: Vec<&str> = campaign.rigs.iter().map(|r| r.name.as_str()).collect();
+        if n.is_empty() {
+            "none defined".to_string()
+        } else {
+            n.join(", ")
+        }
+    };
+    for c in selected.iter().filter(|c| c.mode == Mode::Hil) {
+        if let Some(pin) = &c.rig {
+            let Some(rig) = campaign.rigs.iter().find(|r| &r.name == pin) else {
+                return Err(format!(
+                    "case {} is pinned to rig `{pin}`, which does not exist (rigs: {})",
+                    c.id,
+                    names()
+                ));
+            };
+            if let Some(k) = unsupported_kind(rig, c) {
+                return Err(format!(
+                    "case {}: rig `{}` does not support fault kind `{k}` (it supports: {})",
+                    c.id,
+                    rig.name,
+                    rig.supports.join(", ")
+                ));
+            }
+        } else if campaign.rigs.is_empty() {
+            return Err(format!("case {} runs in mode hil but no rig is defined", c.id));
+        } else if let Some(k) = campaign
+            .rigs
+            .iter()
+            .map(|r| unsupported_kind(r, c))
+            .collect::<Option<Vec<&str>>>()
+            .and_then(|ks| ks.first().copied())
+        {
+            let each: Vec<String> = campaign
+                .rigs
+                .iter()
+                .map(|r| format!("{} supports {}", r.name, r.supports.join(", ")))
+                .collect();
+            return Err(format!(
+                "case {}: no rig supports fault kind `{k}` ({})",
+                c.id,
+                each.join("; ")
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Fly every search of the campaign on `jobs` threads, in campaign order.

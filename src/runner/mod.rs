@@ -7,6 +7,7 @@
 
 pub mod event;
 pub mod filter;
+pub mod hil;
 pub mod journal;
 pub mod progress;
 pub mod sil;
