@@ -1,0 +1,468 @@
+//! `rflysat run` on HIL campaigns: the binary flies cases through rigs played by the emulated
+//! autopilot (`rflysat rig emulate`, a separate process connecting to the rig's port as PX4
+//! SITL does), including rigs that fail on purpose; and the same case flown SIL and through
+//! an emulated rig gives the same outcome.
+//!
+//! Every wait is bounded: processes are killed and the test fails past a generous watchdog.
+
+mod hil_common;
+
+use rflysat::assess::outcome::FlightOutcome;
+use rflysat::campaign::{self, Campaign};
+use rflysat::case::{Case, Mode};
+use rflysat::flight::{self, FlightOptions};
+use rflysat::hil::emulator::{self, EmulatorConfig};
+use rflysat::hil::link::{self, LinkOptions, LinkSpec};
+use rflysat::runner::hil::fly_on_rig;
+use rflysat::trace::MemorySink;
+use serde_json::Value;
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rflysat");
+/// No-hang watchdog for one `rflysat run` (generous: the machine is shared).
+const RUN_WATCHDOG: Duration = Duration::from_secs(300);
+
+/// A port nobody listens on right now (bound to 0, then released).
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+/// A HIL campaign: `rigs` are (name, port) pairs, `extra_rig` YAML is appended to each rig
+/// map, `cases` is YAML for the `cases:` list.
+fn campaign_yaml(rigs: &[(&str, u16)], extra_rig: &str, cases: &str) -> String {
+    let mut y = String::from(
+        "name: HIL run test\nid: hil-run\n\
+         defaults: {mode: hil, seed: 3, max_time_s: 20}\n\
+         frames: [rflysim-quadx-default]\n\
+         faults:\n  motor1_dead: {kind: motor_efficiency, with: {efficiency: [0.2, 1.0, 1.0, 1.0]}}\n\
+         sequences:\n\
+         \x20 hover:\n    - arm\n    - takeoff: {alt_m: 2}\n    - wait: {s: 6}\n    - land\n    - wait: {s: 1}\n\
+         \x20 hover_inject:\n    - arm\n    - takeoff: {alt_m: 3}\n    - wait: {s: 5}\n    - inject: {fault: motor1_dead}\n    - wait: {s: 8}\n\
+         gates: {no_fall: true}\n",
+    );
+    y.push_str("cases:\n");
+    y.push_str(cases);
+    y.push_str("rigs:\n");
+    for (name, port) in rigs {
+        y.push_str(&format!(
+            "  - {{name: {name}, transport: tcp, address: \"127.0.0.1:{port}\", autopilot: builtin{extra_rig}}}\n"
+        ));
+    }
+    y
+}
+
+/// A child process killed when dropped (no stray emulators).
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+/// `rflysat rig emulate` connecting to `port`, serving `flights` connections.
+fn emulator_process(campaign: &Path, port: u16, flights: u32, misbehave: Option<&str>) -> Proc {
+    let mut cmd = Command::new(BIN);
+    cmd.args(["rig", "emulate", "--connect"])
+        .arg(format!("tcp:127.0.0.1:{port}"))
+        .arg("--campaign")
+        .arg(campaign)
+        .args(["--timeout-s", "60", "--flights"])
+        .arg(flights.to_string())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    if let Some(m) = misbehave {
+        cmd.args(["--misbehave", m]);
+    }
+    Proc(cmd.spawn().expect("start rflysat rig emulate"))
+}
+
+/// Run `rflysat run CAMPAIGN --out DIR -q` under a watchdog; (exit code, results.json).
+fn run_campaign(campaign: &Path, out: &Path, extra: &[&str]) -> (i32, Value) {
+    let started = Instant::now();
+    let mut child = Proc(
+        Command::new(BIN)
+            .arg("run")
+            .arg(campaign)
+            .arg("--out")
+            .arg(out)
+            .arg("-q")
+            .args(extra)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start rflysat run"),
+    );
+    let status = loop {
+        if let Some(s) = child.0.try_wait().expect("wait") {
+            break s;
+        }
+        assert!(
+            started.elapsed() < RUN_WATCHDOG,
+            "rflysat run did not terminate within {RUN_WATCHDOG:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    if let Some(mut e) = child.0.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut stderr);
+    }
+    eprintln!(
+        "rflysat run: {status} after {:.2} s\n{stderr}",
+        started.elapsed().as_secs_f64()
+    );
+    let results = std::fs::read_to_string(out.join("results.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Value::Null);
+    (status.code().unwrap_or(-1), results)
+}
+
+fn write_campaign(dir: &Path, yaml: &str) -> PathBuf {
+    let p = dir.join("campaign.yaml");
+    std::fs::write(&p, yaml).expect("write campaign");
+    p
+}
+
+fn case0(results: &Value) -> &Value {
+    &results["cases"][0]
+}
+
+fn attempts(case: &Value) -> Vec<String> {
+    case["attempts"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|s| s.as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn run_flies_a_hil_hover_through_an_emulated_rig_and_passes() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("emu-0", port)],
+            ", connect_timeout_s: 30",
+            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        ),
+    );
+    let _emu = emulator_process(&c, port, 1, None);
+    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let case = case0(&r);
+    assert_eq!(code, 0, "{case}");
+    assert_eq!(case["verdict"], "pass");
+    assert_eq!(case["mode"], "hil");
+    assert_eq!(case["rig"], "emu-0");
+    assert_eq!(case["is_fall"], false);
+    assert!(attempts(case).is_empty(), "{case}");
+    let events: Vec<&str> = case["events"]
+        .as_array()
+        .expect("events")
+        .iter()
+        .filter_map(|e| e["event"].as_str())
+        .collect();
+    for e in ["armed", "takeoff", "landed"] {
+        assert!(events.contains(&e), "no {e} event in {events:?}");
+    }
+    // The run defaulted to one job per rig.
+    let run: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/run.json")).expect("run.json"),
+    )
+    .expect("json");
+    assert_eq!(run["jobs"], 1);
+}
+
+/// Fly `case` SIL and through an emulated rig (library emulator in a thread, connecting to
+/// the rig's port); returns both outcomes and traces.
+fn sil_and_rig(
+    c: &Campaign,
+    id: &str,
+) -> (FlightOutcome, MemorySink, FlightOutcome, MemorySink) {
+    let hil_case: Case = c
+        .cases
+        .iter()
+        .find(|x| x.id == id)
+        .expect("case")
+        .clone();
+    let mut sil_case = hil_case.clone();
+    sil_case.mode = Mode::Sil;
+    let mut sil_trace = MemorySink::default();
+    let sil = flight::fly_with(&sil_case, &FlightOptions::default(), &mut sil_trace).expect("SIL");
+
+    let rig = c.rigs[0].clone();
+    let addr: std::net::SocketAddr = rig.address.as_deref().expect("address").parse().expect("addr");
+    let cfg = EmulatorConfig::for_case(&hil_case);
+    let stop = Arc::new(AtomicBool::new(false));
+    let peer = {
+        let stop = Arc::clone(&stop);
+        std::thread::spawn(move || {
+            let opts = LinkOptions {
+                read_poll: Duration::from_millis(10),
+                connect_timeout: Duration::from_secs(30),
+                system_id: 1,
+                component_id: 1,
+                ..LinkOptions::default()
+            };
+            let (r, w, _c) = link::open(&LinkSpec::TcpConnect { addr }, &opts)?;
+            emulator::serve(r, w, &cfg, &stop)
+        })
+    };
+    let mut rig_trace = MemorySink::default();
+    let flown = fly_on_rig(&hil_case, &rig, &FlightOptions::default(), &mut rig_trace);
+    stop.store(true, Ordering::SeqCst);
+    let rep = peer.join().expect("emulator thread");
+    eprintln!("{id}: emulator {rep:?}");
+    let hil = flown.expect("flight through the rig");
+    (sil, sil_trace, hil, rig_trace)
+}
+
+/// (max, RMS) of the position difference between two traces at the times both have.
+fn trajectory_difference(a: &MemorySink, b: &MemorySink) -> (f64, f64, usize) {
+    let key = |t: f64| (t * 1000.0).round() as i64;
+    let bt: std::collections::HashMap<i64, [f64; 3]> =
+        b.rows.iter().map(|r| (key(r.t_s), r.pos_ned_m)).collect();
+    let (mut max, mut sum2, mut n) = (0.0f64, 0.0, 0usize);
+    for r in &a.rows {
+        if let Some(p) = bt.get(&key(r.t_s)) {
+            let d = ((r.pos_ned_m[0] - p[0]).powi(2)
+                + (r.pos_ned_m[1] - p[1]).powi(2)
+                + (r.pos_ned_m[2] - p[2]).powi(2))
+            .sqrt();
+            max = max.max(d);
+            sum2 += d * d;
+            n += 1;
+        }
+    }
+    (max, (sum2 / n.max(1) as f64).sqrt(), n)
+}
+
+#[test]
+fn sil_and_the_emulated_rig_agree_on_hover_and_on_a_motor_fault() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("emu-0", port)],
+            ", connect_timeout_s: 30",
+            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
+             \x20 - {id: MOTOR, frame: rflysim-quadx-default, faults: [motor1_dead], sequence: hover_inject}\n",
+        ),
+    );
+    let camp = campaign::load(&c).expect("campaign");
+    let (sil, st, hil, ht) = sil_and_rig(&camp, "HOVER");
+    let (max_m, rms_m, n) = trajectory_difference(&st, &ht);
+    let peak_alt = |t: &MemorySink| t.rows.iter().map(|r| -r.pos_ned_m[2]).fold(0.0, f64::max);
+    eprintln!(
+        "HOVER SIL vs emulated rig: {n} common trace rows, position difference max {max_m:.4} m, RMS {rms_m:.4} m; \
+         peak altitude SIL {:.3} m, rig {:.3} m; end {} / {}",
+        peak_alt(&st),
+        peak_alt(&ht),
+        sil.end_reason,
+        hil.end_reason
+    );
+    assert!(n > 100, "the traces share too few rows ({n})");
+    assert!(!sil.is_fall && !hil.is_fall, "hover must not fall");
+    assert!(peak_alt(&ht) > 1.5, "the rig flight climbed to the take-off height");
+    assert!(max_m < 0.5, "SIL and rig trajectories differ by {max_m} m");
+
+    let (sil, st, hil, ht) = sil_and_rig(&camp, "MOTOR");
+    let (max_m, rms_m, n) = trajectory_difference(&st, &ht);
+    eprintln!(
+        "MOTOR SIL vs emulated rig: fall {}/{} (rules {:?}/{:?}, at {:?}/{:?} s), \
+         position difference over {n} rows max {max_m:.3} m, RMS {rms_m:.3} m",
+        sil.is_fall, hil.is_fall, sil.fall_rule, hil.fall_rule, sil.fall_time_s, hil.fall_time_s
+    );
+    assert!(sil.is_fall, "a motor at 20 % brings the quad down in SIL");
+    assert_eq!(hil.is_fall, sil.is_fall, "the rig flight falls like SIL");
+}
+
+/// One rig played by a misbehaving emulator: every attempt ends as a rig error.
+fn misbehaving_rig(misbehave: &str, extra_rig: &str) -> (i32, Value) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("sitl-0", port)],
+            extra_rig,
+            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        ),
+    );
+    let _emu = emulator_process(&c, port, 3, Some(misbehave));
+    run_campaign(&c, &dir.path().join("out"), &[])
+}
+
+fn assert_rig_error(code: i32, r: &Value, what: &str, expect_in_attempt: &str) {
+    let case = case0(r);
+    assert_eq!(code, 3, "{what}: exit code; {case}");
+    assert_eq!(case["verdict"], "rig-error", "{what}: {case}");
+    let a = attempts(case);
+    assert_eq!(a.len(), 3, "{what}: one attempt and two retries: {a:?}");
+    for line in &a {
+        assert!(line.starts_with("rig sitl-0: at t="), "{what}: {line}");
+        assert!(
+            line.contains(expect_in_attempt),
+            "{what}: `{line}` should mention `{expect_in_attempt}`"
+        );
+    }
+    assert!(case["is_fall"].is_null(), "a rig error carries no assessment");
+}
+
+#[test]
+fn a_peer_that_stalls_mid_case_is_a_rig_error() {
+    let (code, r) = misbehaving_rig("stall@2", ", connect_timeout_s: 20");
+    assert_rig_error(code, &r, "stall", "stalled");
+}
+
+#[test]
+fn a_peer_that_hangs_up_mid_case_is_a_rig_error() {
+    let (code, r) = misbehaving_rig("hangup@2", ", connect_timeout_s: 20");
+    assert_rig_error(code, &r, "hang-up", "link lost");
+}
+
+#[test]
+fn a_peer_that_sends_only_garbage_is_a_rig_error() {
+    let (code, r) = misbehaving_rig("garbage@1", ", connect_timeout_s: 20");
+    assert_rig_error(code, &r, "garbage", "stalled");
+}
+
+#[test]
+fn a_peer_too_slow_for_the_watchdog_is_a_rig_error() {
+    // 30 ms per reply: 13 s of flight take over 3 minutes; the 3 s watchdog ends each attempt.
+    let (code, r) = misbehaving_rig(
+        "slow:0.03@0.5",
+        ", connect_timeout_s: 20, case_timeout_s: 3",
+    );
+    assert_rig_error(code, &r, "slow", "watchdog");
+}
+
+#[test]
+fn a_rig_nobody_connects_to_is_a_rig_error_and_resume_retries_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("sitl-0", port)],
+            ", connect_timeout_s: 0.5",
+            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        ),
+    );
+    let out = dir.path().join("out");
+    let (code, r) = run_campaign(&c, &out, &[]);
+    assert_rig_error(code, &r, "no autopilot", "connect");
+    // --resume flies the rig error again; this time an autopilot is there.
+    let _emu = emulator_process(&c, port, 1, None);
+    let (code, r) = run_campaign(&c, &out, &["--resume"]);
+    assert_eq!(code, 0, "{}", case0(&r));
+    assert_eq!(case0(&r)["verdict"], "pass");
+}
+
+#[test]
+fn a_case_retries_on_the_healthy_rig_when_the_first_one_breaks() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (bad, good) = (free_port(), free_port());
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("broken", bad), ("healthy", good)],
+            ", connect_timeout_s: 20",
+            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        ),
+    );
+    let _broken = emulator_process(&c, bad, 3, Some("hangup@1"));
+    let _healthy = emulator_process(&c, good, 1, None);
+    // One job, so the case first checks out the first rig (the broken one).
+    let (code, r) = run_campaign(&c, &dir.path().join("out"), &["--jobs", "1"]);
+    let case = case0(&r);
+    assert_eq!(code, 0, "{case}");
+    assert_eq!(case["verdict"], "pass");
+    assert_eq!(case["rig"], "healthy");
+    let a = attempts(case);
+    assert_eq!(a.len(), 1, "{a:?}");
+    assert!(a[0].starts_with("rig broken: at t="), "{}", a[0]);
+    assert!(a[0].contains("link lost"), "{}", a[0]);
+}
+
+#[test]
+fn plan_time_checks_name_the_case_the_rig_and_the_fault_kind() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("bench", port)],
+            ", supports: [gps_noise]",
+            "  - {id: WEAK, frame: rflysim-quadx-default, faults: [motor1_dead], sequence: hover_inject, rig: bench}\n",
+        ),
+    );
+    let out = Command::new(BIN)
+        .arg("run")
+        .arg(&c)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .arg("-q")
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for word in ["WEAK", "bench", "motor_efficiency"] {
+        assert!(err.contains(word), "`{word}` missing from: {err}");
+    }
+    assert!(!dir.path().join("out/results.json").exists());
+}
+
+#[test]
+fn a_pymavlink_autopilot_that_hangs_up_is_a_rig_error() {
+    if !hil_common::python_peer_available("a_pymavlink_autopilot_that_hangs_up_is_a_rig_error") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("sitl-0", port)],
+            ", connect_timeout_s: 2",
+            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        ),
+    );
+    // The independent MAVLink implementation answers 200 lockstep steps, then disconnects;
+    // the retries find nobody connecting (connect time-out).
+    let peer = hil_common::Peer::spawn(&[
+        "--tcp",
+        &format!("127.0.0.1:{port}"),
+        "--mode",
+        "disconnect",
+        "--after",
+        "200",
+    ]);
+    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let case = case0(&r);
+    assert_eq!(code, 3, "{case}");
+    assert_eq!(case["verdict"], "rig-error");
+    let a = attempts(case);
+    assert_eq!(a.len(), 3, "{a:?}");
+    assert!(a[0].contains("link lost"), "{}", a[0]);
+    assert!(a[1].contains("connect"), "{}", a[1]);
+    let rep = peer.finish();
+    eprintln!("pymavlink peer: {rep}");
+}
