@@ -558,7 +558,9 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
             }
         }
         // Lower controller.
-        let cmd = lp.pilot.control(lp.plant, step.is_multiple_of(battery_every));
+        let cmd = lp
+            .pilot
+            .control(lp.plant, step.is_multiple_of(battery_every));
         let st = lp.pilot.status();
         lp.status_events(&st);
         if seq_end {

@@ -191,23 +191,20 @@ fn run_flies_a_hil_hover_through_an_emulated_rig_and_passes() {
 
 /// Fly `case` SIL and through an emulated rig (library emulator in a thread, connecting to
 /// the rig's port); returns both outcomes and traces.
-fn sil_and_rig(
-    c: &Campaign,
-    id: &str,
-) -> (FlightOutcome, MemorySink, FlightOutcome, MemorySink) {
-    let hil_case: Case = c
-        .cases
-        .iter()
-        .find(|x| x.id == id)
-        .expect("case")
-        .clone();
+fn sil_and_rig(c: &Campaign, id: &str) -> (FlightOutcome, MemorySink, FlightOutcome, MemorySink) {
+    let hil_case: Case = c.cases.iter().find(|x| x.id == id).expect("case").clone();
     let mut sil_case = hil_case.clone();
     sil_case.mode = Mode::Sil;
     let mut sil_trace = MemorySink::default();
     let sil = flight::fly_with(&sil_case, &FlightOptions::default(), &mut sil_trace).expect("SIL");
 
     let rig = c.rigs[0].clone();
-    let addr: std::net::SocketAddr = rig.address.as_deref().expect("address").parse().expect("addr");
+    let addr: std::net::SocketAddr = rig
+        .address
+        .as_deref()
+        .expect("address")
+        .parse()
+        .expect("addr");
     let cfg = EmulatorConfig::for_case(&hil_case);
     let stop = Arc::new(AtomicBool::new(false));
     let peer = {
@@ -280,7 +277,10 @@ fn sil_and_the_emulated_rig_agree_on_hover_and_on_a_motor_fault() {
     );
     assert!(n > 100, "the traces share too few rows ({n})");
     assert!(!sil.is_fall && !hil.is_fall, "hover must not fall");
-    assert!(peak_alt(&ht) > 1.5, "the rig flight climbed to the take-off height");
+    assert!(
+        peak_alt(&ht) > 1.5,
+        "the rig flight climbed to the take-off height"
+    );
     assert!(max_m < 0.5, "SIL and rig trajectories differ by {max_m} m");
 
     let (sil, st, hil, ht) = sil_and_rig(&camp, "MOTOR");
@@ -323,7 +323,10 @@ fn assert_rig_error(code: i32, r: &Value, what: &str, expect_in_attempt: &str) {
             "{what}: `{line}` should mention `{expect_in_attempt}`"
         );
     }
-    assert!(case["is_fall"].is_null(), "a rig error carries no assessment");
+    assert!(
+        case["is_fall"].is_null(),
+        "a rig error carries no assessment"
+    );
 }
 
 #[test]

@@ -6,9 +6,9 @@ use crate::campaign::{self, Campaign};
 use crate::case::{Case, Mode};
 use crate::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
+use crate::runner::hil::{CampaignExecutor, HilExecutor, unsupported_kind};
 use crate::runner::journal::write_atomic;
 use crate::runner::progress::Progress;
-use crate::runner::hil::{CampaignExecutor, HilExecutor, unsupported_kind};
 use crate::runner::sil::SilExecutor;
 use crate::runner::{self, Filter, RunOptions};
 use clap::{Args, ValueEnum};
@@ -184,7 +184,8 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
             campaign.cases.len()
         )));
     }
-    check_rigs(&campaign, &selected).map_err(|m| invalid(format!("{}: {m}", args.campaign.display())))?;
+    check_rigs(&campaign, &selected)
+        .map_err(|m| invalid(format!("{}: {m}", args.campaign.display())))?;
     let hil_only = !selected.is_empty() && selected.iter().all(|c| c.mode == Mode::Hil);
     let jobs = args.jobs.unwrap_or_else(|| {
         if hil_only {
@@ -330,7 +331,10 @@ fn check_rigs(campaign: &Campaign, selected: &[Case]) -> Result<(), String> {
                 ));
             }
         } else if campaign.rigs.is_empty() {
-            return Err(format!("case {} runs in mode hil but no rig is defined", c.id));
+            return Err(format!(
+                "case {} runs in mode hil but no rig is defined",
+                c.id
+            ));
         } else if let Some(k) = campaign
             .rigs
             .iter()

@@ -366,7 +366,11 @@ impl RemotePilot {
             return Ok(());
         }
         if let Some(slot) = p.slot {
-            if let Some(x) = self.internal.iter_mut().find(|x| x.slot == slot && !x.cleared) {
+            if let Some(x) = self
+                .internal
+                .iter_mut()
+                .find(|x| x.slot == slot && !x.cleared)
+            {
                 x.accepted.get_or_insert(accepted);
             }
             if !accepted && p.msg.param2 != 0.0 {
@@ -432,11 +436,13 @@ impl CommandTarget for RemotePilot {
                         Ok(()) => Ok(()),
                         Err(code) => {
                             self.arm_retry_s = self.t_s + 0.1;
-                            Err(if code == MavResult::MAV_RESULT_TEMPORARILY_REJECTED as u8 {
-                                ApReject::NotReady
-                            } else {
-                                ApReject::InvalidParam
-                            })
+                            Err(
+                                if code == MavResult::MAV_RESULT_TEMPORARILY_REJECTED as u8 {
+                                    ApReject::NotReady
+                                } else {
+                                    ApReject::InvalidParam
+                                },
+                            )
                         }
                     };
                 }
@@ -607,7 +613,8 @@ impl Pilot for RemotePilot {
             self.port
                 .send(&sp.to_message(ms, self.target))
                 .map_err(|e| link_lost(&e))?;
-            if !self.offboard_requested && t_s - self.setpoint_since_s + 1e-9 >= self.cfg.offboard_warmup_s
+            if !self.offboard_requested
+                && t_s - self.setpoint_since_s + 1e-9 >= self.cfg.offboard_warmup_s
             {
                 self.offboard_requested = true;
                 let _ = self.set_mode("offboard", PX4_MAIN_OFFBOARD, 0);
@@ -637,8 +644,7 @@ impl Pilot for RemotePilot {
         self.steps += 1;
         let cmd = self.driver.last_command();
         for x in &mut self.internal {
-            if x.unit != FAILURE_UNIT_MOTOR || x.accepted != Some(true) || x.cleared || !cmd.armed
-            {
+            if x.unit != FAILURE_UNIT_MOTOR || x.accepted != Some(true) || x.cleared || !cmd.armed {
                 continue;
             }
             let n = cmd.count.min(cmd.motors.len());
@@ -651,8 +657,12 @@ impl Pilot for RemotePilot {
                 .filter(|i| !failed.contains(i))
                 .map(|i| cmd.motors[i])
                 .collect();
-            let others_run = others.is_empty() || others.iter().sum::<f64>() / others.len() as f64 > 0.2;
-            if others_run && let Some(&f) = failed.first() && f < n {
+            let others_run =
+                others.is_empty() || others.iter().sum::<f64>() / others.len() as f64 > 0.2;
+            if others_run
+                && let Some(&f) = failed.first()
+                && f < n
+            {
                 let v = cmd.motors[f];
                 x.min_motor_cmd = Some(x.min_motor_cmd.map_or(v, |m: f64| m.min(v)));
             }

@@ -71,7 +71,9 @@ impl std::str::FromStr for Misbehave {
     /// `KIND@T_S` with KIND one of `stall`, `hangup`, `garbage`, `slow:DELAY_S`, e.g. `stall@3`.
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || {
-            format!("misbehaviour `{s}`: expected KIND@T_S, KIND one of stall, hangup, garbage, slow:DELAY_S (e.g. stall@3, slow:0.05@1)")
+            format!(
+                "misbehaviour `{s}`: expected KIND@T_S, KIND one of stall, hangup, garbage, slow:DELAY_S (e.g. stall@3, slow:0.05@1)"
+            )
         };
         let (kind, at) = s.split_once('@').ok_or_else(bad)?;
         let at_s: f64 = at.trim().parse().map_err(|_| bad())?;
@@ -295,7 +297,8 @@ impl Emulator {
         let hb = self.heartbeat();
         if let MavMessage::HEARTBEAT(h) = &hb {
             let now = (
-                h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+                h.base_mode
+                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
                 h.custom_mode,
             );
             if self.reported != Some(now) {

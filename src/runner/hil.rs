@@ -120,10 +120,7 @@ impl RigPool {
                     index: i,
                 });
             }
-            busy = self
-                .freed
-                .wait(busy)
-                .unwrap_or_else(|p| p.into_inner());
+            busy = self.freed.wait(busy).unwrap_or_else(|p| p.into_inner());
         }
     }
 }
@@ -190,8 +187,8 @@ pub fn fly_on_rig(
             message: e.to_string(),
         })?;
     let spec = link_spec(rig).map_err(rig_error)?;
-    let connect = Duration::try_from_secs_f64(rig.connect_timeout_s)
-        .unwrap_or(Duration::from_secs(10));
+    let connect =
+        Duration::try_from_secs_f64(rig.connect_timeout_s).unwrap_or(Duration::from_secs(10));
     let link = LinkOptions {
         connect_timeout: connect,
         read_poll: Duration::from_millis(10),
