@@ -19,12 +19,13 @@ description: >
 defaults:
   mode: hil
   seed: 1
-  max_time_s: 40
+  max_time_s: 50
 
 frames: [rflysim-quadx-default]
 
 sequences:
   hover:
+    - wait: {s: 8}             # PX4 refuses to arm until its estimator has converged
     - arm
     - takeoff: {alt_m: 2.5}
     - wait_until: {condition: {altitude_above: {alt_m: 2.2}}, timeout_s: 15}
