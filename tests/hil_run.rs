@@ -469,3 +469,29 @@ fn a_pymavlink_autopilot_that_hangs_up_is_a_rig_error() {
     let rep = peer.finish();
     eprintln!("pymavlink peer: {rep}");
 }
+
+#[test]
+fn the_shipped_px4_sitl_campaign_flies_on_the_emulated_autopilot() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let shipped = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/campaigns/px4-sitl.yaml"
+    ))
+    .expect("campaigns/px4-sitl.yaml");
+    assert!(shipped.contains("127.0.0.1:4560"));
+    // Same campaign on a free port (4560 may belong to a real PX4 on this machine).
+    let c = write_campaign(
+        dir.path(),
+        &shipped
+            .replace("127.0.0.1:4560", &format!("127.0.0.1:{port}"))
+            .replace("connect_timeout_s: 60", "connect_timeout_s: 30"),
+    );
+    let _emu = emulator_process(&c, port, 1, None);
+    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let case = case0(&r);
+    assert_eq!(code, 0, "{case}");
+    assert_eq!(case["id"], "SITL-HOVER");
+    assert_eq!(case["rig"], "sitl-0");
+    assert_eq!(case["verdict"], "pass");
+}
