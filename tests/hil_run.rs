@@ -495,3 +495,78 @@ fn the_shipped_px4_sitl_campaign_flies_on_the_emulated_autopilot() {
     assert_eq!(case["rig"], "sitl-0");
     assert_eq!(case["verdict"], "pass");
 }
+
+#[test]
+fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    // Battery power off (123453) maps to MAV_CMD_INJECT_FAILURE battery/off; the emulated
+    // autopilot answers UNSUPPORTED (as PX4 does with SYS_FAILURE_EN=0).
+    let yaml = campaign_yaml(
+        &[("px4-0", port)],
+        ", connect_timeout_s: 30",
+        "  - {id: BATT, frame: rflysim-quadx-default, faults: [battery_off], sequence: hover_batt}\n",
+    )
+    .replace("autopilot: builtin", "autopilot: px4")
+    .replace(
+        "faults:\n",
+        "faults:\n  battery_off: {id: 123453}\n",
+    )
+    .replace(
+        "sequences:\n",
+        "sequences:\n  hover_batt:\n    - arm\n    - takeoff: {alt_m: 3}\n    - wait: {s: 5}\n    - inject: {fault: battery_off}\n    - wait: {s: 8}\n",
+    );
+    let c = write_campaign(dir.path(), &yaml);
+    let _emu = emulator_process(&c, port, 1, None);
+    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let case = case0(&r);
+    assert_eq!(case["rig"], "px4-0", "{case}");
+    let rejected: Vec<&Value> = case["events"]
+        .as_array()
+        .expect("events")
+        .iter()
+        .filter(|e| e["event"] == "command_rejected")
+        .collect();
+    assert!(
+        rejected.iter().any(|e| {
+            let d = e["detail"].as_str().unwrap_or("");
+            d.contains("inject_failure")
+                && d.contains("unsupported")
+                && d.contains("simulator side")
+        }),
+        "{rejected:?}"
+    );
+    // Injected on the simulator instead: with no battery the quad falls, as in SIL.
+    assert_eq!(case["is_fall"], true, "{case}");
+    assert_eq!(code, 1, "the no_fall gate fails");
+}
+
+#[test]
+fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
+    if !hil_common::python_peer_available(
+        "an_autopilot_that_never_acknowledges_arming_is_a_rig_error",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("sitl-0", port)],
+            ", connect_timeout_s: 2",
+            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        ),
+    );
+    // pymavlink autopilot that answers every HIL_SENSOR but never acknowledges command 400.
+    let _peer =
+        hil_common::Peer::spawn(&["--tcp", &format!("127.0.0.1:{port}"), "--ignore", "400"]);
+    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let case = case0(&r);
+    assert_eq!(code, 3, "{case}");
+    let a = attempts(case);
+    assert!(
+        a[0].contains("did not acknowledge arm after 3 transmission(s)"),
+        "{a:?}"
+    );
+}

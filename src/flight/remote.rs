@@ -4,9 +4,9 @@
 //! Nothing here blocks the stepping thread for longer than one lockstep reply: in lockstep
 //! PX4's clock only advances when the simulator steps, so a command that waited for its
 //! COMMAND_ACK would wait forever. Commands are sent at once and their acknowledgements
-//! collected at the start of later iterations; each is retransmitted after
-//! `ack_timeout` and, with no answer after `ack_attempts` transmissions, ends the flight as a
-//! rig failure. Offboard setpoints and the GCS heartbeat are streamed on simulated time (the
+//! collected at the start of later iterations; each is retransmitted after `ack_timeout`
+//! (wall clock or simulated time, whichever passes first) and, with no answer after
+//! `ack_attempts` transmissions, ends the flight as a rig failure. Offboard setpoints and the GCS heartbeat are streamed on simulated time (the
 //! autopilot's clock in lockstep).
 //!
 //! Mission conditions are evaluated on what the autopilot reports: armed state from
@@ -51,7 +51,7 @@ pub struct RemoteConfig {
     pub sensor_period_us: u64,
     /// Lockstep: longest wait for one reply; real time: longest gap between replies.
     pub reply_timeout: Duration,
-    /// Wait for a COMMAND_ACK per transmission (wall clock).
+    /// Wait for a COMMAND_ACK per transmission (wall clock, and simulated time).
     pub ack_timeout: Duration,
     /// Transmissions per command before the rig counts as failed.
     pub ack_attempts: u8,
@@ -99,6 +99,8 @@ struct Pending {
     name: &'static str,
     msg: COMMAND_LONG_DATA,
     last_sent: Instant,
+    /// Simulated time of the last transmission, s.
+    last_sent_t_s: f64,
     attempts: u8,
     in_progress: bool,
     /// Fault slot of a MAV_CMD_INJECT_FAILURE.
@@ -307,6 +309,7 @@ impl RemotePilot {
             name,
             msg,
             last_sent: Instant::now(),
+            last_sent_t_s: self.t_s,
             attempts: 1,
             in_progress: false,
             slot,
@@ -350,6 +353,7 @@ impl RemotePilot {
             let p = &mut self.pending[i];
             p.in_progress = true;
             p.last_sent = Instant::now();
+            p.last_sent_t_s = self.t_s;
             return Ok(());
         }
         let p = self.pending.remove(i);
@@ -579,12 +583,16 @@ impl Pilot for RemotePilot {
             } else {
                 self.cfg.ack_timeout
             };
-            if now.duration_since(p.last_sent) <= wait {
+            // Timed out on the wall clock or on simulated time, whichever comes first: in
+            // lockstep a healthy autopilot answers within a few steps, however fast they run.
+            if now.duration_since(p.last_sent) <= wait
+                && t_s - p.last_sent_t_s <= wait.as_secs_f64()
+            {
                 continue;
             }
             if p.in_progress || p.attempts >= self.cfg.ack_attempts.max(1) {
                 return Err(format!(
-                    "the autopilot did not acknowledge {} after {} transmission(s) ({:.1} s each)",
+                    "the autopilot did not acknowledge {} after {} transmission(s) ({:.1} s each, wall or simulated)",
                     p.name,
                     p.attempts,
                     self.cfg.ack_timeout.as_secs_f64()
@@ -593,6 +601,7 @@ impl Pilot for RemotePilot {
             p.msg.confirmation = p.attempts;
             p.attempts += 1;
             p.last_sent = now;
+            p.last_sent_t_s = t_s;
             resend.push(MavMessage::COMMAND_LONG(p.msg.clone()));
         }
         for m in &resend {
