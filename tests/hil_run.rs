@@ -281,7 +281,7 @@ fn sil_and_the_emulated_rig_agree_on_hover_and_on_a_motor_fault() {
         peak_alt(&ht) > 1.5,
         "the rig flight climbed to the take-off height"
     );
-    assert!(max_m < 0.5, "SIL and rig trajectories differ by {max_m} m");
+    assert!(max_m < 0.3, "SIL and rig trajectories differ by {max_m} m");
 
     let (sil, st, hil, ht) = sil_and_rig(&camp, "MOTOR");
     let (max_m, rms_m, n) = trajectory_difference(&st, &ht);

@@ -136,6 +136,8 @@ pub struct RemotePilot {
     /// Outcome of the last arm request not yet handed to the mission: `Ok` or the MAV_RESULT.
     arm_result: Option<Result<(), u8>>,
     arm_pending: bool,
+    /// No new arm request before this simulated time (20 ms after a refusal: the mission
+    /// retries arming every tick, which would flood a real autopilot).
     arm_retry_s: f64,
     setpoint: Option<Setpoint>,
     setpoint_since_s: f64,
@@ -439,7 +441,7 @@ impl CommandTarget for RemotePilot {
                     return match r {
                         Ok(()) => Ok(()),
                         Err(code) => {
-                            self.arm_retry_s = self.t_s + 0.1;
+                            self.arm_retry_s = self.t_s + 0.02;
                             Err(
                                 if code == MavResult::MAV_RESULT_TEMPORARILY_REJECTED as u8 {
                                     ApReject::NotReady
