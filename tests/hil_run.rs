@@ -570,3 +570,34 @@ fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
         "{a:?}"
     );
 }
+
+#[test]
+fn one_campaign_mixes_sil_and_hil_cases() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port();
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(
+            &[("emu-0", port)],
+            ", connect_timeout_s: 30",
+            "  - {id: ON-RIG, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
+             \x20 - {id: IN-PROCESS, frame: rflysim-quadx-default, faults: [], sequence: hover, mode: sil}\n",
+        ),
+    );
+    let _emu = emulator_process(&c, port, 1, None);
+    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let cases = r["cases"].as_array().expect("cases");
+    assert_eq!(code, 0, "{r}");
+    assert_eq!(cases.len(), 2);
+    assert_eq!(
+        (&cases[0]["id"], &cases[0]["mode"]),
+        (&"ON-RIG".into(), &"hil".into())
+    );
+    assert_eq!(cases[0]["rig"], "emu-0");
+    assert_eq!(
+        (&cases[1]["id"], &cases[1]["mode"]),
+        (&"IN-PROCESS".into(), &"sil".into())
+    );
+    assert!(cases[1]["rig"].is_null());
+    assert!(cases.iter().all(|c| c["verdict"] == "pass"));
+}
