@@ -3,7 +3,8 @@
 //! Schema of [`CampaignFile`].
 
 use super::model::{
-    Assessment, CredibilitySettings, Criterion, Elos, Gates, HoverLimits, MonteCarlo, Rig, TraceItem,
+    Assessment, CredibilitySettings, Criterion, Elos, Gates, HoverLimits, MonteCarlo, Rig,
+    TraceItem,
 };
 use super::yaml::{At, Scalar};
 use crate::case::{Condition, Mode};
