@@ -3,9 +3,10 @@
 # 10,000 seeds of ~20 s each) on 2 jobs and print one JSON line: flights, wall_s,
 # flights_per_s, crashes, crash rate and its Wilson 95 % interval (from results.json).
 # Usage: benches/montecarlo-10k.sh [JOBS]   (default 2). Not part of the test suite.
-# Measured 2026-12-15 on the shared 2-core machine (load average ~8 from other builds):
-#   {"jobs": 2, "flights": 10000, "errors": 0, "wall_s": 271.11, "flights_per_s": 36.9,
+# Measured 2026-12-15 on the 2-core CI-class machine, idle:
+#   {"jobs": 2, "flights": 10000, "errors": 0, "wall_s": 70.81, "flights_per_s": 141.2,
 #    "crashes": 825, "crash_rate": 0.0825, "crash_rate_wilson95": [0.0773, 0.0881]}
+# (271 s under a load average of ~8 from concurrent builds.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=${1:-2}

@@ -60,11 +60,14 @@ def main() -> int:
     except ImportError:
         print("rotorpy is not installed: python3 -m pip install rotorpy", file=sys.stderr)
         return 2
+    from importlib.metadata import version
+
     walls = [fly_once(args.sim_s, args.rate_hz) for _ in range(args.runs)]
     wall = statistics.median(walls)
     steps = args.sim_s * args.rate_hz
     print(json.dumps({
-        "simulator": "rotorpy " + getattr(rotorpy, "__version__", "unknown"),
+        "simulator": "rotorpy " + version("rotorpy"),
+        "rate_hz": args.rate_hz,
         "hover": {
             "sim_s": args.sim_s,
             "wall_s": wall,
