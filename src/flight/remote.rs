@@ -25,10 +25,7 @@ use crate::hil::messages::GeoOrigin;
 use crate::hil::sim_side::{DriverConfig, HilDriver, Pacing};
 use crate::mission::CommandTarget;
 use crate::signals::{ActuatorCommand, SensorFrame, TruthState};
-use mavlink::dialects::common::{
-    COMMAND_LONG_DATA, HEARTBEAT_DATA, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult,
-    MavState, MavType,
-};
+use mavlink::dialects::common::{COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::time::{Duration, Instant};
 
@@ -181,16 +178,7 @@ impl<P: Plant> crate::hil::Plant for AsHil<'_, P> {
     }
 }
 
-fn gcs_heartbeat() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: 0,
-        mavtype: MavType::MAV_TYPE_GCS,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        base_mode: MavModeFlag::empty(),
-        system_status: MavState::MAV_STATE_ACTIVE,
-        mavlink_version: 3,
-    })
-}
+use crate::hil::commander::gcs_heartbeat;
 
 fn link_lost(e: &LinkError) -> String {
     match e {

@@ -260,7 +260,8 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-fn gcs_heartbeat() -> MavMessage {
+/// The 1 Hz HEARTBEAT a ground station (rflysat's upper controller) sends.
+pub(crate) fn gcs_heartbeat() -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         custom_mode: 0,
         mavtype: MavType::MAV_TYPE_GCS,
