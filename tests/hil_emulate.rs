@@ -1,9 +1,11 @@
 //! The emulated rig (`rflysat rig emulate`): rflysat's built-in autopilot behind the HIL link
 //! flies the full simulator in lockstep, commanded over the same link like PX4.
 
+mod hil_common;
+
 use rflysat::case::{Rates, Site};
-use rflysat::hil::emulator::{self, EmulatorConfig};
-use rflysat::hil::link::{self, LinkOptions, LinkSpec};
+use rflysat::hil::emulator::EmulatorConfig;
+use rflysat::hil::link::{self, LinkOptions};
 use rflysat::hil::sim_plant::origin_of;
 use rflysat::hil::{
     CommandOutcome, Commander, CommanderConfig, DriverConfig, HilDriver, Pacing, connection,
@@ -24,21 +26,7 @@ fn the_emulated_autopilot_arms_takes_off_and_hovers_through_the_link() {
     let cfg = EmulatorConfig::for_vehicle(&frame, &site, &rates);
     let listener = TcpListener::bind("127.0.0.1:0").expect("bind");
     let addr = listener.local_addr().expect("addr");
-    let stop = Arc::new(AtomicBool::new(false));
-    let peer = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            let opts = LinkOptions {
-                read_poll: Duration::from_millis(10),
-                connect_timeout: Duration::from_secs(10),
-                system_id: 1,
-                component_id: 1,
-                ..LinkOptions::default()
-            };
-            let (r, w, _c) = link::open(&LinkSpec::TcpConnect { addr }, &opts)?;
-            emulator::serve(r, w, &cfg, &stop)
-        })
-    };
+    let peer = hil_common::Emulator::spawn(addr, cfg, Duration::from_secs(10));
     let stream = link::accept_within(&listener, Duration::from_secs(10)).expect("accept");
     let opts = LinkOptions {
         read_poll: Duration::from_millis(10),
@@ -92,8 +80,7 @@ fn the_emulated_autopilot_arms_takes_off_and_hovers_through_the_link() {
     let (armed, takeoff) = commander.join().expect("commander thread");
     let alt_m = sim.truth().alt_m();
     drop(d);
-    stop.store(true, Ordering::SeqCst);
-    let rep = peer.join().expect("peer thread").expect("emulator report");
+    let rep = peer.finish().expect("emulator report");
     eprintln!("emulator {rep:?}; altitude after take-off {alt_m:.3} m");
     assert_eq!(armed, CommandOutcome::Accepted);
     assert_eq!(takeoff, CommandOutcome::Accepted);

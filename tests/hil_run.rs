@@ -11,16 +11,13 @@ use rflysat::assess::outcome::FlightOutcome;
 use rflysat::campaign::{self, Campaign};
 use rflysat::case::{Case, Mode};
 use rflysat::flight::{self, FlightOptions};
-use rflysat::hil::emulator::{self, EmulatorConfig};
-use rflysat::hil::link::{self, LinkOptions, LinkSpec};
+use rflysat::hil::emulator::EmulatorConfig;
 use rflysat::runner::hil::fly_on_rig;
 use rflysat::trace::MemorySink;
 use serde_json::Value;
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_rflysat");
@@ -205,26 +202,14 @@ fn sil_and_rig(c: &Campaign, id: &str) -> (FlightOutcome, MemorySink, FlightOutc
         .expect("address")
         .parse()
         .expect("addr");
-    let cfg = EmulatorConfig::for_case(&hil_case);
-    let stop = Arc::new(AtomicBool::new(false));
-    let peer = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            let opts = LinkOptions {
-                read_poll: Duration::from_millis(10),
-                connect_timeout: Duration::from_secs(30),
-                system_id: 1,
-                component_id: 1,
-                ..LinkOptions::default()
-            };
-            let (r, w, _c) = link::open(&LinkSpec::TcpConnect { addr }, &opts)?;
-            emulator::serve(r, w, &cfg, &stop)
-        })
-    };
+    let peer = hil_common::Emulator::spawn(
+        addr,
+        EmulatorConfig::for_case(&hil_case),
+        Duration::from_secs(30),
+    );
     let mut rig_trace = MemorySink::default();
     let flown = fly_on_rig(&hil_case, &rig, &FlightOptions::default(), &mut rig_trace);
-    stop.store(true, Ordering::SeqCst);
-    let rep = peer.join().expect("emulator thread");
+    let rep = peer.finish();
     eprintln!("{id}: emulator {rep:?}");
     let hil = flown.expect("flight through the rig");
     (sil, sil_trace, hil, rig_trace)

@@ -126,3 +126,44 @@ pub fn f(v: &Value, key: &str) -> f64 {
         .as_f64()
         .unwrap_or_else(|| panic!("number {key} in {v}"))
 }
+
+/// rflysat's built-in autopilot behind a HIL link, connecting to a rig listening on `addr`
+/// (the emulated rig, in a thread). Stop it with [`Emulator::finish`].
+pub struct Emulator {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<
+        Result<rflysat::hil::emulator::EmulatorReport, rflysat::hil::LinkError>,
+    >,
+}
+
+impl Emulator {
+    /// Connect to `addr` within `connect_timeout` and serve the HIL protocol with `cfg`.
+    pub fn spawn(
+        addr: std::net::SocketAddr,
+        cfg: rflysat::hil::emulator::EmulatorConfig,
+        connect_timeout: Duration,
+    ) -> Emulator {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let thread = {
+            let stop = std::sync::Arc::clone(&stop);
+            std::thread::spawn(move || {
+                let opts = LinkOptions {
+                    read_poll: Duration::from_millis(10),
+                    connect_timeout,
+                    system_id: 1,
+                    component_id: 1,
+                    ..LinkOptions::default()
+                };
+                let (r, w, _c) = link::open(&rflysat::hil::LinkSpec::TcpConnect { addr }, &opts)?;
+                rflysat::hil::emulator::serve(r, w, &cfg, &stop)
+            })
+        };
+        Emulator { stop, thread }
+    }
+
+    /// Stop serving and return what the emulator saw.
+    pub fn finish(self) -> Result<rflysat::hil::emulator::EmulatorReport, rflysat::hil::LinkError> {
+        self.stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        self.thread.join().expect("emulator thread")
+    }
+}
