@@ -29,13 +29,10 @@ use mavlink::dialects::common::{COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult
 use nalgebra::{UnitQuaternion, Vector3};
 use std::time::{Duration, Instant};
 
-/// PX4 main/sub modes (`px4_custom_mode.h`) read from HEARTBEAT.custom_mode.
-const PX4_MAIN_POSCTL: u8 = 3;
-const PX4_MAIN_AUTO: u8 = 4;
-const PX4_MAIN_OFFBOARD: u8 = 6;
-const PX4_SUB_TAKEOFF: u8 = 2;
-const PX4_SUB_LOITER: u8 = 3;
-const PX4_SUB_LAND: u8 = 6;
+use crate::hil::messages::{
+    PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD, PX4_MAIN_POSCTL, PX4_SUB_LAND, PX4_SUB_LOITER,
+    PX4_SUB_TAKEOFF,
+};
 /// FAILURE_UNIT of a motor (MAV_CMD_INJECT_FAILURE param1).
 const FAILURE_UNIT_MOTOR: u16 = 101;
 

@@ -22,14 +22,11 @@ use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// PX4 main modes (`px4_custom_mode.h`) the emulator understands.
-const PX4_MAIN_POSCTL: u8 = 3;
-const PX4_MAIN_AUTO: u8 = 4;
-const PX4_MAIN_OFFBOARD: u8 = 6;
-const PX4_SUB_TAKEOFF: u8 = 2;
-const PX4_SUB_LOITER: u8 = 3;
-const PX4_SUB_RTL: u8 = 5;
-const PX4_SUB_LAND: u8 = 6;
+// The PX4 modes the emulator understands.
+use super::messages::{
+    PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD, PX4_MAIN_POSCTL, PX4_SUB_LAND, PX4_SUB_LOITER, PX4_SUB_RTL,
+    PX4_SUB_TAKEOFF,
+};
 /// PX4's default take-off height (MIS_TAKEOFF_ALT), m.
 const DEFAULT_TAKEOFF_ALT_M: f64 = 2.5;
 

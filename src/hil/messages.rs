@@ -8,6 +8,16 @@ use mavlink::dialects::common::{
     HilSensorUpdatedFlags, MavMessage,
 };
 
+/// PX4 main and sub modes (`px4_custom_mode.h`): HEARTBEAT.custom_mode carries the main mode in
+/// bits 16–23 and the AUTO sub-mode in bits 24–31.
+pub const PX4_MAIN_POSCTL: u8 = 3;
+pub const PX4_MAIN_AUTO: u8 = 4;
+pub const PX4_MAIN_OFFBOARD: u8 = 6;
+pub const PX4_SUB_TAKEOFF: u8 = 2;
+pub const PX4_SUB_LOITER: u8 = 3;
+pub const PX4_SUB_RTL: u8 = 5;
+pub const PX4_SUB_LAND: u8 = 6;
+
 /// `fields_updated` groups of HIL_SENSOR: PX4 uses a group only when all its bits are set.
 pub const FIELDS_ACCEL: u32 = 0x7;
 pub const FIELDS_GYRO: u32 = 0x38;
