@@ -116,9 +116,24 @@ impl HoldProfile {
     }
 }
 
-/// Heading (yaw, rad) of a body→NED attitude.
+/// Heading (yaw, rad, ±π) of a body→NED attitude: the Z-Y-X yaw angle, from the quaternion
+/// directly (one atan2; the step loop calls it after every injection).
 fn heading_rad(att: &nalgebra::UnitQuaternion<f64>) -> f64 {
-    att.euler_angles().2
+    let q = att.quaternion();
+    (2.0 * (q.w * q.k + q.i * q.j)).atan2(1.0 - 2.0 * (q.j * q.j + q.k * q.k))
+}
+
+/// `a − b` for two angles in ±π, wrapped to ±π (rad).
+fn angle_diff_rad(a: f64, b: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let d = a - b;
+    if d > PI {
+        d - TAU
+    } else if d < -PI {
+        d + TAU
+    } else {
+        d
+    }
 }
 
 /// Thresholds of the outcome rules.
@@ -287,7 +302,8 @@ pub struct OutcomeAccumulator {
     pre_i: usize,
     pre_n: usize,
     max_hold_err: f64,
-    max_tilt: f64,
+    /// Least cos(tilt) after the injection: the largest tilt is its acos, taken once at the end.
+    min_tilt_cos: f64,
     failsafes: Vec<(String, f64)>,
     detections: Vec<Detection>,
     faulted_sensors: Vec<&'static str>,
@@ -336,7 +352,7 @@ impl OutcomeAccumulator {
             pre_i: 0,
             pre_n: 0,
             max_hold_err: 0.0,
-            max_tilt: 0.0,
+            min_tilt_cos: 1.0,
             failsafes: Vec::new(),
             detections: Vec::new(),
             faulted_sensors,
@@ -399,10 +415,13 @@ impl OutcomeAccumulator {
         }
         // Tilt from the vertical, rad; computed only where a rule needs it (acos is a
         // library call, and most steps need none).
-        let tilt = || {
+        // cos of the tilt from the vertical; the tilt (rad) only where a rule needs it (acos is
+        // a library call, and most steps need none).
+        let tilt_cos = || {
             let up = tr.att.transform_vector(&Vector3::new(0.0, 0.0, -1.0));
-            (-up.z).clamp(-1.0, 1.0).acos()
+            (-up.z).clamp(-1.0, 1.0)
         };
+        let tilt = || tilt_cos().acos();
         let dt = (t - self.prev_t).max(0.0);
         self.prev_t = t;
         self.rate_mean += (tr.rates_radps - self.rate_mean) * (dt / 0.5).min(1.0);
@@ -484,30 +503,26 @@ impl OutcomeAccumulator {
             && self.fall.is_none()
         {
             if let Some(p0) = self.inject_pos {
-                let hold_point = match mission_sp {
-                    Some(sp) if sp.iter().all(|v| v.is_finite()) && (sp - p0).norm() < 5.0 => sp,
-                    _ => p0,
-                };
-                let d_heading = heading_rad(&tr.att) - self.inject_heading_rad;
-                let wrapped = d_heading.sin().atan2(d_heading.cos());
+                // The mission setpoint is the hold point while it lies within 5 m of where the
+                // fault struck; otherwise (a new leg) the injection position is.
+                let held_sp = mission_sp
+                    .filter(|sp| sp.iter().all(|v| v.is_finite()) && (sp - p0).norm() < 5.0);
+                if let Some(sp) = held_sp {
+                    self.max_hold_err = self.max_hold_err.max((tr.pos_ned_m - sp).norm());
+                }
+                let d_heading = angle_diff_rad(heading_rad(&tr.att), self.inject_heading_rad);
                 let k = ((t - ti).max(0.0) / HOLD_BIN_S) as usize;
                 self.hold.push_max(
                     k,
-                    (tr.pos_ned_m - hold_point).norm(),
+                    (tr.pos_ned_m - held_sp.unwrap_or(p0)).norm(),
                     tr.rates_radps.z.abs(),
-                    wrapped.abs().to_degrees(),
+                    d_heading.abs().to_degrees(),
                 );
             }
             let wn = jitter;
             self.post_sq += wn * wn;
             self.post_n += 1;
-            self.max_tilt = self.max_tilt.max(tilt());
-            if let (Some(sp), Some(p0)) = (mission_sp, self.inject_pos)
-                && (sp - p0).norm() < 5.0
-                && sp.iter().all(|v| v.is_finite())
-            {
-                self.max_hold_err = self.max_hold_err.max((tr.pos_ned_m - sp).norm());
-            }
+            self.min_tilt_cos = self.min_tilt_cos.min(tilt_cos());
         }
         self.prev_vel = tr.vel_ned_mps;
         self.prev_on_ground = tr.on_ground;
@@ -608,7 +623,7 @@ impl OutcomeAccumulator {
                 rate_rms_radps: post_rms,
                 pre_rate_rms_radps: pre_rms,
                 max_hold_error_m: self.max_hold_err,
-                max_tilt_deg: self.max_tilt.to_degrees(),
+                max_tilt_deg: self.min_tilt_cos.acos().to_degrees(),
                 hold: std::mem::take(&mut self.hold).rounded(),
             },
             fault_effective,
