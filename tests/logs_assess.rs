@@ -2,31 +2,10 @@
 //! through the binary.
 
 use std::path::Path;
-use std::process::Command;
 
-const DATASET: &str = "../shared/data/rflysimsafe";
+mod logs_common;
 
-fn rflysat(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rflysat"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn dataset() -> Option<&'static Path> {
-    let p = Path::new(DATASET);
-    if p.is_dir() {
-        Some(p)
-    } else {
-        println!("skipping: {DATASET} is not available");
-        None
-    }
-}
+use logs_common::{DATASET, dataset, rflysat};
 
 fn ulog(set: &str, case: &str) -> String {
     let dir = Path::new(DATASET).join(set).join(case).join("log");

@@ -7,34 +7,13 @@ use rflysat::logs::offline::{OfflineOptions, assess_log};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-const DATASET: &str = "../shared/data/rflysimsafe";
+mod logs_common;
+
+use logs_common::{dataset, rflysat};
 
 /// The data set's control sequence of a battery power-off at 15 m (ST006).
 const SEQUENCE: &str = "2,1;1,1,5;2,3,0,0,-15;1,1,15;2,6,123453;1,1,10";
-
-fn rflysat(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rflysat"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn dataset() -> Option<&'static Path> {
-    let p = Path::new(DATASET);
-    if p.is_dir() {
-        Some(p)
-    } else {
-        println!("skipping: {DATASET} is not available");
-        None
-    }
-}
 
 /// Writes a data-set-like real flight the test controls: `SET/readme.txt` with the control
 /// sequence, and `SET/SY001/TrueData` at 100 Hz — 5 s on the ground, a first-order climb

@@ -3,9 +3,10 @@
 //! both fall rules, and its fall detection agrees with the "ended by fall" column.
 
 use rflysat::logs::dataset::{FallRule, ReplayRow, replay_dataset};
-use std::path::Path;
 
-const DATASET: &str = "../shared/data/rflysimsafe";
+mod logs_common;
+
+use logs_common::dataset;
 
 /// (set, case, N, ended by fall, strict fall index, E strict, E fall_at_end,
 ///  score strict, level strict, score fall_at_end, level fall_at_end) — README §5.
@@ -71,16 +72,6 @@ const TABLE: [(&str, &str, usize, bool, usize, f64, f64, f64, &str, f64, &str); 
     ("SITL", "ST028", 4492, false, 0, 0.0, 0.0, 1.0, "unaffected", 1.0, "unaffected"),
     ("SITL", "ST029", 4498, false, 0, 0.0, 0.0, 1.0, "unaffected", 1.0, "unaffected"),
 ];
-
-fn dataset() -> Option<&'static Path> {
-    let p = Path::new(DATASET);
-    if p.is_dir() {
-        Some(p)
-    } else {
-        println!("skipping: {DATASET} is not available");
-        None
-    }
-}
 
 fn find<'a>(rows: &'a [ReplayRow], set: &str, case: &str) -> &'a ReplayRow {
     rows.iter()

@@ -175,7 +175,7 @@ impl<P: Plant> crate::hil::Plant for AsHil<'_, P> {
     }
 }
 
-use crate::hil::commander::gcs_heartbeat;
+use crate::hil::commander::{command_long_data, gcs_heartbeat};
 
 fn link_lost(e: &LinkError) -> String {
     match e {
@@ -271,19 +271,7 @@ impl RemotePilot {
         params: [f32; 7],
         slot: Option<usize>,
     ) -> Result<(), ApReject> {
-        let msg = COMMAND_LONG_DATA {
-            param1: params[0],
-            param2: params[1],
-            param3: params[2],
-            param4: params[3],
-            param5: params[4],
-            param6: params[5],
-            param7: params[6],
-            command,
-            target_system: self.target.0,
-            target_component: self.target.1,
-            confirmation: 0,
-        };
+        let msg = command_long_data(command, params, self.target, 0);
         // A newer command of the same kind supersedes an unanswered one (ACKs name only the
         // command), except fault injections, which are kept apart by slot.
         if slot.is_none() {

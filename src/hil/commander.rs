@@ -260,6 +260,29 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// A COMMAND_LONG to `target` (system, component); `confirmation` counts retransmissions.
+pub(crate) fn command_long_data(
+    command: MavCmd,
+    params: [f32; 7],
+    target: (u8, u8),
+    confirmation: u8,
+) -> COMMAND_LONG_DATA {
+    let [param1, param2, param3, param4, param5, param6, param7] = params;
+    COMMAND_LONG_DATA {
+        param1,
+        param2,
+        param3,
+        param4,
+        param5,
+        param6,
+        param7,
+        command,
+        target_system: target.0,
+        target_component: target.1,
+        confirmation,
+    }
+}
+
 /// The 1 Hz HEARTBEAT a ground station (rflysat's upper controller) sends.
 pub(crate) fn gcs_heartbeat() -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
@@ -364,19 +387,12 @@ impl Commander {
         let mut attempts = 0u8;
         self.port.drain_acks();
         'attempts: while attempts < self.cfg.attempts.max(1) {
-            let msg = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-                param1: params[0],
-                param2: params[1],
-                param3: params[2],
-                param4: params[3],
-                param5: params[4],
-                param6: params[5],
-                param7: params[6],
+            let msg = MavMessage::COMMAND_LONG(command_long_data(
                 command,
-                target_system,
-                target_component,
-                confirmation: attempts,
-            });
+                params,
+                (target_system, target_component),
+                attempts,
+            ));
             self.port.send(&msg)?;
             attempts += 1;
             let mut deadline = Instant::now() + self.cfg.ack_timeout;

@@ -12,7 +12,10 @@
 //! [`CampaignExecutor`] dispatches each case to the SIL or the HIL executor by its mode, so
 //! one campaign may mix both.
 
-use super::sil::{SilExecutor, result_shell, summary_line, with_assessment, with_error};
+use super::sil::{
+    SilExecutor, assess_context, case_indices, result_shell, summary_line, with_assessment,
+    with_error,
+};
 use super::{CaseExecutor, Verdict};
 use crate::assess::case::{AssessContext, assess};
 use crate::assess::outcome::FlightOutcome;
@@ -227,12 +230,7 @@ impl<'a> HilExecutor<'a> {
     pub fn new(campaign: &'a Campaign, selected_cases: usize) -> HilExecutor<'a> {
         HilExecutor {
             campaign,
-            index_of: campaign
-                .cases
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (c.id.clone(), i))
-                .collect(),
+            index_of: case_indices(campaign),
             pool: RigPool::new(campaign.rigs.clone()),
             plots: PlotPolicy::auto(selected_cases),
             options: FlightOptions::default(),
@@ -245,12 +243,7 @@ impl<'a> HilExecutor<'a> {
     }
 
     fn context(&self) -> AssessContext<'_> {
-        AssessContext {
-            assessment: &self.campaign.assessment,
-            densities: &self.campaign.densities,
-            mitigations: &self.campaign.mitigations,
-            elos: &self.campaign.elos,
-        }
+        assess_context(self.campaign)
     }
 }
 

@@ -25,24 +25,34 @@ impl<'a> SilExecutor<'a> {
     pub fn new(campaign: &'a Campaign, selected_cases: usize) -> SilExecutor<'a> {
         SilExecutor {
             campaign,
-            index_of: campaign
-                .cases
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (c.id.clone(), i))
-                .collect(),
+            index_of: case_indices(campaign),
             plots: PlotPolicy::auto(selected_cases),
             options: FlightOptions::default(),
         }
     }
 
     fn context(&self) -> AssessContext<'_> {
-        AssessContext {
-            assessment: &self.campaign.assessment,
-            densities: &self.campaign.densities,
-            mitigations: &self.campaign.mitigations,
-            elos: &self.campaign.elos,
-        }
+        assess_context(self.campaign)
+    }
+}
+
+/// Case id → position in the campaign's expansion (results keep campaign order).
+pub fn case_indices(campaign: &Campaign) -> HashMap<String, usize> {
+    campaign
+        .cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.id.clone(), i))
+        .collect()
+}
+
+/// What the assessment of any case of `campaign` needs from the campaign.
+pub fn assess_context(campaign: &Campaign) -> AssessContext<'_> {
+    AssessContext {
+        assessment: &campaign.assessment,
+        densities: &campaign.densities,
+        mitigations: &campaign.mitigations,
+        elos: &campaign.elos,
     }
 }
 
