@@ -25,6 +25,10 @@ const BIN: &str = env!("CARGO_BIN_EXE_rflysat");
 const RUN_WATCHDOG: Duration = Duration::from_secs(300);
 
 /// A port nobody listens on right now (bound to 0, then released).
+/// The one hover case most tests fly (the `cases:` entry of [`campaign_yaml`]).
+const HOVER_CASE: &str =
+    "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n";
+
 fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
@@ -154,11 +158,7 @@ fn run_flies_a_hil_hover_through_an_emulated_rig_and_passes() {
     let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(
-            &[("emu-0", port)],
-            ", connect_timeout_s: 30",
-            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        ),
+        &campaign_yaml(&[("emu-0", port)], ", connect_timeout_s: 30", HOVER_CASE),
     );
     let _emu = emulator_process(&c, port, 1, None);
     let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
@@ -285,11 +285,7 @@ fn misbehaving_rig(misbehave: &str, extra_rig: &str) -> (i32, Value) {
     let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(
-            &[("sitl-0", port)],
-            extra_rig,
-            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        ),
+        &campaign_yaml(&[("sitl-0", port)], extra_rig, HOVER_CASE),
     );
     let _emu = emulator_process(&c, port, 3, Some(misbehave));
     run_campaign(&c, &dir.path().join("out"), &[])
@@ -348,11 +344,7 @@ fn a_rig_nobody_connects_to_is_a_rig_error_and_resume_retries_it() {
     let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(
-            &[("sitl-0", port)],
-            ", connect_timeout_s: 0.5",
-            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        ),
+        &campaign_yaml(&[("sitl-0", port)], ", connect_timeout_s: 0.5", HOVER_CASE),
     );
     let out = dir.path().join("out");
     let (code, r) = run_campaign(&c, &out, &[]);
@@ -373,7 +365,7 @@ fn a_case_retries_on_the_healthy_rig_when_the_first_one_breaks() {
         &campaign_yaml(
             &[("broken", bad), ("healthy", good)],
             ", connect_timeout_s: 20",
-            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+            HOVER_CASE,
         ),
     );
     let _broken = emulator_process(&c, bad, 3, Some("hangup@1"));
@@ -427,11 +419,7 @@ fn a_pymavlink_autopilot_that_hangs_up_is_a_rig_error() {
     let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(
-            &[("sitl-0", port)],
-            ", connect_timeout_s: 2",
-            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        ),
+        &campaign_yaml(&[("sitl-0", port)], ", connect_timeout_s: 2", HOVER_CASE),
     );
     // The independent MAVLink implementation answers 200 lockstep steps, then disconnects;
     // the retries find nobody connecting (connect time-out).
@@ -537,11 +525,7 @@ fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
     let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(
-            &[("sitl-0", port)],
-            ", connect_timeout_s: 2",
-            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        ),
+        &campaign_yaml(&[("sitl-0", port)], ", connect_timeout_s: 2", HOVER_CASE),
     );
     // pymavlink autopilot that answers every HIL_SENSOR but never acknowledges command 400.
     let _peer =
