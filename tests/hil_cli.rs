@@ -1,8 +1,6 @@
 //! `rflysat rig` on the command line: exit codes and output.
 
 use rflysat::hil::echo_peer::{EchoConfig, EchoPeer};
-use rflysat::hil::link::LinkSpec;
-use std::net::TcpListener;
 use std::process::Command;
 
 fn rflysat() -> Command {
@@ -40,18 +38,8 @@ fn probe_without_an_autopilot_is_an_infrastructure_error() {
 
 #[test]
 fn probe_prints_the_autopilot_heartbeat_as_json() {
-    // A free port for the echo autopilot to listen on.
-    let port = TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .expect("free port")
-        .port();
-    let addr = format!("127.0.0.1:{port}");
-    let peer = EchoPeer::spawn(
-        LinkSpec::TcpListen {
-            addr: addr.parse().expect("addr"),
-        },
-        EchoConfig::default(),
-    );
+    // The echo autopilot listens on a port it has already bound (never picked and re-bound).
+    let (peer, addr) = EchoPeer::listen_loopback(EchoConfig::default()).expect("echo peer");
     let out = rflysat()
         .args([
             "rig",
@@ -59,7 +47,7 @@ fn probe_prints_the_autopilot_heartbeat_as_json() {
             "--connect",
             &format!("tcp:{addr}"),
             "--timeout-s",
-            "5",
+            "60",
         ])
         .output()
         .expect("run rflysat");

@@ -10,7 +10,7 @@ use rflysat::hil::{
     CommandOutcome, Commander, CommanderConfig, DriverConfig, HilDriver, Pacing, PointMass, Px4Mode,
 };
 use serde_json::Value;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Generous ACK time-out (a loaded CI machine may be slow to answer).
 fn patient() -> CommanderConfig {
@@ -56,9 +56,19 @@ fn arm_mode_takeoff_land_and_failure_injection_are_acknowledged() {
         .expect("link");
     assert_eq!(r.outcome, CommandOutcome::Accepted);
     assert_eq!(r.attempts, 1);
-    // The autopilot's next heartbeat reports armed and the PX4 POSCTL custom mode.
-    std::thread::sleep(Duration::from_millis(1100));
-    let st = c.peer();
+    // A later heartbeat reports armed and the PX4 POSCTL custom mode (bounded wait).
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let st = loop {
+        let st = c.peer();
+        if st.armed() && st.custom_mode == Px4Mode::Position.custom_mode() {
+            break st;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no armed POSCTL heartbeat: {st:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
     assert!(st.armed());
     assert_eq!(st.custom_mode, Px4Mode::Position.custom_mode());
     assert_eq!(c.history().len(), 5);
@@ -155,7 +165,12 @@ fn offboard_setpoints_stream_before_and_during_offboard() {
         yaw_rad: 0.0,
     };
     assert!(c.enter_offboard(sp).expect("link").accepted());
-    std::thread::sleep(Duration::from_millis(400));
+    // Let the stream run on in OFFBOARD for eight more setpoints (bounded wait).
+    let (sent, deadline) = (c.setpoints_sent(), Instant::now() + Duration::from_secs(20));
+    while c.setpoints_sent() < sent + 8 {
+        assert!(Instant::now() < deadline, "the setpoint stream stopped");
+        std::thread::sleep(Duration::from_millis(20));
+    }
     drop(c);
     let rep = peer.finish();
     let mode_at = f(&commands_of(&rep, 176)[0], "wall_s");
@@ -196,26 +211,31 @@ fn sim_side_and_commander_share_one_link() {
         );
         d.wait_for_autopilot().expect("heartbeat");
         let mut plant = PointMass::new(0.001);
-        let mut armed_at_us = None;
-        for _ in 0..1500 {
+        // Fly disarmed until the commander's arm lands mid-flight (whenever the machine gets
+        // to it), then 1000 steps armed; bounded by a wall-clock watchdog.
+        let (mut armed_at_us, mut steps, mut armed_steps) = (None, 0u64, 0u64);
+        let watchdog = Instant::now() + Duration::from_secs(60);
+        while armed_steps < 1000 {
+            assert!(Instant::now() < watchdog, "never armed in {steps} steps");
             let cmd = d.step(&mut plant).expect("lockstep step");
+            steps += 1;
             if cmd.armed && armed_at_us.is_none() {
                 armed_at_us = Some(d.stats().sim_time_us);
             }
-            // Slow the loop a little so the arm command lands mid-flight.
-            std::thread::sleep(Duration::from_micros(300));
+            if armed_at_us.is_some() {
+                armed_steps += 1;
+            }
         }
-        (armed_at_us, plant.alt_m(), d.stats())
+        (armed_at_us, plant.alt_m(), d.stats(), steps)
     });
-    std::thread::sleep(Duration::from_millis(200));
     let r = c.arm(true, true).expect("link");
     assert!(r.accepted());
-    let (armed_at_us, alt_m, stats) = flight.join().expect("flight thread");
+    let (armed_at_us, alt_m, stats, steps) = flight.join().expect("flight thread");
     drop(c);
     let rep = peer.finish();
     assert!(armed_at_us.is_some_and(|t| t > 0), "{armed_at_us:?}");
     assert!(alt_m > 0.1, "climbed {alt_m} m after arming");
-    assert_eq!(stats.replies, 1500);
+    assert_eq!(stats.replies, steps);
     assert_eq!(commands_of(&rep, 400)[0]["params"][1], 21196.0);
-    assert_eq!(rep["replies_sent"], 1500);
+    assert_eq!(rep["replies_sent"], steps);
 }

@@ -59,18 +59,11 @@ fn lockstep_against_the_echo_peer_over_tcp_delivers_every_message_in_order() {
 
 #[test]
 fn lockstep_over_udp_replies_to_the_first_sender() {
-    // Find a free port for our side, then let the peer send to it.
-    let ours = UdpSocket::bind("127.0.0.1:0").expect("probe port");
+    // Our side binds once and keeps the socket; the peer sends to it.
+    let ours = UdpSocket::bind("127.0.0.1:0").expect("bind our port");
     let our_addr = ours.local_addr().expect("addr");
-    drop(ours);
-    let (sim, _) = connection::open(
-        &LinkSpec::Udp {
-            bind: our_addr,
-            peer: None,
-        },
-        &opts(),
-    )
-    .expect("udp link");
+    let (r, w, c) = link::from_udp(ours, None, &opts()).expect("udp link");
+    let (sim, _) = connection::start(r, w, c);
     let peer = EchoPeer::spawn(
         LinkSpec::Udp {
             bind: "127.0.0.1:0".parse().expect("addr"),

@@ -12,33 +12,31 @@ use rflysat::campaign::{self, Campaign};
 use rflysat::case::{Case, Mode};
 use rflysat::flight::{self, FlightOptions};
 use rflysat::hil::emulator::EmulatorConfig;
-use rflysat::runner::hil::fly_on_rig;
+use rflysat::runner::hil::fly_on_rig_via;
 use rflysat::trace::MemorySink;
 use serde_json::Value;
+use std::io::{BufRead, BufReader};
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_rflysat");
 /// No-hang watchdog for one `rflysat run` (generous: the machine is shared).
 const RUN_WATCHDOG: Duration = Duration::from_secs(300);
 
-/// A port nobody listens on right now (bound to 0, then released).
 /// The one hover case most tests fly (the `cases:` entry of [`campaign_yaml`]).
 const HOVER_CASE: &str =
     "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n";
 
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .expect("a free port")
-        .port()
-}
+/// How long a test waits for `rflysat run` to announce a rig's port (generous: loaded machine).
+const ANNOUNCE_WATCHDOG: Duration = Duration::from_secs(120);
 
-/// A HIL campaign: `rigs` are (name, port) pairs, `extra_rig` YAML is appended to each rig
-/// map, `cases` is YAML for the `cases:` list.
-fn campaign_yaml(rigs: &[(&str, u16)], extra_rig: &str, cases: &str) -> String {
+/// A HIL campaign: `rigs` are named rigs listening on loopback port 0 (the run binds a port
+/// once and announces it: no port is picked, released and bound again), `extra_rig` YAML is
+/// appended to each rig map, `cases` is YAML for the `cases:` list.
+fn campaign_yaml(rigs: &[&str], extra_rig: &str, cases: &str) -> String {
     let mut y = String::from(
         "name: HIL run test\nid: hil-run\n\
          defaults: {mode: hil, seed: 3, max_time_s: 20}\n\
@@ -52,9 +50,9 @@ fn campaign_yaml(rigs: &[(&str, u16)], extra_rig: &str, cases: &str) -> String {
     y.push_str("cases:\n");
     y.push_str(cases);
     y.push_str("rigs:\n");
-    for (name, port) in rigs {
+    for name in rigs {
         y.push_str(&format!(
-            "  - {{name: {name}, transport: tcp, address: \"127.0.0.1:{port}\", autopilot: builtin{extra_rig}}}\n"
+            "  - {{name: {name}, transport: tcp, address: \"127.0.0.1:0\", autopilot: builtin{extra_rig}}}\n"
         ));
     }
     y
@@ -89,9 +87,17 @@ fn emulator_process(campaign: &Path, port: u16, flights: u32, misbehave: Option<
     Proc(cmd.spawn().expect("start rflysat rig emulate"))
 }
 
-/// Run `rflysat run CAMPAIGN --out DIR -q` under a watchdog; (exit code, results.json).
-fn run_campaign(campaign: &Path, out: &Path, extra: &[&str]) -> (i32, Value) {
-    let started = Instant::now();
+/// `rflysat run CAMPAIGN --out DIR -q` in the background; its standard error is read line by
+/// line (rig port announcements) by a thread.
+struct Run {
+    child: Proc,
+    started: Instant,
+    lines: mpsc::Receiver<String>,
+    seen: Vec<String>,
+    reader: std::thread::JoinHandle<()>,
+}
+
+fn start_run(campaign: &Path, out: &Path, extra: &[&str]) -> Run {
     let mut child = Proc(
         Command::new(BIN)
             .arg("run")
@@ -105,30 +111,83 @@ fn run_campaign(campaign: &Path, out: &Path, extra: &[&str]) -> (i32, Value) {
             .spawn()
             .expect("start rflysat run"),
     );
-    let status = loop {
-        if let Some(s) = child.0.try_wait().expect("wait") {
-            break s;
+    let stderr = child.0.stderr.take().expect("piped stderr");
+    let (tx, lines) = mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
         }
-        assert!(
-            started.elapsed() < RUN_WATCHDOG,
-            "rflysat run did not terminate within {RUN_WATCHDOG:?}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let mut stderr = String::new();
-    if let Some(mut e) = child.0.stderr.take() {
-        use std::io::Read;
-        let _ = e.read_to_string(&mut stderr);
+    });
+    Run {
+        child,
+        started: Instant::now(),
+        lines,
+        seen: Vec::new(),
+        reader,
     }
-    eprintln!(
-        "rflysat run: {status} after {:.2} s\n{stderr}",
-        started.elapsed().as_secs_f64()
-    );
-    let results = std::fs::read_to_string(out.join("results.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or(Value::Null);
-    (status.code().unwrap_or(-1), results)
+}
+
+impl Run {
+    /// The port rig `name` listens on, as the run announces it (`rig NAME: listening on A`).
+    fn rig_port(&mut self, name: &str) -> u16 {
+        let prefix = format!("rig {name}: listening on ");
+        let deadline = Instant::now() + ANNOUNCE_WATCHDOG;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let line = self.lines.recv_timeout(left).unwrap_or_else(|e| {
+                panic!(
+                    "rig {name}'s port was not announced ({e:?}); stderr so far:\n{}",
+                    self.seen.join("\n")
+                )
+            });
+            self.seen.push(line.clone());
+            if let Some(addr) = line.strip_prefix(&prefix) {
+                let addr: std::net::SocketAddr = addr.parse().expect("announced address");
+                return addr.port();
+            }
+        }
+    }
+
+    /// Wait (under the watchdog) for the run to end; (exit code, results.json).
+    fn finish(mut self, out: &Path) -> (i32, Value) {
+        let status = loop {
+            if let Some(s) = self.child.0.try_wait().expect("wait") {
+                break s;
+            }
+            assert!(
+                self.started.elapsed() < RUN_WATCHDOG,
+                "rflysat run did not terminate within {RUN_WATCHDOG:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        // The pipe closes with the process: the reader ends.
+        self.reader.join().expect("stderr reader");
+        self.seen.extend(self.lines.try_iter());
+        eprintln!(
+            "rflysat run: {status} after {:.2} s\n{}",
+            self.started.elapsed().as_secs_f64(),
+            self.seen.join("\n")
+        );
+        let results = std::fs::read_to_string(out.join("results.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or(Value::Null);
+        (status.code().unwrap_or(-1), results)
+    }
+}
+
+/// Run a campaign whose every rig (named in `rigs`) is played by one `rflysat rig emulate`
+/// serving one flight, started once the rig announces its port.
+fn run_with_emulators(campaign: &Path, out: &Path, rigs: &[&str], extra: &[&str]) -> (i32, Value) {
+    let mut run = start_run(campaign, out, extra);
+    let mut emulators = Vec::new();
+    for rig in rigs {
+        let port = run.rig_port(rig);
+        emulators.push(emulator_process(campaign, port, 1, None));
+    }
+    run.finish(out)
 }
 
 fn write_campaign(dir: &Path, yaml: &str) -> PathBuf {
@@ -155,13 +214,11 @@ fn attempts(case: &Value) -> Vec<String> {
 #[test]
 fn run_flies_a_hil_hover_through_an_emulated_rig_and_passes() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(&[("emu-0", port)], ", connect_timeout_s: 30", HOVER_CASE),
+        &campaign_yaml(&["emu-0"], ", connect_timeout_s: 30", HOVER_CASE),
     );
-    let _emu = emulator_process(&c, port, 1, None);
-    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["emu-0"], &[]);
     let case = case0(&r);
     assert_eq!(code, 0, "{case}");
     assert_eq!(case["verdict"], "pass");
@@ -196,19 +253,21 @@ fn sil_and_rig(c: &Campaign, id: &str) -> (FlightOutcome, MemorySink, FlightOutc
     let sil = flight::fly_with(&sil_case, &FlightOptions::default(), &mut sil_trace).expect("SIL");
 
     let rig = c.rigs[0].clone();
-    let addr: std::net::SocketAddr = rig
-        .address
-        .as_deref()
-        .expect("address")
-        .parse()
-        .expect("addr");
+    // The rig's socket, bound once here and handed to the flight.
+    let listener = TcpListener::bind("127.0.0.1:0").expect("bind the rig's port");
     let peer = hil_common::Emulator::spawn(
-        addr,
+        listener.local_addr().expect("bound address"),
         EmulatorConfig::for_case(&hil_case),
         Duration::from_secs(30),
     );
     let mut rig_trace = MemorySink::default();
-    let flown = fly_on_rig(&hil_case, &rig, &FlightOptions::default(), &mut rig_trace);
+    let flown = fly_on_rig_via(
+        &hil_case,
+        &rig,
+        Some(&listener),
+        &FlightOptions::default(),
+        &mut rig_trace,
+    );
     let rep = peer.finish();
     eprintln!("{id}: emulator {rep:?}");
     let hil = flown.expect("flight through the rig");
@@ -238,11 +297,10 @@ fn trajectory_difference(a: &MemorySink, b: &MemorySink) -> (f64, f64, usize) {
 #[test]
 fn sil_and_the_emulated_rig_agree_on_hover_and_on_a_motor_fault() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
         &campaign_yaml(
-            &[("emu-0", port)],
+            &["emu-0"],
             ", connect_timeout_s: 30",
             "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
              \x20 - {id: MOTOR, frame: rflysim-quadx-default, faults: [motor1_dead], sequence: hover_inject}\n",
@@ -282,13 +340,14 @@ fn sil_and_the_emulated_rig_agree_on_hover_and_on_a_motor_fault() {
 /// One rig played by a misbehaving emulator: every attempt ends as a rig error.
 fn misbehaving_rig(misbehave: &str, extra_rig: &str) -> (i32, Value) {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(&[("sitl-0", port)], extra_rig, HOVER_CASE),
+        &campaign_yaml(&["sitl-0"], extra_rig, HOVER_CASE),
     );
-    let _emu = emulator_process(&c, port, 3, Some(misbehave));
-    run_campaign(&c, &dir.path().join("out"), &[])
+    let out = dir.path().join("out");
+    let mut run = start_run(&c, &out, &[]);
+    let _emu = emulator_process(&c, run.rig_port("sitl-0"), 3, Some(misbehave));
+    run.finish(&out)
 }
 
 fn assert_rig_error(code: i32, r: &Value, what: &str, expect_in_attempt: &str) {
@@ -341,17 +400,19 @@ fn a_peer_too_slow_for_the_watchdog_is_a_rig_error() {
 #[test]
 fn a_rig_nobody_connects_to_is_a_rig_error_and_resume_retries_it() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(&[("sitl-0", port)], ", connect_timeout_s: 0.5", HOVER_CASE),
+        &campaign_yaml(&["sitl-0"], ", connect_timeout_s: 0.5", HOVER_CASE),
     );
     let out = dir.path().join("out");
-    let (code, r) = run_campaign(&c, &out, &[]);
+    let (code, r) = start_run(&c, &out, &[]).finish(&out);
     assert_rig_error(code, &r, "no autopilot", "connect");
     // --resume flies the rig error again; this time an autopilot is there.
-    let _emu = emulator_process(&c, port, 1, None);
-    let (code, r) = run_campaign(&c, &out, &["--resume"]);
+    let c = write_campaign(
+        dir.path(),
+        &campaign_yaml(&["sitl-0"], ", connect_timeout_s: 30", HOVER_CASE),
+    );
+    let (code, r) = run_with_emulators(&c, &out, &["sitl-0"], &["--resume"]);
     assert_eq!(code, 0, "{}", case0(&r));
     assert_eq!(case0(&r)["verdict"], "pass");
 }
@@ -359,19 +420,21 @@ fn a_rig_nobody_connects_to_is_a_rig_error_and_resume_retries_it() {
 #[test]
 fn a_case_retries_on_the_healthy_rig_when_the_first_one_breaks() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let (bad, good) = (free_port(), free_port());
     let c = write_campaign(
         dir.path(),
         &campaign_yaml(
-            &[("broken", bad), ("healthy", good)],
+            &["broken", "healthy"],
             ", connect_timeout_s: 20",
             HOVER_CASE,
         ),
     );
-    let _broken = emulator_process(&c, bad, 3, Some("hangup@1"));
-    let _healthy = emulator_process(&c, good, 1, None);
-    // One job, so the case first checks out the first rig (the broken one).
-    let (code, r) = run_campaign(&c, &dir.path().join("out"), &["--jobs", "1"]);
+    // One job, so the case first checks out the first rig (the broken one); the healthy rig
+    // listens (and announces its port) when the case moves on to it.
+    let out = dir.path().join("out");
+    let mut run = start_run(&c, &out, &["--jobs", "1"]);
+    let _broken = emulator_process(&c, run.rig_port("broken"), 3, Some("hangup@1"));
+    let _healthy = emulator_process(&c, run.rig_port("healthy"), 1, None);
+    let (code, r) = run.finish(&out);
     let case = case0(&r);
     assert_eq!(code, 0, "{case}");
     assert_eq!(case["verdict"], "pass");
@@ -385,11 +448,10 @@ fn a_case_retries_on_the_healthy_rig_when_the_first_one_breaks() {
 #[test]
 fn plan_time_checks_name_the_case_the_rig_and_the_fault_kind() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
         &campaign_yaml(
-            &[("bench", port)],
+            &["bench"],
             ", supports: [gps_noise]",
             "  - {id: WEAK, frame: rflysim-quadx-default, faults: [motor1_dead], sequence: hover_inject, rig: bench}\n",
         ),
@@ -416,13 +478,15 @@ fn a_pymavlink_autopilot_that_hangs_up_is_a_rig_error() {
         return;
     }
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(&[("sitl-0", port)], ", connect_timeout_s: 2", HOVER_CASE),
+        &campaign_yaml(&["sitl-0"], ", connect_timeout_s: 10", HOVER_CASE),
     );
     // The independent MAVLink implementation answers 200 lockstep steps, then disconnects;
     // the retries find nobody connecting (connect time-out).
+    let out = dir.path().join("out");
+    let mut run = start_run(&c, &out, &[]);
+    let port = run.rig_port("sitl-0");
     let peer = hil_common::Peer::spawn(&[
         "--tcp",
         &format!("127.0.0.1:{port}"),
@@ -431,7 +495,7 @@ fn a_pymavlink_autopilot_that_hangs_up_is_a_rig_error() {
         "--after",
         "200",
     ]);
-    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let (code, r) = run.finish(&out);
     let case = case0(&r);
     assert_eq!(code, 3, "{case}");
     assert_eq!(case["verdict"], "rig-error");
@@ -446,22 +510,20 @@ fn a_pymavlink_autopilot_that_hangs_up_is_a_rig_error() {
 #[test]
 fn the_shipped_px4_sitl_campaign_flies_on_the_emulated_autopilot() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let shipped = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/campaigns/px4-sitl.yaml"
     ))
     .expect("campaigns/px4-sitl.yaml");
     assert!(shipped.contains("127.0.0.1:4560"));
-    // Same campaign on a free port (4560 may belong to a real PX4 on this machine).
+    // Same campaign on a system-chosen port (4560 may belong to a real PX4 on this machine).
     let c = write_campaign(
         dir.path(),
         &shipped
-            .replace("127.0.0.1:4560", &format!("127.0.0.1:{port}"))
+            .replace("127.0.0.1:4560", "127.0.0.1:0")
             .replace("connect_timeout_s: 60", "connect_timeout_s: 30"),
     );
-    let _emu = emulator_process(&c, port, 1, None);
-    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["sitl-0"], &[]);
     let case = case0(&r);
     assert_eq!(code, 0, "{case}");
     assert_eq!(case["id"], "SITL-HOVER");
@@ -472,11 +534,10 @@ fn the_shipped_px4_sitl_campaign_flies_on_the_emulated_autopilot() {
 #[test]
 fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     // Battery power off (123453) maps to MAV_CMD_INJECT_FAILURE battery/off; the emulated
     // autopilot answers UNSUPPORTED (as PX4 does with SYS_FAILURE_EN=0).
     let yaml = campaign_yaml(
-        &[("px4-0", port)],
+        &["px4-0"],
         ", connect_timeout_s: 30",
         "  - {id: BATT, frame: rflysim-quadx-default, faults: [battery_off], sequence: hover_batt}\n",
     )
@@ -490,8 +551,7 @@ fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
         "sequences:\n  hover_batt:\n    - arm\n    - takeoff: {alt_m: 3}\n    - wait: {s: 5}\n    - inject: {fault: battery_off}\n    - wait: {s: 8}\n",
     );
     let c = write_campaign(dir.path(), &yaml);
-    let _emu = emulator_process(&c, port, 1, None);
-    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["px4-0"], &[]);
     let case = case0(&r);
     assert_eq!(case["rig"], "px4-0", "{case}");
     let rejected: Vec<&Value> = case["events"]
@@ -522,15 +582,17 @@ fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
         return;
     }
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
-        &campaign_yaml(&[("sitl-0", port)], ", connect_timeout_s: 2", HOVER_CASE),
+        &campaign_yaml(&["sitl-0"], ", connect_timeout_s: 10", HOVER_CASE),
     );
     // pymavlink autopilot that answers every HIL_SENSOR but never acknowledges command 400.
+    let out = dir.path().join("out");
+    let mut run = start_run(&c, &out, &[]);
+    let port = run.rig_port("sitl-0");
     let _peer =
         hil_common::Peer::spawn(&["--tcp", &format!("127.0.0.1:{port}"), "--ignore", "400"]);
-    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let (code, r) = run.finish(&out);
     let case = case0(&r);
     assert_eq!(code, 3, "{case}");
     let a = attempts(case);
@@ -543,18 +605,16 @@ fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
 #[test]
 fn one_campaign_mixes_sil_and_hil_cases() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let port = free_port();
     let c = write_campaign(
         dir.path(),
         &campaign_yaml(
-            &[("emu-0", port)],
+            &["emu-0"],
             ", connect_timeout_s: 30",
             "  - {id: ON-RIG, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
              \x20 - {id: IN-PROCESS, frame: rflysim-quadx-default, faults: [], sequence: hover, mode: sil}\n",
         ),
     );
-    let _emu = emulator_process(&c, port, 1, None);
-    let (code, r) = run_campaign(&c, &dir.path().join("out"), &[]);
+    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["emu-0"], &[]);
     let cases = r["cases"].as_array().expect("cases");
     assert_eq!(code, 0, "{r}");
     assert_eq!(cases.len(), 2);

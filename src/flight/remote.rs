@@ -202,6 +202,34 @@ impl RemotePilot {
     ) -> Result<RemotePilot, String> {
         let (sim, port) =
             connection::open(spec, link).map_err(|e| format!("connect {spec}: {e}"))?;
+        Self::health_checked(sim, port, cfg)
+    }
+
+    /// Like [`RemotePilot::connect`] for a TCP rig whose `listener` is already bound (and
+    /// stays bound between cases): accept the autopilot's connection within
+    /// `link.connect_timeout`, then check the rig's health.
+    pub fn accept_on(
+        listener: &std::net::TcpListener,
+        link: &LinkOptions,
+        cfg: RemoteConfig,
+    ) -> Result<RemotePilot, String> {
+        let addr = listener
+            .local_addr()
+            .map(|a| a.to_string())
+            .unwrap_or_else(|_| "?".into());
+        let connected = crate::hil::link::accept_within(listener, link.connect_timeout)
+            .and_then(|stream| crate::hil::link::from_tcp(stream, link))
+            .map_err(|e| format!("connect tcp-listen:{addr}: {e}"))?;
+        let (r, w, c) = connected;
+        let (sim, port) = connection::start(r, w, c);
+        Self::health_checked(sim, port, cfg)
+    }
+
+    fn health_checked(
+        sim: crate::hil::SimPort,
+        port: CommandPort,
+        cfg: RemoteConfig,
+    ) -> Result<RemotePilot, String> {
         let driver = HilDriver::new(
             sim,
             DriverConfig {

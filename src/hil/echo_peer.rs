@@ -4,17 +4,21 @@
 //! an external process (benchmarks, self-tests).
 
 use super::codec::Frame;
-use super::link::{self, LinkError, LinkOptions, LinkReader, LinkSpec, LinkWriter};
+use super::link::{self, LinkCloser, LinkError, LinkOptions, LinkReader, LinkSpec, LinkWriter};
 use super::messages::{FLAG_LOCKSTEP, MODE_SAFETY_ARMED, RigKind};
 use mavlink::dialects::common::{
     COMMAND_ACK_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, HIL_ACTUATOR_CONTROLS_DATA,
     HilActuatorControlsFlags, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult, MavState,
     MavType,
 };
+use std::net::{SocketAddr, TcpListener};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+
+/// Longest wait for the other side to connect or accept.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// Behaviour of the echo peer.
 #[derive(Debug, Clone, Copy)]
@@ -59,6 +63,33 @@ pub struct EchoPeer {
 impl EchoPeer {
     /// Connect to `spec` (e.g. our own TCP server) from a new thread and start answering.
     pub fn spawn(spec: LinkSpec, cfg: EchoConfig) -> Self {
+        Self::start(cfg, move |opts| link::open(&spec, opts))
+    }
+
+    /// Listen on a loopback port chosen by the system, bound here before returning (so a
+    /// client may connect at once), and answer the first connection; returns the address.
+    pub fn listen_loopback(cfg: EchoConfig) -> Result<(Self, SocketAddr), LinkError> {
+        let listener = TcpListener::bind("127.0.0.1:0").map_err(|e| LinkError::Io {
+            context: "bind a loopback port".into(),
+            source: e,
+        })?;
+        let addr = listener.local_addr().map_err(|e| LinkError::Io {
+            context: "read the loopback port".into(),
+            source: e,
+        })?;
+        let peer = Self::start(cfg, move |opts| {
+            let stream = link::accept_within(&listener, opts.connect_timeout)?;
+            link::from_tcp(stream, opts)
+        });
+        Ok((peer, addr))
+    }
+
+    fn start(
+        cfg: EchoConfig,
+        open: impl FnOnce(&LinkOptions) -> Result<(LinkReader, LinkWriter, LinkCloser), LinkError>
+        + Send
+        + 'static,
+    ) -> Self {
         let stop = Arc::new(AtomicBool::new(false));
         let s = Arc::clone(&stop);
         let thread = std::thread::Builder::new()
@@ -68,10 +99,11 @@ impl EchoPeer {
                     system_id: 1,
                     component_id: 1,
                     read_poll: Duration::from_millis(10),
-                    connect_timeout: Duration::from_secs(5),
+                    // Generous: the other side may be a process still starting on a loaded machine.
+                    connect_timeout: CONNECT_TIMEOUT,
                     ..LinkOptions::default()
                 };
-                let (r, w, _closer) = link::open(&spec, &opts)?;
+                let (r, w, _closer) = open(&opts)?;
                 serve(r, w, cfg, &s)
             })
             .ok();

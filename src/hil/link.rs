@@ -354,6 +354,22 @@ pub fn from_tcp(
     from_stream(Stream::Tcp(stream), opts)
 }
 
+/// Wrap a UDP socket that is already bound (bind port 0 and hand the socket over: the port is
+/// never released and re-bound); replies go to `peer`, or to the first sender when `None`.
+pub fn from_udp(
+    socket: UdpSocket,
+    peer: Option<SocketAddr>,
+    opts: &LinkOptions,
+) -> Result<(LinkReader, LinkWriter, LinkCloser), LinkError> {
+    from_stream(
+        Stream::Udp {
+            socket,
+            peer: Arc::new(Mutex::new(peer)),
+        },
+        opts,
+    )
+}
+
 /// Connect to `addr`, retrying refused attempts (an autopilot still starting up) until
 /// `timeout` has passed.
 pub fn connect_within(addr: &SocketAddr, timeout: Duration) -> Result<TcpStream, LinkError> {
@@ -583,10 +599,12 @@ mod tests {
 
     #[test]
     fn connecting_to_a_closed_port_gives_up_with_a_timeout_error() {
-        let port = TcpListener::bind("127.0.0.1:0")
-            .and_then(|l| l.local_addr())
-            .unwrap();
-        let e = connect_within(&port, Duration::from_millis(120)).unwrap_err();
+        // The port stays ours (listening on 127.0.0.1, which also keeps wildcard binds off
+        // it) for the whole test; nobody listens on 127.0.0.2, so every attempt is refused.
+        let held = TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = held.local_addr().unwrap().port();
+        let closed = SocketAddr::from(([127, 0, 0, 2], port));
+        let e = connect_within(&closed, Duration::from_millis(120)).unwrap_err();
         assert!(matches!(e, LinkError::Timeout { .. }), "{e}");
     }
 

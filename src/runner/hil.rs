@@ -30,7 +30,7 @@ use crate::hil::sim_side::Pacing;
 use crate::results::CaseResult;
 use crate::trace::TraceSink;
 use std::collections::HashMap;
-use std::net::{SocketAddr, ToSocketAddrs};
+use std::net::{SocketAddr, TcpListener, ToSocketAddrs};
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -68,6 +68,10 @@ pub struct RigPool {
     rigs: Vec<Rig>,
     busy: Mutex<Vec<bool>>,
     freed: Condvar,
+    /// Each TCP rig's listening socket: bound at its first attempt and kept for the run, so
+    /// the port never changes hands between cases (an autopilot connecting between cases
+    /// waits in the backlog) and `address: "127.0.0.1:0"` takes one system-chosen port.
+    listeners: Vec<Mutex<Option<TcpListener>>>,
 }
 
 /// A rig checked out of the pool; returned when dropped.
@@ -79,6 +83,28 @@ pub struct RigLease<'p> {
 impl RigLease<'_> {
     pub fn rig(&self) -> &Rig {
         &self.pool.rigs[self.index]
+    }
+
+    /// The rig's listening socket (TCP rigs), bound now if this is its first attempt. When
+    /// the campaign's port is 0 the bound address is announced on standard error, as
+    /// `rig NAME: listening on HOST:PORT`, for whoever starts the autopilot.
+    pub fn listener(&self) -> Result<MutexGuard<'_, Option<TcpListener>>, String> {
+        let mut slot = lock(&self.pool.listeners[self.index]);
+        let rig = self.rig();
+        if slot.is_none()
+            && let LinkSpec::TcpListen { addr } = link_spec(rig)?
+        {
+            let l = TcpListener::bind(addr)
+                .map_err(|e| format!("connect tcp-listen:{addr}: listen: {e}"))?;
+            if addr.port() == 0 {
+                let bound = l
+                    .local_addr()
+                    .map_err(|e| format!("listen on {addr}: {e}"))?;
+                eprintln!("rig {}: listening on {bound}", rig.name);
+            }
+            *slot = Some(l);
+        }
+        Ok(slot)
     }
 }
 
@@ -96,6 +122,7 @@ impl RigPool {
             rigs,
             busy: Mutex::new(vec![false; n]),
             freed: Condvar::new(),
+            listeners: (0..n).map(|_| Mutex::new(None)).collect(),
         }
     }
 
@@ -182,6 +209,18 @@ pub fn fly_on_rig(
     opts: &FlightOptions,
     sinks: &mut dyn TraceSink,
 ) -> Result<FlightOutcome, FlightError> {
+    fly_on_rig_via(case, rig, None, opts, sinks)
+}
+
+/// [`fly_on_rig`], accepting the autopilot on `listener` when given (a TCP rig's socket,
+/// bound by the caller) instead of listening on the rig's address for this flight only.
+pub fn fly_on_rig_via(
+    case: &Case,
+    rig: &Rig,
+    listener: Option<&TcpListener>,
+    opts: &FlightOptions,
+    sinks: &mut dyn TraceSink,
+) -> Result<FlightOutcome, FlightError> {
     let started = Instant::now();
     let rig_error = |message: String| FlightError::Rig { t_s: 0.0, message };
     let mut sim = crate::sim::Simulator::new(&case.frame, &case.site, &case.rates, case.seed)
@@ -211,7 +250,11 @@ pub fn fly_on_rig(
         origin: origin_of(&sim),
         ..RemoteConfig::default()
     };
-    let mut pilot = RemotePilot::connect(&spec, &link, cfg).map_err(rig_error)?;
+    let mut pilot = match listener {
+        Some(l) => RemotePilot::accept_on(l, &link, cfg),
+        None => RemotePilot::connect(&spec, &link, cfg),
+    }
+    .map_err(rig_error)?;
     flight::fly_with_pilot(case, &mut sim, &mut pilot, opts, sinks)
 }
 
@@ -281,7 +324,10 @@ impl CaseExecutor for HilExecutor<'_> {
             let rig = lease.rig().clone();
             let rig_index = lease.index;
             let mut sink = ReportSink::new(self.plots);
-            let flown = fly_on_rig(case, &rig, &self.options, &mut sink);
+            let flown = match lease.listener() {
+                Ok(l) => fly_on_rig_via(case, &rig, l.as_ref(), &self.options, &mut sink),
+                Err(message) => Err(FlightError::Rig { t_s: 0.0, message }),
+            };
             drop(lease);
             shell.rig = Some(rig.name.clone());
             match flown {
