@@ -71,6 +71,9 @@ pub enum PilotNote {
     /// The autopilot refused an autopilot-internal injection of fault `slot`: inject it on
     /// the simulator side instead.
     InjectOnSimulator { slot: usize },
+    /// Something the autopilot said or did in its own terms (STATUSTEXT, mode change,
+    /// failsafe, failure detection): recorded as an event as is.
+    Event(EventKind),
 }
 
 /// The autopilot side of a flight: who turns sensors into motor commands and carries out
@@ -524,6 +527,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
                 PilotNote::Rejected { command, reason } => {
                     lp.emit(EventKind::CommandRejected { command, reason })
                 }
+                PilotNote::Event(kind) => lp.emit(kind),
                 PilotNote::InjectOnSimulator { slot } => {
                     if lp.slots.get(slot).is_some_and(|s| s.active) {
                         for k in &case.faults[slot].effects {

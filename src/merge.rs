@@ -271,6 +271,7 @@ mod tests {
             rig: None,
             attempts: vec![],
             flaky: false,
+            rig_run: None,
             assessment: None,
         }
     }

@@ -330,8 +330,39 @@ pub struct CaseResult {
     /// (e.g. a rig error, then a pass on retry).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub flaky: bool,
+    /// The autopilot the HIL case flew against and what its last attempt left behind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig_run: Option<RigRun>,
     #[serde(flatten)]
     pub assessment: Option<CaseAssessment>,
+}
+
+/// One attempt of a HIL case on a rig: the autopilot as it reported itself (AUTOPILOT_VERSION),
+/// files kept from it, and measured costs.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RigRun {
+    /// Firmware version the autopilot reported (e.g. `1.15.0-dev` for PX4 v1.15.0-dev),
+    /// and the first 8 bytes of its git hash in hex.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub firmware_version: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub firmware_git_hash: Option<String>,
+    /// Files kept from the attempt (PX4's console, its ULog), relative to the output directory.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub artifacts: Vec<String>,
+    /// PX4 started by rflysat: wall time from its start to its connection, s, and the CPU
+    /// time it used over the attempt, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub px4_startup_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub px4_cpu_s: Option<f64>,
+    /// Simulated seconds flown and wall seconds the flight took (the attempt's real-time
+    /// factor is their ratio).
+    pub sim_s: f64,
+    pub wall_s: f64,
+    /// Lockstep steps before the autopilot's first output, and steps taken without a reply.
+    pub preroll_steps: u64,
+    pub missed_replies: u64,
 }
 
 impl Results {
@@ -431,6 +462,7 @@ pub mod sample {
             rig: None,
             attempts: vec![],
             flaky: false,
+            rig_run: None,
             assessment,
         }
     }

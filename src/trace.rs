@@ -73,6 +73,25 @@ pub enum EventKind {
         rule: &'static str,
     },
     Disarmed,
+    /// A STATUSTEXT line of the autopilot, in its own words (severity as MAV_SEVERITY name).
+    AutopilotMessage {
+        severity: &'static str,
+        text: String,
+    },
+    /// The autopilot's flight mode changed (its own name for it, e.g. PX4's `AUTO.LAND`).
+    ModeChanged {
+        mode: String,
+    },
+    /// The autopilot reported a failsafe, in its words.
+    AutopilotFailsafe {
+        text: String,
+    },
+    /// The autopilot reported detecting a failure of `sensor` (gyro, accel, mag, baro, gps,
+    /// motor, battery, attitude, or autopilot when it names none), in its words.
+    AutopilotDetected {
+        sensor: &'static str,
+        text: String,
+    },
     SequenceEnd,
     /// The flight stopped: `reason` = sequence_end, max_time, at_rest_after_crash.
     FlightEnd {
@@ -95,6 +114,10 @@ impl EventKind {
             EventKind::GroundImpact { .. } => "ground_impact",
             EventKind::FallDetected { .. } => "fall_detected",
             EventKind::Disarmed => "disarmed",
+            EventKind::AutopilotMessage { .. } => "autopilot_message",
+            EventKind::ModeChanged { .. } => "mode_changed",
+            EventKind::AutopilotFailsafe { .. } => "autopilot_failsafe",
+            EventKind::AutopilotDetected { .. } => "autopilot_detected",
             EventKind::SequenceEnd => "sequence_end",
             EventKind::FlightEnd { .. } => "flight_end",
         }
@@ -116,6 +139,14 @@ impl EventKind {
             EventKind::GroundImpact { speed_mps } => format!("speed_mps={speed_mps:.3}"),
             EventKind::FallDetected { rule } => format!("rule={rule}"),
             EventKind::FlightEnd { reason } => format!("reason={reason}"),
+            EventKind::AutopilotMessage { severity, text } => {
+                format!("severity={severity} text={text}")
+            }
+            EventKind::ModeChanged { mode } => format!("mode={mode}"),
+            EventKind::AutopilotFailsafe { text } => format!("text={text}"),
+            EventKind::AutopilotDetected { sensor, text } => {
+                format!("sensor={sensor} text={text}")
+            }
             _ => String::new(),
         }
     }

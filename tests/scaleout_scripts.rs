@@ -192,6 +192,7 @@ fn case(index: usize, verdict: Verdict) -> CaseResult {
         rig: None,
         attempts: vec![],
         flaky: false,
+        rig_run: None,
         assessment: None,
     }
 }

@@ -653,6 +653,13 @@ impl TraceSink for OutcomeAccumulator {
                 self.series.inject_index = self.series.vel.len() - 1;
             }
             EventKind::Failsafe { kind } => self.failsafes.push((kind.to_string(), ev.t_s)),
+            EventKind::AutopilotFailsafe { text } => self.failsafes.push((text.clone(), ev.t_s)),
+            EventKind::AutopilotDetected { sensor, text } => self.detections.push(Detection {
+                sensor: sensor.to_string(),
+                reason: text.clone(),
+                t_s: ev.t_s,
+                since_injection_s: None,
+            }),
             EventKind::FaultDetected { sensor, reason } => self.detections.push(Detection {
                 sensor: sensor.to_string(),
                 reason: reason.to_string(),

@@ -1035,6 +1035,27 @@ fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>]) -> Vec<Rig> {
                 format!("rig `{}`: case_timeout_s must be positive seconds", v.name),
             );
         }
+        if let Some(hz) = v.sensor_rate_hz
+            && !(hz.is_finite() && hz > 0.0 && hz <= 10_000.0)
+        {
+            cx.err(
+                r,
+                format!("rig `{}`: sensor_rate_hz must be in (0, 10000] Hz", v.name),
+            );
+        }
+        if let Some(a) = &v.command_address
+            && !a
+                .rsplit_once(':')
+                .is_some_and(|(h, p)| !h.is_empty() && p.parse::<u16>().is_ok())
+        {
+            cx.err(
+                r,
+                format!(
+                    "rig `{}`: command_address `{a}` is not `host:port`",
+                    v.name
+                ),
+            );
+        }
         for k in &v.supports {
             if !KIND_NAMES.contains(&k.as_str()) {
                 cx.err(

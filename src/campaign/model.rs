@@ -219,6 +219,28 @@ pub struct Rig {
     /// never hang a run). Default: connect_timeout_s + 60 + 20 × the case's max_time_s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub case_timeout_s: Option<f64>,
+    /// HIL_SENSOR rate, Hz, rounded to whole physics steps. Default: 250 for PX4 (the
+    /// IMU_INTEG_RATE PX4 sets for simulators), the case's rate loop for `builtin`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_rate_hz: Option<f64>,
+    /// `host:port` of the autopilot's ground-station UDP port, for commands,
+    /// acknowledgements, parameters and telemetry (PX4 SITL handles only HIL messages on
+    /// its simulator link). Default for a tcp PX4 rig on port 4560 + i (PX4 SITL instance
+    /// i, i < 256): `127.0.0.1:18570 + i`, PX4's own port; otherwise one link carries all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_address: Option<String>,
+    /// A PX4 SITL tree (with `bin/px4` and `etc/`) rflysat starts for every attempt on this
+    /// rig, as instance i of the rig's port 4560 + i. Overridden by `rflysat run --px4`;
+    /// the environment variable `RFLYSAT_PX4` is used when neither is given. Relative
+    /// paths are relative to the campaign file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub px4_dir: Option<std::path::PathBuf>,
+    /// The autopilot is started outside rflysat (a PX4 you run yourself, a board,
+    /// `rflysat rig emulate`): rflysat only listens/connects. Serial, UDP and `builtin`
+    /// rigs always are; a PX4 SITL rig (tcp, port 4560 + i) is started by rflysat unless
+    /// this is set.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub external: bool,
 }
 
 /// Monte Carlo aggregation settings (`monte_carlo:`): cases that differ only in their seed are

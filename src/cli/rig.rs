@@ -30,6 +30,11 @@ pub struct EmulateArgs {
     /// Where the simulator is: tcp:HOST:PORT (SITL-style client), serial:PATH[@BAUD], udp:…
     #[arg(long)]
     pub connect: String,
+    /// Serve commands, acknowledgements and telemetry on this second link, as PX4 SITL does
+    /// on its ground-station port (e.g. `udp-listen:127.0.0.1:18570`); without it, one link
+    /// carries everything (as on a HITL board).
+    #[arg(long)]
+    pub command: Option<String>,
     /// Take the vehicle, site and loop rates from a case of this campaign.
     #[arg(long)]
     pub campaign: Option<std::path::PathBuf>,
@@ -155,6 +160,13 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
+    let command = match args.command.as_deref().map(str::parse::<LinkSpec>).transpose() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: --command: {e}");
+            return ExitCode::from(e.exit_code());
+        }
+    };
     let opts = LinkOptions {
         connect_timeout: Duration::from_secs_f64(args.timeout_s),
         read_poll: Duration::from_millis(10),
@@ -164,8 +176,17 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
     };
     let stop = std::sync::atomic::AtomicBool::new(false);
     for _ in 0..args.flights {
-        let result = crate::hil::link::open(&spec, &opts)
-            .and_then(|(r, w, _closer)| crate::hil::emulator::serve(r, w, &cfg, &stop));
+        let result = crate::hil::link::open(&spec, &opts).and_then(|(r, w, _closer)| {
+            // A fresh command link per flight, as a freshly booted PX4 has.
+            let cmd = match &command {
+                Some(c) => {
+                    let (cr, cw, _) = crate::hil::link::open(c, &opts)?;
+                    Some((cr, cw))
+                }
+                None => None,
+            };
+            crate::hil::emulator::serve_with_command_link(r, w, cmd, &cfg, &stop)
+        });
         match result {
             Ok(rep) => println!("{}", serde_json::to_string(&rep).unwrap_or_default()),
             Err(e) => {

@@ -52,6 +52,11 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    /// PX4 SITL tree (bin/px4 + etc/, e.g. PX4-Autopilot/build/px4_sitl_default) to start for
+    /// every PX4 SITL rig (tcp, autopilot px4, port 4560 + i). Lookup: this option, else the
+    /// rig's `px4_dir`, else the environment variable RFLYSAT_PX4.
+    #[arg(long, value_name = "DIR")]
+    pub px4: Option<PathBuf>,
 }
 
 /// A `--shard K/N` selection.
@@ -218,6 +223,12 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     };
     exec.sil.plots = plots;
     exec.hil.plots = plots;
+    exec.hil.out_dir = Some(out.clone());
+    if selected.iter().any(|c| c.mode == Mode::Hil) {
+        exec.hil
+            .find_px4(args.px4.as_deref())
+            .map_err(|m| invalid(format!("{}: {m}", args.campaign.display())))?;
+    }
     let mut progress = Progress::new(args.quiet);
     let opts = RunOptions {
         jobs,

@@ -19,7 +19,7 @@ use crate::autopilot::estimator::{Estimate, SensorFlags};
 use crate::autopilot::{ApCommand, ApMode, ApReject, ApStatus};
 use crate::case::CaseFault;
 use crate::hil::commander::{FORCE_ARM_MAGIC, Setpoint};
-use crate::hil::connection::{self, CommandPort, PeerStatus};
+use crate::hil::connection::{self, CommandPort, PeerStatus, SimPort};
 use crate::hil::link::{LinkError, LinkOptions, LinkSpec};
 use crate::hil::messages::GeoOrigin;
 use crate::hil::sim_side::{DriverConfig, HilDriver, Pacing};
@@ -140,9 +140,72 @@ pub struct RemotePilot {
     next_gcs_heartbeat_s: f64,
     heartbeats_seen: u64,
     last_heartbeat_at: Instant,
+    /// Simulated time of the last HEARTBEAT on the command link, s.
+    last_heartbeat_t_s: f64,
+    /// Commands go over a link of their own (PX4 SITL's ground-station UDP port).
+    separate_command_link: bool,
     internal: Vec<Internal>,
     /// Commands acknowledged, refused, retransmitted (for the attempt record).
     pub counters: CommandCounters,
+    /// What the autopilot said about itself: STATUSTEXT lines, modes, version, refusals.
+    words: AutopilotWords,
+}
+
+/// The autopilot's own account of the flight, gathered from its messages.
+#[derive(Debug, Clone, Default)]
+pub struct AutopilotWords {
+    /// STATUSTEXT lines: (simulated time s, severity, text).
+    pub lines: Vec<(f64, &'static str, String)>,
+    /// Firmware version and git hash from AUTOPILOT_VERSION.
+    pub version: Option<(String, Option<String>)>,
+    version_requested: bool,
+    /// The latest reason the autopilot gave for refusing to arm (its words, else the
+    /// MAV_RESULT), and whether it ever armed.
+    pub arm_refusal: Option<String>,
+    pub ever_armed: bool,
+    last_mode: Option<u32>,
+}
+
+/// MAV_SEVERITY as a lower-case name.
+fn severity_name(s: mavlink::dialects::common::MavSeverity) -> &'static str {
+    use mavlink::dialects::common::MavSeverity::*;
+    match s {
+        MAV_SEVERITY_EMERGENCY => "emergency",
+        MAV_SEVERITY_ALERT => "alert",
+        MAV_SEVERITY_CRITICAL => "critical",
+        MAV_SEVERITY_ERROR => "error",
+        MAV_SEVERITY_WARNING => "warning",
+        MAV_SEVERITY_NOTICE => "notice",
+        MAV_SEVERITY_INFO => "info",
+        MAV_SEVERITY_DEBUG => "debug",
+    }
+}
+
+/// What a STATUSTEXT line says in rflysat's terms: a failsafe, a failure detection (and of
+/// what), an arming refusal. Matched on PX4's wording ("Failsafe activated", "Preflight
+/// Fail: …", "Arming denied: …", "… failure detected").
+fn classify(text: &str) -> (bool, Option<&'static str>, bool) {
+    let t = text.to_ascii_lowercase();
+    let failsafe = t.contains("failsafe") && !t.contains("deactivated");
+    let detection = (t.contains("failure") || t.contains("fail:")).then(|| {
+        [
+            ("gyro", "gyro"),
+            ("accel", "accel"),
+            ("mag", "mag"),
+            ("compass", "mag"),
+            ("baro", "baro"),
+            ("gps", "gps"),
+            ("motor", "motor"),
+            ("esc", "motor"),
+            ("battery", "battery"),
+            ("attitude", "attitude"),
+        ]
+        .iter()
+        .find(|(k, _)| t.contains(k))
+        .map_or("autopilot", |(_, s)| *s)
+    });
+    let refusal = t.contains("arming denied") || t.contains("preflight fail");
+    (failsafe, detection, refusal)
 }
 
 /// What happened to the commands of a flight.
@@ -194,15 +257,22 @@ fn result_name(r: MavResult) -> String {
 impl RemotePilot {
     /// Open `spec` (for TCP: listen and wait for the autopilot to connect), then check the
     /// rig's health before the case: a HEARTBEAT arrives within `heartbeat_timeout` and
-    /// the autopilot is disarmed. Sensor/actuator flow is checked by the first step.
+    /// the autopilot is disarmed. Sensor/actuator flow is checked by the first steps.
+    ///
+    /// `command_link`: where commands, acknowledgements, parameters and telemetry go when
+    /// they do not share the simulator link — PX4 SITL handles only HIL messages on its
+    /// simulator link and talks to ground stations over UDP (port 18570 + instance). Its
+    /// first HEARTBEAT there is awaited during the flight (PX4's clock, and so its
+    /// ground-station link, only runs while the simulator steps).
     pub fn connect(
         spec: &LinkSpec,
+        command_link: Option<&LinkSpec>,
         link: &LinkOptions,
         cfg: RemoteConfig,
     ) -> Result<RemotePilot, String> {
-        let (sim, port) =
+        let (sim, shared_port) =
             connection::open(spec, link).map_err(|e| format!("connect {spec}: {e}"))?;
-        Self::health_checked(sim, port, cfg)
+        Self::start(sim, shared_port, command_link, link, cfg)
     }
 
     /// Like [`RemotePilot::connect`] for a TCP rig whose `listener` is already bound (and
@@ -210,6 +280,7 @@ impl RemotePilot {
     /// `link.connect_timeout`, then check the rig's health.
     pub fn accept_on(
         listener: &std::net::TcpListener,
+        command_link: Option<&LinkSpec>,
         link: &LinkOptions,
         cfg: RemoteConfig,
     ) -> Result<RemotePilot, String> {
@@ -222,14 +293,26 @@ impl RemotePilot {
             .map_err(|e| format!("connect tcp-listen:{addr}: {e}"))?;
         let (r, w, c) = connected;
         let (sim, port) = connection::start(r, w, c);
-        Self::health_checked(sim, port, cfg)
+        Self::start(sim, port, command_link, link, cfg)
     }
 
-    fn health_checked(
-        sim: crate::hil::SimPort,
-        port: CommandPort,
+    /// [`RemotePilot::connect`] over a simulator link already open (`sim`, `shared_port`).
+    pub fn start(
+        sim: SimPort,
+        shared_port: CommandPort,
+        command_link: Option<&LinkSpec>,
+        link: &LinkOptions,
         cfg: RemoteConfig,
     ) -> Result<RemotePilot, String> {
+        let port = match command_link {
+            None => shared_port,
+            Some(c) => {
+                drop(shared_port);
+                connection::open(c, link)
+                    .map_err(|e| format!("open the command link {c}: {e}"))?
+                    .1
+            }
+        };
         let driver = HilDriver::new(
             sim,
             DriverConfig {
@@ -269,16 +352,34 @@ impl RemotePilot {
             next_setpoint_s: 0.0,
             offboard_requested: false,
             next_gcs_heartbeat_s: 1.0,
-            heartbeats_seen: st.heartbeats,
+            heartbeats_seen: if command_link.is_some() {
+                0
+            } else {
+                st.heartbeats
+            },
             last_heartbeat_at: Instant::now(),
+            last_heartbeat_t_s: 0.0,
+            separate_command_link: command_link.is_some(),
             internal: Vec::new(),
             counters: CommandCounters::default(),
+            words: AutopilotWords::default(),
         })
     }
 
-    /// The autopilot and link as last seen.
+    /// The autopilot and the simulator link as last seen.
     pub fn peer(&self) -> PeerStatus {
         self.driver.peer()
+    }
+
+    /// The autopilot as seen on the command link (the simulator link when there is one).
+    pub fn command_peer(&self) -> PeerStatus {
+        self.port.status()
+    }
+
+    /// Whether the command link has heard from the autopilot (commands before that would
+    /// go unanswered).
+    fn command_link_up(&self) -> bool {
+        !self.separate_command_link || self.port.status().heartbeats > 0
     }
 
     /// Lockstep/real-time counters of the HIL driver.
@@ -369,6 +470,9 @@ impl RemotePilot {
         if p.arm {
             self.arm_pending = false;
             self.arm_result = Some(if accepted { Ok(()) } else { Err(result as u8) });
+            if !accepted && self.words.arm_refusal.is_none() {
+                self.words.arm_refusal = Some(result_name(result));
+            }
             // Arm refusals are retried and reported by the mission executor.
             return Ok(());
         }
@@ -453,7 +557,7 @@ impl CommandTarget for RemotePilot {
                         }
                     };
                 }
-                if self.arm_pending || self.t_s < self.arm_retry_s {
+                if self.arm_pending || self.t_s < self.arm_retry_s || !self.command_link_up() {
                     return Err(ApReject::NotReady);
                 }
                 self.arm_pending = true;
@@ -516,7 +620,7 @@ impl Pilot for RemotePilot {
     }
 
     fn status(&self) -> ApStatus {
-        let peer = self.driver.peer();
+        let peer = self.port.status();
         let tel = peer.telemetry;
         let armed = self.driver.last_command().armed;
         let landed = match tel.landed_state {
@@ -524,10 +628,12 @@ impl Pilot for RemotePilot {
             None => !armed,
         };
         let v = |a: [f32; 3]| Vector3::new(f64::from(a[0]), f64::from(a[1]), f64::from(a[2]));
+        // Positions relative to home: PX4's local origin is not where the vehicle stands.
+        let home = tel.home_ned_m.map_or(Vector3::zeros(), v);
         let (pos, vel) = tel
             .local_position
             .map_or((Vector3::zeros(), Vector3::zeros()), |p| {
-                (v(p.pos_ned_m), v(p.vel_ned_mps))
+                (v(p.pos_ned_m) - home, v(p.vel_ned_mps))
             });
         let att = tel.euler_rad.map_or(UnitQuaternion::identity(), |e| {
             UnitQuaternion::from_euler_angles(f64::from(e[0]), f64::from(e[1]), f64::from(e[2]))
@@ -561,15 +667,24 @@ impl Pilot for RemotePilot {
         self.t_s = t_s;
         self.check_watchdog()?;
         let now = Instant::now();
-        let peer = self.driver.peer();
+        let peer = self.port.status();
+        let silent = self.cfg.heartbeat_timeout.as_secs_f64();
         if peer.heartbeats != self.heartbeats_seen {
             self.heartbeats_seen = peer.heartbeats;
             self.last_heartbeat_at = now;
-        } else if now.duration_since(self.last_heartbeat_at) > self.cfg.heartbeat_timeout {
-            return Err(format!(
-                "no HEARTBEAT from the autopilot for {:.1} s",
-                self.cfg.heartbeat_timeout.as_secs_f64()
-            ));
+            self.last_heartbeat_t_s = t_s;
+        } else if now.duration_since(self.last_heartbeat_at) > self.cfg.heartbeat_timeout
+            && t_s - self.last_heartbeat_t_s > silent
+        {
+            // Silent on both clocks: in lockstep a slow machine stretches simulated time, and
+            // a fast one compresses it.
+            return Err(if self.heartbeats_seen == 0 {
+                format!(
+                    "no HEARTBEAT from the autopilot on the command link for {silent:.1} s (wall and simulated)"
+                )
+            } else {
+                format!("no HEARTBEAT from the autopilot for {silent:.1} s (wall and simulated)")
+            });
         }
         while let Some(a) = self
             .port
@@ -578,6 +693,7 @@ impl Pilot for RemotePilot {
         {
             self.handle_ack(a.msg.command, a.msg.result, notes)?;
         }
+        self.take_words(t_s, notes).map_err(|e| link_lost(&e))?;
         let now = Instant::now();
         let mut resend = Vec::new();
         for p in &mut self.pending {
@@ -791,6 +907,82 @@ impl Pilot for RemotePilot {
 }
 
 impl RemotePilot {
+    /// What the autopilot said about itself during the flight.
+    pub fn words(&self) -> &AutopilotWords {
+        &self.words
+    }
+
+    /// Read STATUSTEXT, AUTOPILOT_VERSION and mode changes into [`AutopilotWords`] and
+    /// events; ask once for AUTOPILOT_VERSION when the command link is up.
+    fn take_words(&mut self, t_s: f64, notes: &mut Vec<PilotNote>) -> Result<(), LinkError> {
+        use crate::trace::EventKind;
+        while let Some(m) = self.port.try_recv_other()? {
+            match m.msg {
+                MavMessage::STATUSTEXT(st) => {
+                    let text = crate::hil::messages::char_text(&st.text[..]);
+                    if text.is_empty() {
+                        continue;
+                    }
+                    let severity = severity_name(st.severity);
+                    let (failsafe, detection, refusal) = classify(&text);
+                    notes.push(PilotNote::Event(EventKind::AutopilotMessage {
+                        severity,
+                        text: text.clone(),
+                    }));
+                    if failsafe {
+                        notes.push(PilotNote::Event(EventKind::AutopilotFailsafe {
+                            text: text.clone(),
+                        }));
+                    }
+                    if let Some(sensor) = detection {
+                        notes.push(PilotNote::Event(EventKind::AutopilotDetected {
+                            sensor,
+                            text: text.clone(),
+                        }));
+                    }
+                    if refusal && !self.words.ever_armed {
+                        self.words.arm_refusal = Some(text.clone());
+                    }
+                    self.words.lines.push((t_s, severity, text));
+                }
+                MavMessage::AUTOPILOT_VERSION(v) => {
+                    self.words.version = Some((
+                        crate::hil::messages::firmware_version_text(v.flight_sw_version),
+                        crate::hil::messages::firmware_git_hash(&v.flight_custom_version),
+                    ));
+                }
+                _ => {}
+            }
+        }
+        let peer = self.port.status();
+        if peer.heartbeats > 0 {
+            if self.words.last_mode != Some(peer.custom_mode) {
+                if self.words.last_mode.is_some() || peer.custom_mode != 0 {
+                    notes.push(PilotNote::Event(EventKind::ModeChanged {
+                        mode: crate::hil::messages::px4_mode_name(peer.custom_mode),
+                    }));
+                }
+                self.words.last_mode = Some(peer.custom_mode);
+            }
+            if !self.words.version_requested {
+                self.words.version_requested = true;
+                // MAV_CMD_REQUEST_MESSAGE AUTOPILOT_VERSION (148): answered by the message
+                // itself; its acknowledgement is not waited for (old firmware ignores it).
+                let msg = command_long_data(
+                    MavCmd::MAV_CMD_REQUEST_MESSAGE,
+                    [148.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    self.target,
+                    0,
+                );
+                self.port.send(&MavMessage::COMMAND_LONG(msg))?;
+            }
+        }
+        if self.driver.last_command().armed {
+            self.words.ever_armed = true;
+        }
+        Ok(())
+    }
+
     /// Raw time of the driver's last step, µs (for tests and diagnostics).
     pub fn steps(&self) -> u64 {
         self.steps

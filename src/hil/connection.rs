@@ -54,6 +54,9 @@ pub struct Telemetry {
     pub euler_rad: Option<[f32; 3]>,
     /// MAV_LANDED_STATE (1 on ground, 2 in air, 3 taking off, 4 landing).
     pub landed_state: Option<u8>,
+    /// Home in the autopilot's local NED frame, m (HOME_POSITION x, y, z): PX4's local
+    /// origin is not the ground, so heights are taken relative to it.
+    pub home_ned_m: Option<[f32; 3]>,
     /// Telemetry messages received.
     pub updates: u64,
 }
@@ -193,12 +196,13 @@ pub fn start(reader: LinkReader, writer: LinkWriter, closer: LinkCloser) -> (Sim
     let writer = Arc::new(Mutex::new(writer));
     let (act_tx, act_rx) = mpsc::channel();
     let (ack_tx, ack_rx) = mpsc::channel();
+    let (other_tx, other_rx) = mpsc::channel();
     let thread = {
         let shared = Arc::clone(&shared);
         let writer = Arc::clone(&writer);
         std::thread::Builder::new()
             .name("hil-link-reader".into())
-            .spawn(move || reader_loop(reader, &shared, &writer, act_tx, ack_tx))
+            .spawn(move || reader_loop(reader, &shared, &writer, act_tx, ack_tx, other_tx))
     };
     let hub = Arc::new(Hub {
         shared,
@@ -217,7 +221,11 @@ pub fn start(reader: LinkReader, writer: LinkWriter, closer: LinkCloser) -> (Sim
             hub: Arc::clone(&hub),
             actuators: act_rx,
         },
-        CommandPort { hub, acks: ack_rx },
+        CommandPort {
+            hub,
+            acks: ack_rx,
+            other: other_rx,
+        },
     )
 }
 
@@ -227,6 +235,7 @@ fn reader_loop(
     writer: &Mutex<LinkWriter>,
     act_tx: Sender<Received<HIL_ACTUATOR_CONTROLS_DATA>>,
     ack_tx: Sender<Received<COMMAND_ACK_DATA>>,
+    other_tx: Sender<Received<MavMessage>>,
 ) {
     let end = loop {
         if shared.stop.load(Ordering::SeqCst) {
@@ -251,7 +260,7 @@ fn reader_loop(
             st.messages += 1;
             st.decode = reader.stats();
         }
-        dispatch(frame, at, shared, writer, &act_tx, &ack_tx);
+        dispatch(frame, at, shared, writer, &act_tx, &ack_tx, &other_tx);
     };
     lock(&shared.status).decode = reader.stats();
     *lock(&shared.end) = Some(end);
@@ -265,6 +274,7 @@ fn dispatch(
     writer: &Mutex<LinkWriter>,
     act_tx: &Sender<Received<HIL_ACTUATOR_CONTROLS_DATA>>,
     ack_tx: &Sender<Received<COMMAND_ACK_DATA>>,
+    other_tx: &Sender<Received<MavMessage>>,
 ) {
     match frame.msg {
         MavMessage::HIL_ACTUATOR_CONTROLS(msg) => {
@@ -307,6 +317,16 @@ fn dispatch(
             let mut st = lock(&shared.status);
             st.telemetry.landed_state = Some(x.landed_state as u8);
             st.telemetry.updates += 1;
+        }
+        MavMessage::HOME_POSITION(h) => {
+            let mut st = lock(&shared.status);
+            st.telemetry.home_ned_m = Some([h.x, h.y, h.z]);
+            st.telemetry.updates += 1;
+        }
+        msg @ (MavMessage::STATUSTEXT(_)
+        | MavMessage::PARAM_VALUE(_)
+        | MavMessage::AUTOPILOT_VERSION(_)) => {
+            let _ = other_tx.send(Received { msg, at });
         }
         MavMessage::COMMAND_LONG(cmd)
             if cmd.command == MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL
@@ -395,6 +415,8 @@ impl SimPort {
 pub struct CommandPort {
     hub: Arc<Hub>,
     acks: Receiver<Received<COMMAND_ACK_DATA>>,
+    /// STATUSTEXT, PARAM_VALUE and AUTOPILOT_VERSION, in arrival order.
+    other: Receiver<Received<MavMessage>>,
 }
 
 impl CommandPort {
@@ -419,6 +441,15 @@ impl CommandPort {
             Ok(a) => Ok(Some(a)),
             Err(RecvTimeoutError::Timeout) => Ok(None),
             Err(RecvTimeoutError::Disconnected) => Err(self.hub.end_error()),
+        }
+    }
+
+    /// The next STATUSTEXT, PARAM_VALUE or AUTOPILOT_VERSION that has already arrived.
+    pub fn try_recv_other(&self) -> Result<Option<Received<MavMessage>>, LinkError> {
+        match self.other.try_recv() {
+            Ok(m) => Ok(Some(m)),
+            Err(TryRecvError::Empty) => Ok(None),
+            Err(TryRecvError::Disconnected) => Err(self.hub.end_error()),
         }
     }
 

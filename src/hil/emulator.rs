@@ -4,6 +4,12 @@
 //! HEARTBEAT (autopilot 12); COMMAND_LONG answered with COMMAND_ACK through
 //! `Autopilot::command`; SET_POSITION_TARGET_LOCAL_NED followed in OFFBOARD. The whole HIL
 //! path can then be exercised without PX4.
+//!
+//! Like PX4 SITL it ignores HIL_SENSOR stamped 0 (PX4's lockstep clock starts at the first
+//! nonzero sensor time) and answers only from the [`PREROLL_STEPS`]-th stamped one on, so
+//! the simulator side must pre-roll. Given a second (command) link, it behaves like PX4
+//! SITL's ground-station port: commands, acknowledgements and telemetry go there, one
+//! HEARTBEAT goes out on the simulator link and COMMAND_LONG arriving there is ignored.
 
 use super::codec::Frame;
 use super::link::{LinkError, LinkReader, LinkWriter};
@@ -19,7 +25,9 @@ use mavlink::dialects::common::{
     SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use nalgebra::Vector3;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
 
 // The PX4 modes the emulator understands.
@@ -27,6 +35,10 @@ use super::messages::{
     PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD, PX4_MAIN_POSCTL, PX4_SUB_LAND, PX4_SUB_LOITER, PX4_SUB_RTL,
     PX4_SUB_TAKEOFF,
 };
+/// HIL_SENSOR messages (stamped > 0) the emulator takes in before its first reply; PX4 SITL
+/// was seen to answer from the 9th–14th.
+pub const PREROLL_STEPS: u64 = 10;
+
 /// PX4's default take-off height (MIS_TAKEOFF_ALT), m.
 const DEFAULT_TAKEOFF_ALT_M: f64 = 2.5;
 
@@ -132,7 +144,45 @@ pub fn serve(
     cfg: &EmulatorConfig,
     stop: &AtomicBool,
 ) -> Result<EmulatorReport, LinkError> {
+    serve_with_command_link(r, w, None, cfg, stop)
+}
+
+/// [`serve`] with commands, acknowledgements and telemetry on a separate `command` link
+/// (PX4 SITL's ground-station UDP port), as PX4 SITL does.
+pub fn serve_with_command_link(
+    r: LinkReader,
+    w: LinkWriter,
+    command: Option<(LinkReader, LinkWriter)>,
+    cfg: &EmulatorConfig,
+    stop: &AtomicBool,
+) -> Result<EmulatorReport, LinkError> {
+    let done = Arc::new(AtomicBool::new(false));
+    let mut reader_thread = None;
+    let cmd = match command {
+        None => None,
+        Some((mut cr, cw)) => {
+            let (tx, rx) = mpsc::channel();
+            let done = Arc::clone(&done);
+            reader_thread = Some(std::thread::spawn(move || {
+                while !done.load(Ordering::SeqCst) {
+                    match cr.poll() {
+                        Ok(Some(f)) => {
+                            if tx.send(f).is_err() {
+                                break;
+                            }
+                        }
+                        Ok(None) => {}
+                        Err(_) => break,
+                    }
+                }
+            }));
+            Some(CommandLink { w: cw, rx })
+        }
+    };
     let mut em = Emulator {
+        cmd,
+        stamped_sensors: 0,
+        next_cmd_heartbeat_us: 0,
         ap: Autopilot::new(&cfg.frame, cfg.params.clone()),
         home_alt_msl_m: cfg.home_alt_msl_m,
         gps: None,
@@ -144,13 +194,46 @@ pub fn serve(
         reported: None,
         noise: 0x9E37_79B9_7F4A_7C15,
     };
-    match em.run(r, w, stop) {
+    let result = em.run(r, w, stop);
+    done.store(true, Ordering::SeqCst);
+    if let Some(t) = reader_thread {
+        let _ = t.join();
+    }
+    match result {
         Ok(()) | Err(LinkError::Closed) => Ok(em.rep),
         Err(e) => Err(e),
     }
 }
 
+/// The ground-station link of an emulator that has one: frames in through a reader thread
+/// (so the lockstep loop never blocks on it), frames out directly.
+struct CommandLink {
+    w: LinkWriter,
+    rx: Receiver<Frame>,
+}
+
+impl CommandLink {
+    /// Send, ignoring a link with no peer yet (PX4 too talks only once a ground station
+    /// has written to it).
+    fn send(&mut self, msg: &MavMessage) -> Result<(), LinkError> {
+        match self.w.send(msg) {
+            Err(LinkError::Io { source, .. })
+                if source.kind() == std::io::ErrorKind::NotConnected =>
+            {
+                Ok(())
+            }
+            Err(LinkError::Closed) => Ok(()),
+            other => other,
+        }
+    }
+}
+
 struct Emulator {
+    cmd: Option<CommandLink>,
+    /// HIL_SENSOR messages stamped > 0 received so far.
+    stamped_sensors: u64,
+    /// Simulated time of the next HEARTBEAT on the command link, µs.
+    next_cmd_heartbeat_us: u64,
     ap: Autopilot,
     home_alt_msl_m: f64,
     /// HIL_GPS received since the last HIL_SENSOR (attached to the next sensor frame).
@@ -209,14 +292,22 @@ impl Emulator {
         w.send(&self.heartbeat())?;
         let mut next_hb = Instant::now() + Duration::from_secs(1);
         while !stop.load(Ordering::SeqCst) {
-            if Instant::now() >= next_hb {
+            // With a command link, PX4 sends its only simulator-link HEARTBEAT on connect.
+            if self.cmd.is_none() && Instant::now() >= next_hb {
                 w.send(&self.heartbeat())?;
                 next_hb += Duration::from_secs(1);
             }
-            let Some(Frame { header, msg }) = r.poll()? else {
+            let from_cmd: Vec<Frame> = match &self.cmd {
+                Some(c) => c.rx.try_iter().collect(),
+                None => Vec::new(),
+            };
+            for f in from_cmd {
+                self.ground_station_message(f, &mut w)?;
+            }
+            let Some(frame) = r.poll()? else {
                 continue;
             };
-            match msg {
+            match frame.msg {
                 MavMessage::HIL_GPS(g) => {
                     self.rep.gps += 1;
                     self.gps = Some(gps_sample(&g));
@@ -236,9 +327,16 @@ impl Emulator {
                             }
                         }
                     }
+                    if s.time_usec == 0 {
+                        continue; // PX4's lockstep clock does not start at 0
+                    }
+                    self.stamped_sensors += 1;
                     self.rep.sensors += 1;
                     let frame = sensor_frame(&s, self.gps.take());
                     let cmd = self.ap.update(&frame);
+                    if self.stamped_sensors < PREROLL_STEPS {
+                        continue; // still starting up: no outputs yet
+                    }
                     self.telemetry(&mut w, s.time_usec)?;
                     let mut controls = [0.0f32; 16];
                     for (c, m) in controls.iter_mut().zip(cmd.as_slice()) {
@@ -258,34 +356,71 @@ impl Emulator {
                         },
                     ))?;
                 }
-                MavMessage::COMMAND_LONG(c) => {
-                    self.rep.commands += 1;
-                    let result = self.command(&c);
-                    if result != MavResult::MAV_RESULT_ACCEPTED {
-                        self.rep.commands_rejected += 1;
-                    }
-                    w.send(&MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-                        command: c.command,
-                        result,
-                        target_system: header.system_id as u8,
-                        target_component: header.component_id,
-                        ..COMMAND_ACK_DATA::default()
-                    }))?;
-                }
-                MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp) => {
-                    self.rep.setpoints += 1;
-                    self.setpoint = setpoint_command(&sp);
-                    if self.offboard
-                        && let Some(c) = self.setpoint
-                    {
-                        // A refused setpoint (e.g. during a failsafe) is dropped, as PX4 does.
-                        let _ = self.ap.command(c);
-                    }
-                }
-                _ => {}
+                // PX4 SITL handles no commands on its simulator link.
+                MavMessage::COMMAND_LONG(_) if self.cmd.is_some() => {}
+                _ => self.ground_station_message(frame, &mut w)?,
             }
         }
         Ok(())
+    }
+
+    /// A message from the ground station (on the command link if there is one, else on the
+    /// shared link `w`): commands are answered with COMMAND_ACK, setpoints followed.
+    fn ground_station_message(&mut self, f: Frame, w: &mut LinkWriter) -> Result<(), LinkError> {
+        let Frame { header, msg } = f;
+        match msg {
+            MavMessage::COMMAND_LONG(c)
+                if c.command == MavCmd::MAV_CMD_REQUEST_MESSAGE && c.param1 == 148.0 =>
+            {
+                // AUTOPILOT_VERSION: rflysat's own version, as an official release.
+                self.rep.commands += 1;
+                let version = autopilot_version();
+                self.send_gcs(w, &version)?;
+                let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                    command: c.command,
+                    result: MavResult::MAV_RESULT_ACCEPTED,
+                    target_system: header.system_id as u8,
+                    target_component: header.component_id,
+                    ..COMMAND_ACK_DATA::default()
+                });
+                self.send_gcs(w, &ack)
+            }
+            MavMessage::COMMAND_LONG(c) => {
+                self.rep.commands += 1;
+                let result = self.command(&c);
+                if result != MavResult::MAV_RESULT_ACCEPTED {
+                    self.rep.commands_rejected += 1;
+                }
+                let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                    command: c.command,
+                    result,
+                    target_system: header.system_id as u8,
+                    target_component: header.component_id,
+                    ..COMMAND_ACK_DATA::default()
+                });
+                self.send_gcs(w, &ack)
+            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp) => {
+                self.rep.setpoints += 1;
+                self.setpoint = setpoint_command(&sp);
+                if self.offboard
+                    && let Some(c) = self.setpoint
+                {
+                    // A refused setpoint (e.g. during a failsafe) is dropped, as PX4 does.
+                    let _ = self.ap.command(c);
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Send ground-station traffic: on the command link if there is one, else on `w`.
+    fn send_gcs(&mut self, w: &mut LinkWriter, msg: &MavMessage) -> Result<(), LinkError> {
+        match &mut self.cmd {
+            Some(c) => c.send(msg),
+            None => w.send(msg),
+        }
     }
 
     /// Telemetry due at `t_us` (estimate, attitude, landed state) and a HEARTBEAT when the
@@ -298,9 +433,14 @@ impl Emulator {
                     .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
                 h.custom_mode,
             );
-            if self.reported != Some(now) {
+            // On a command link, HEARTBEATs follow PX4's (simulated) clock at 1 Hz.
+            let due = self.cmd.is_some() && t_us >= self.next_cmd_heartbeat_us;
+            if self.reported != Some(now) || due {
                 self.reported = Some(now);
-                w.send(&hb)?;
+                if due {
+                    self.next_cmd_heartbeat_us = t_us + 1_000_000;
+                }
+                self.send_gcs(w, &hb)?;
             }
         }
         if t_us < self.next_telemetry_us {
@@ -310,7 +450,7 @@ impl Emulator {
         let st = self.ap.status();
         let ms = (t_us / 1000) as u32;
         let e = &st.estimate;
-        w.send(&MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        self.send_gcs(w, &MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
             time_boot_ms: ms,
             x: e.pos_ned_m.x as f32,
             y: e.pos_ned_m.y as f32,
@@ -320,7 +460,7 @@ impl Emulator {
             vz: e.vel_ned_mps.z as f32,
         }))?;
         let (roll, pitch, yaw) = e.att.euler_angles();
-        w.send(&MavMessage::ATTITUDE(ATTITUDE_DATA {
+        self.send_gcs(w, &MavMessage::ATTITUDE(ATTITUDE_DATA {
             time_boot_ms: ms,
             roll: roll as f32,
             pitch: pitch as f32,
@@ -335,10 +475,13 @@ impl Emulator {
             ApMode::Land => MavLandedState::MAV_LANDED_STATE_LANDING,
             _ => MavLandedState::MAV_LANDED_STATE_IN_AIR,
         };
-        w.send(&MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
-            vtol_state: MavVtolState::MAV_VTOL_STATE_MC,
-            landed_state,
-        }))
+        self.send_gcs(
+            w,
+            &MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+                vtol_state: MavVtolState::MAV_VTOL_STATE_MC,
+                landed_state,
+            }),
+        )
     }
 
     /// Misbehaviour `stall`: read and drop everything, answer nothing, until told to stop
@@ -442,6 +585,25 @@ impl Emulator {
             _ => Err(ApReject::InvalidParam),
         }
     }
+}
+
+/// The emulator's AUTOPILOT_VERSION: rflysat's crate version, release type official.
+fn autopilot_version() -> MavMessage {
+    let mut parts = env!("CARGO_PKG_VERSION")
+        .split(['.', '-'])
+        .map(|p| p.parse::<u32>().unwrap_or(0));
+    let (major, minor, patch) = (
+        parts.next().unwrap_or(0),
+        parts.next().unwrap_or(0),
+        parts.next().unwrap_or(0),
+    );
+    MavMessage::AUTOPILOT_VERSION(mavlink::dialects::common::AUTOPILOT_VERSION_DATA {
+        flight_sw_version: (major.min(255) << 24)
+            | (minor.min(255) << 16)
+            | (patch.min(255) << 8)
+            | 0xFF,
+        ..Default::default()
+    })
 }
 
 fn has(bits: u32, group: u32) -> bool {

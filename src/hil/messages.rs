@@ -18,6 +18,69 @@ pub const PX4_SUB_LOITER: u8 = 3;
 pub const PX4_SUB_RTL: u8 = 5;
 pub const PX4_SUB_LAND: u8 = 6;
 
+/// PX4's name of a HEARTBEAT custom mode (`px4_custom_mode.h`), e.g. `AUTO.LAND`.
+pub fn px4_mode_name(custom_mode: u32) -> String {
+    let main = ((custom_mode >> 16) & 0xFF) as u8;
+    let sub = ((custom_mode >> 24) & 0xFF) as u8;
+    let main_name = match main {
+        1 => "MANUAL",
+        2 => "ALTCTL",
+        3 => "POSCTL",
+        4 => "AUTO",
+        5 => "ACRO",
+        6 => "OFFBOARD",
+        7 => "STABILIZED",
+        8 => "RATTITUDE",
+        9 => "SIMPLE",
+        10 => "TERMINATION",
+        _ => return format!("main mode {main}"),
+    };
+    if main != PX4_MAIN_AUTO {
+        return main_name.to_string();
+    }
+    let sub_name = match sub {
+        1 => "READY",
+        2 => "TAKEOFF",
+        3 => "LOITER",
+        4 => "MISSION",
+        5 => "RTL",
+        6 => "LAND",
+        8 => "FOLLOW_TARGET",
+        9 => "PRECLAND",
+        10 => "VTOL_TAKEOFF",
+        _ => return format!("AUTO.{sub}"),
+    };
+    format!("AUTO.{sub_name}")
+}
+
+/// Text of a fixed-size MAVLink char array (NUL-terminated or full).
+pub fn char_text(bytes: &[u8]) -> String {
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end]).trim().to_string()
+}
+
+/// AUTOPILOT_VERSION's `flight_sw_version` as text: `major.minor.patch` and the release type
+/// (`-dev`, `-alpha`, `-beta`, `-rc`; nothing for an official release).
+pub fn firmware_version_text(v: u32) -> String {
+    let kind = match v & 0xFF {
+        0 => "-dev",
+        64 => "-alpha",
+        128 => "-beta",
+        192 => "-rc",
+        _ => "",
+    };
+    format!("{}.{}.{}{kind}", v >> 24, (v >> 16) & 0xFF, (v >> 8) & 0xFF)
+}
+
+/// AUTOPILOT_VERSION's `flight_custom_version` as the git hash prefix it carries (PX4 copies
+/// the first 8 bytes of its hash as a little-endian integer); `None` when all zero.
+pub fn firmware_git_hash(custom: &[u8]) -> Option<String> {
+    if custom.iter().all(|&b| b == 0) {
+        return None;
+    }
+    Some(custom.iter().rev().map(|b| format!("{b:02x}")).collect())
+}
+
 /// `fields_updated` groups of HIL_SENSOR: PX4 uses a group only when all its bits are set.
 pub const FIELDS_ACCEL: u32 = 0x7;
 pub const FIELDS_GYRO: u32 = 0x38;
@@ -380,5 +443,28 @@ mod tests {
         let (lat, lon) = o.offset(1000.0, 0.0);
         assert!((lat - o.lat_deg - 0.008983).abs() < 1e-5);
         assert_eq!(lon, o.lon_deg);
+    }
+}
+
+#[cfg(test)]
+mod px4_words {
+    use super::*;
+
+    #[test]
+    fn px4_modes_are_named_as_px4_names_them() {
+        assert_eq!(px4_mode_name(3 << 16), "POSCTL");
+        assert_eq!(px4_mode_name((4 << 16) | (6 << 24)), "AUTO.LAND");
+        assert_eq!(px4_mode_name((4 << 16) | (3 << 24)), "AUTO.LOITER");
+        assert_eq!(px4_mode_name(42 << 16), "main mode 42");
+    }
+
+    #[test]
+    fn firmware_version_and_git_hash_decode_as_px4_encodes_them() {
+        assert_eq!(firmware_version_text(0x010F_0000), "1.15.0-dev");
+        assert_eq!(firmware_version_text(0x010E_03FF), "1.14.3");
+        // PX4 9ececfdd65…: the first 8 bytes, little-endian.
+        let le = 0x9ece_cfdd_6514_f4f3_u64.to_le_bytes();
+        assert_eq!(firmware_git_hash(&le).as_deref(), Some("9ececfdd6514f4f3"));
+        assert_eq!(firmware_git_hash(&[0; 8]), None);
     }
 }

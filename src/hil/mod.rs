@@ -44,6 +44,7 @@ pub mod emulator;
 pub mod link;
 pub mod messages;
 pub mod plant;
+pub mod px4;
 pub mod sim_plant;
 pub mod sim_side;
 

@@ -39,9 +39,19 @@ pub struct DriverConfig {
     pub sensor_period_us: u64,
     /// HIL_GPS period, µs (100 000 = 10 Hz).
     pub gps_period_us: u64,
-    /// Lockstep: longest wait for the reply to one HIL_SENSOR. Real time: longest gap
-    /// between two HIL_ACTUATOR_CONTROLS. Past it the run fails with a time-out.
+    /// The watchdog. Lockstep: longest the autopilot may stay silent (no reply to any
+    /// HIL_SENSOR) once it has answered. Real time: longest gap between two
+    /// HIL_ACTUATOR_CONTROLS. Past it the run fails with a time-out.
     pub reply_timeout: Duration,
+    /// Lockstep: longest wait for the reply to one HIL_SENSOR before the step is taken with
+    /// the previous outputs (counted in [`DriverStats::missed_replies`]).
+    pub step_timeout: Duration,
+    /// Lockstep pre-roll: until the autopilot's first HIL_ACTUATOR_CONTROLS, each step waits
+    /// this long for a reply and then steps on with zero (disarmed) outputs, as PX4's own
+    /// simulators do — PX4 needs several steps of advancing sensor time before it answers.
+    pub preroll_wait: Duration,
+    /// Lockstep: longest pre-roll (wall clock) before the autopilot counts as not answering.
+    pub preroll_timeout: Duration,
     /// Longest wait for the autopilot's first HEARTBEAT.
     pub heartbeat_timeout: Duration,
     /// Sensor instance in HIL_SENSOR.id (0 also sets PX4's lockstep clock) and HIL_GPS.id.
@@ -59,6 +69,9 @@ impl Default for DriverConfig {
             sensor_period_us: 4000,
             gps_period_us: 100_000,
             reply_timeout: Duration::from_secs(2),
+            step_timeout: Duration::from_millis(200),
+            preroll_wait: Duration::from_millis(4),
+            preroll_timeout: Duration::from_secs(30),
             heartbeat_timeout: Duration::from_secs(30),
             sensor_id: 0,
             gps_id: 0,
@@ -119,6 +132,10 @@ pub struct DriverStats {
     pub ahead_replies: u64,
     /// Replies in which PX4 did not report lockstep (SITL only).
     pub non_lockstep_replies: u64,
+    /// Lockstep steps taken before the autopilot's first reply (pre-roll).
+    pub preroll_steps: u64,
+    /// Lockstep steps taken with the previous outputs because no reply came in time.
+    pub missed_replies: u64,
     /// Simulated time at the end, µs.
     pub sim_time_us: u64,
     /// Wall-clock time spent stepping, s.
@@ -138,6 +155,10 @@ pub struct HilDriver {
     rt: Option<RealTimeClock>,
     lateness_us: Vec<f64>,
     overruns: u64,
+    /// Lockstep: when the first step was sent (pre-roll deadline).
+    first_step_at: Option<Instant>,
+    /// Lockstep: when the last reply (of any age) arrived; `None` before the first.
+    last_reply_at: Option<Instant>,
 }
 
 struct RealTimeClock {
@@ -162,6 +183,8 @@ impl HilDriver {
             rt: None,
             lateness_us: Vec::new(),
             overruns: 0,
+            first_step_at: None,
+            last_reply_at: None,
         }
     }
 
@@ -224,9 +247,16 @@ impl HilDriver {
         Ok(self.stats())
     }
 
+    /// The autopilot's clock for the plant's present time, µs: one sensor period ahead of
+    /// the plant, so the first HIL_SENSOR carries a nonzero time (PX4 starts its lockstep
+    /// clock only from a nonzero sensor time).
+    pub fn autopilot_time_us(&self, plant_time_us: u64) -> u64 {
+        plant_time_us + self.cfg.sensor_period_us.max(1)
+    }
+
     fn send_sensors<P: Plant>(&mut self, plant: &mut P) -> Result<u64, LinkError> {
         let mut frame = plant.sensors();
-        let t = plant.time_us();
+        let t = self.autopilot_time_us(plant.time_us());
         frame.time_us = t;
         self.port
             .send(&messages::hil_sensor(&frame, self.cfg.sensor_id))?;
@@ -249,8 +279,8 @@ impl HilDriver {
         Ok(t)
     }
 
-    fn apply<P: Plant>(&mut self, plant: &mut P, t_us: u64) {
-        let target = t_us + self.cfg.sensor_period_us;
+    fn apply<P: Plant>(&mut self, plant: &mut P) {
+        let target = plant.time_us() + self.cfg.sensor_period_us;
         let dt_us = (plant.dt_s() * 1e6).max(1.0);
         // Guard against a plant whose clock does not advance.
         let max_steps = (self.cfg.sensor_period_us as f64 / dt_us).ceil() as u64 + 1;
@@ -274,17 +304,47 @@ impl HilDriver {
     }
 
     fn step_lockstep<P: Plant>(&mut self, plant: &mut P) -> Result<ActuatorCommand, LinkError> {
+        let now = Instant::now();
+        let first_step_at = *self.first_step_at.get_or_insert(now);
         let t = self.send_sensors(plant)?;
-        let deadline = Instant::now() + self.cfg.reply_timeout;
+        let alive = self.last_reply_at.is_some();
+        let wait = if alive {
+            self.cfg.step_timeout
+        } else {
+            self.cfg.preroll_wait
+        };
+        let deadline = Instant::now() + wait;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let reply = self.port.recv_actuators(left).map_err(|e| match e {
-                LinkError::Timeout { waiting_for, .. } => LinkError::Timeout {
-                    waiting_for,
-                    after: self.cfg.reply_timeout,
-                },
-                other => other,
-            })?;
+            let reply = match self.port.recv_actuators(left) {
+                Ok(r) => r,
+                Err(LinkError::Timeout { waiting_for, .. }) => {
+                    let now = Instant::now();
+                    match self.last_reply_at {
+                        None => {
+                            self.stats.preroll_steps += 1;
+                            if now.duration_since(first_step_at) > self.cfg.preroll_timeout {
+                                return Err(LinkError::Timeout {
+                                    waiting_for: "the autopilot's first HIL_ACTUATOR_CONTROLS",
+                                    after: self.cfg.preroll_timeout,
+                                });
+                            }
+                        }
+                        Some(last) => {
+                            self.stats.missed_replies += 1;
+                            if now.duration_since(last) > self.cfg.reply_timeout {
+                                return Err(LinkError::Timeout {
+                                    waiting_for,
+                                    after: self.cfg.reply_timeout,
+                                });
+                            }
+                        }
+                    }
+                    break;
+                }
+                Err(e) => return Err(e),
+            };
+            self.last_reply_at = Some(reply.at);
             if reply.msg.time_usec < t {
                 self.stats.stale_replies += 1;
                 continue;
@@ -295,7 +355,7 @@ impl HilDriver {
             self.use_reply(&reply.msg);
             break;
         }
-        self.apply(plant, t);
+        self.apply(plant);
         Ok(self.last_cmd)
     }
 
@@ -315,7 +375,7 @@ impl HilDriver {
         if late > period {
             self.overruns += 1;
         }
-        let t = self.send_sensors(plant)?;
+        self.send_sensors(plant)?;
         let mut got = false;
         while let Some(reply) = self.port.try_recv_actuators()? {
             self.use_reply(&reply.msg);
@@ -332,7 +392,7 @@ impl HilDriver {
                 });
             }
         }
-        self.apply(plant, t);
+        self.apply(plant);
         Ok(self.last_cmd)
     }
 }

@@ -642,6 +642,7 @@ mod tests {
             rig: None,
             attempts: vec![],
             flaky: false,
+            rig_run: None,
             assessment: None,
         };
         assert_eq!(case_cells(&c).len(), CASE_COLUMNS.len());

@@ -24,13 +24,16 @@ use crate::campaign::{Autopilot, Campaign, Rig, Transport};
 use crate::case::{Case, Mode};
 use crate::flight::remote::{RemoteConfig, RemotePilot};
 use crate::flight::{self, FlightError, FlightOptions};
+use crate::hil::connection;
 use crate::hil::link::{LinkOptions, LinkSpec};
+use crate::hil::px4::{Px4Process, Px4Tree};
 use crate::hil::sim_plant::origin_of;
 use crate::hil::sim_side::Pacing;
-use crate::results::CaseResult;
+use crate::results::{CaseResult, RigRun};
 use crate::trace::TraceSink;
 use std::collections::HashMap;
 use std::net::{SocketAddr, TcpListener, ToSocketAddrs};
+use std::path::{Path, PathBuf};
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -184,6 +187,67 @@ pub fn link_spec(rig: &Rig) -> Result<LinkSpec, String> {
     })
 }
 
+/// PX4 SITL instance `i` listens for ground stations on UDP `PX4_GCS_BASE_PORT + i`.
+pub const PX4_GCS_BASE_PORT: u16 = 18570;
+/// Instances a PX4 SITL port range is recognised for (4560 … 4560 + this − 1).
+pub const PX4_MAX_INSTANCES: u16 = 256;
+
+/// The PX4 SITL instance a TCP rig's address belongs to (port 4560 + i), if any.
+pub fn px4_instance(rig: &Rig) -> Option<u16> {
+    if rig.transport != Transport::Tcp || rig.autopilot != Autopilot::Px4 {
+        return None;
+    }
+    let port: u16 = rig.address.as_deref()?.rsplit_once(':')?.1.parse().ok()?;
+    let i = port.checked_sub(crate::hil::link::SITL_BASE_PORT)?;
+    (i < PX4_MAX_INSTANCES).then_some(i)
+}
+
+/// Where commands and telemetry go when they do not share the simulator link: the rig's
+/// `command_address`, else PX4 SITL's ground-station port for a PX4 SITL rig; `None`: one
+/// link carries everything (serial HITL, emulated rigs).
+pub fn command_link_spec(rig: &Rig) -> Result<Option<LinkSpec>, String> {
+    let peer = match (&rig.command_address, px4_instance(rig)) {
+        (Some(a), _) => a
+            .to_socket_addrs()
+            .ok()
+            .and_then(|mut it| it.next())
+            .ok_or_else(|| format!("rig {}: cannot resolve command_address `{a}`", rig.name))?,
+        (None, Some(i)) => SocketAddr::from(([127, 0, 0, 1], PX4_GCS_BASE_PORT + i)),
+        (None, None) => return Ok(None),
+    };
+    // Bind an ephemeral port on the peer's side of the network: PX4 answers whoever wrote
+    // to it last, so nothing needs to be agreed beforehand.
+    let bind = if peer.ip().is_loopback() {
+        SocketAddr::from(([127, 0, 0, 1], 0))
+    } else {
+        SocketAddr::from(([0, 0, 0, 0], 0))
+    };
+    Ok(Some(LinkSpec::Udp {
+        bind,
+        peer: Some(peer),
+    }))
+}
+
+/// PX4's HIL_SENSOR rate for simulators (IMU_INTEG_RATE), Hz.
+pub const PX4_SENSOR_RATE_HZ: f64 = 250.0;
+
+/// HIL_SENSOR period of `case` on `rig`, µs: the rig's `sensor_rate_hz`, else 250 Hz for
+/// PX4, else the case's rate loop — in whole physics steps.
+pub fn rig_sensor_period_us(rig: &Rig, case: &Case) -> u64 {
+    let rate = rig.sensor_rate_hz.or(match rig.autopilot {
+        Autopilot::Px4 => Some(PX4_SENSOR_RATE_HZ),
+        Autopilot::Builtin => None,
+    });
+    match rate {
+        None => sensor_period_us(case),
+        Some(hz) => {
+            let dt_us = (1e6 / case.rates.physics_hz).round().max(1.0);
+            let want_us = (1e6 / hz).round().max(dt_us);
+            ((want_us / dt_us).round().max(1.0) * dt_us) as u64
+        }
+    }
+}
+
 /// The wall-clock limit of one attempt of `case` on `rig`.
 pub fn attempt_timeout(rig: &Rig, case: &Case) -> Duration {
     let s = rig
@@ -200,9 +264,9 @@ pub fn sensor_period_us(case: &Case) -> u64 {
     ((want_us / dt_us).round().max(1.0) * dt_us) as u64
 }
 
-/// Fly `case` once on `rig`: build the simulator, open the link, check the rig's health,
-/// fly the shared loop against the remote autopilot. A rig failure is
-/// [`FlightError::Rig`].
+/// Fly `case` once on `rig`, an autopilot started outside rflysat: build the simulator,
+/// open the link, check the rig's health, fly the shared loop against the remote autopilot.
+/// A rig failure is [`FlightError::Rig`].
 pub fn fly_on_rig(
     case: &Case,
     rig: &Rig,
@@ -221,14 +285,128 @@ pub fn fly_on_rig_via(
     opts: &FlightOptions,
     sinks: &mut dyn TraceSink,
 ) -> Result<FlightOutcome, FlightError> {
+    let env = AttemptEnv {
+        listener,
+        ..AttemptEnv::default()
+    };
+    fly_attempt(case, rig, &env, opts, sinks).0
+}
+
+/// What an attempt needs beyond the case and the rig.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AttemptEnv<'a> {
+    /// The PX4 SITL tree to start for this attempt (`None`: the autopilot is external).
+    pub px4: Option<&'a Px4Tree>,
+    /// The run's output directory: PX4's console and ULog go to `OUT/artifacts/CASE/`
+    /// (`…/attempt-N/` for a retry). Without one they are not kept.
+    pub out_dir: Option<&'a Path>,
+    /// 1-based attempt number.
+    pub attempt: usize,
+    /// The rig's listening socket, bound by the caller and kept between attempts (TCP rigs);
+    /// without one the rig's address is listened on for this attempt only.
+    pub listener: Option<&'a TcpListener>,
+}
+
+fn rig_err(message: String) -> FlightError {
+    FlightError::Rig { t_s: 0.0, message }
+}
+
+/// Fly `case` once on `rig`, starting PX4 first when `env.px4` names a tree: a fresh working
+/// directory, PX4 as SITL instance i of the rig's port 4560 + i, stopped and reaped at the
+/// end whatever happened, its console and ULog kept. A PX4 that exits, hangs or never
+/// connects is a rig failure. Returns the flight and the attempt's record.
+pub fn fly_attempt(
+    case: &Case,
+    rig: &Rig,
+    env: &AttemptEnv<'_>,
+    opts: &FlightOptions,
+    sinks: &mut dyn TraceSink,
+) -> (Result<FlightOutcome, FlightError>, RigRun) {
     let started = Instant::now();
-    let rig_error = |message: String| FlightError::Rig { t_s: 0.0, message };
+    let mut run = RigRun::default();
+    let mut px4: Option<Px4Process> = None;
+    let mut result = fly_attempt_inner(case, rig, env, opts, sinks, started, &mut px4, &mut run);
+    run.wall_s = started.elapsed().as_secs_f64();
+    if let Some(mut p) = px4 {
+        let exited = p.exited();
+        run.px4_cpu_s = p.stop();
+        if let (Some(st), Err(FlightError::Rig { message, .. })) = (exited, &mut result) {
+            message.push_str(&format!(
+                "; PX4 exited ({st}); its console ends: {}",
+                p.console_tail(400).trim()
+            ));
+        }
+        run.artifacts = keep_px4_files(&p, case, env);
+        let _ = std::fs::remove_dir_all(p.workdir());
+    }
+    (result, run)
+}
+
+/// Move PX4's console and ULogs from its working directory into `OUT/artifacts/CASE/`;
+/// returns their paths relative to OUT.
+fn keep_px4_files(p: &Px4Process, case: &Case, env: &AttemptEnv<'_>) -> Vec<String> {
+    let Some(out) = env.out_dir else {
+        return Vec::new();
+    };
+    let mut rel = PathBuf::from("artifacts").join(crate::campaign::sanitize(&case.id));
+    if env.attempt > 1 {
+        rel.push(format!("attempt-{}", env.attempt));
+    }
+    if std::fs::create_dir_all(out.join(&rel)).is_err() {
+        return Vec::new();
+    }
+    let mut kept = Vec::new();
+    let mut files = vec![(p.console_path().to_path_buf(), "px4-console.txt".to_string())];
+    for u in p.ulogs() {
+        let name = u
+            .file_name()
+            .map(|n| format!("px4-{}", n.to_string_lossy()))
+            .unwrap_or_else(|| "px4.ulg".into());
+        files.push((u, name));
+    }
+    for (from, name) in files {
+        let to = rel.join(&name);
+        if crate::hil::px4::move_file(&from, &out.join(&to)).is_ok() {
+            kept.push(to.to_string_lossy().into_owned());
+        }
+    }
+    kept
+}
+
+/// A fresh working directory for PX4 (under OUT when there is one, else the system's
+/// temporary directory), named after the case, instance and attempt.
+fn px4_workdir(env: &AttemptEnv<'_>, case: &Case, instance: u16) -> PathBuf {
+    let name = format!(
+        "{}-i{instance}-a{}-{}",
+        crate::campaign::sanitize(&case.id),
+        env.attempt,
+        std::process::id()
+    );
+    let base = match env.out_dir {
+        Some(o) => o.join("artifacts").join(".px4-work"),
+        None => std::env::temp_dir().join("rflysat-px4"),
+    };
+    base.join(name)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fly_attempt_inner(
+    case: &Case,
+    rig: &Rig,
+    env: &AttemptEnv<'_>,
+    opts: &FlightOptions,
+    sinks: &mut dyn TraceSink,
+    started: Instant,
+    px4: &mut Option<Px4Process>,
+    run: &mut RigRun,
+) -> Result<FlightOutcome, FlightError> {
     let mut sim = crate::sim::Simulator::new(&case.frame, &case.site, &case.rates, case.seed)
         .map_err(|e| FlightError::InvalidCase {
             case: case.id.clone(),
             message: e.to_string(),
         })?;
-    let spec = link_spec(rig).map_err(rig_error)?;
+    let spec = link_spec(rig).map_err(rig_err)?;
+    let command = command_link_spec(rig).map_err(rig_err)?;
     let connect =
         Duration::try_from_secs_f64(rig.connect_timeout_s).unwrap_or(Duration::from_secs(10));
     let link = LinkOptions {
@@ -236,26 +414,137 @@ pub fn fly_on_rig_via(
         read_poll: Duration::from_millis(10),
         ..LinkOptions::default()
     };
+    let launched = env.px4.is_some();
     let cfg = RemoteConfig {
         pacing: match rig.transport {
             Transport::Serial => Pacing::RealTime,
             Transport::Tcp | Transport::Udp => Pacing::Lockstep,
         },
-        sensor_period_us: sensor_period_us(case),
+        sensor_period_us: rig_sensor_period_us(rig, case),
         heartbeat_timeout: connect.max(Duration::from_secs(3)),
         deadline: Some(started + attempt_timeout(rig, case)),
         autopilot_failures: rig.autopilot == Autopilot::Px4,
         home_alt_msl_m: case.site.alt_m,
         motor_count: sim.motor_count(),
         origin: origin_of(&sim),
+        // PX4 may take a while for one step on a loaded machine: the watchdog is generous.
+        reply_timeout: if launched || rig.autopilot == Autopilot::Px4 {
+            Duration::from_secs(5)
+        } else {
+            RemoteConfig::default().reply_timeout
+        },
         ..RemoteConfig::default()
     };
-    let mut pilot = match listener {
-        Some(l) => RemotePilot::accept_on(l, &link, cfg),
-        None => RemotePilot::connect(&spec, &link, cfg),
+    let (sim_port, shared_port) = match (env.px4, env.listener) {
+        (None, Some(l)) => {
+            let mut pilot = RemotePilot::accept_on(l, command.as_ref(), &link, cfg)
+                .map_err(rig_err)?;
+            return fly_recorded(case, &mut sim, &mut pilot, opts, sinks, run);
+        }
+        (None, None) => connection::open(&spec, &link)
+            .map_err(|e| rig_err(format!("connect {spec}: {e}")))?,
+        (Some(tree), bound) => {
+            let LinkSpec::TcpListen { addr } = spec else {
+                return Err(rig_err(format!(
+                    "rig {}: rflysat starts PX4 SITL only on tcp rigs",
+                    rig.name
+                )));
+            };
+            let instance = px4_instance(rig).ok_or_else(|| {
+                rig_err(format!(
+                    "rig {}: PX4 SITL instance i connects to port 4560 + i (i < {PX4_MAX_INSTANCES}); `{}` is not such a port",
+                    rig.name,
+                    rig.address.as_deref().unwrap_or("")
+                ))
+            })?;
+            // Listen before PX4 starts (bound once, never re-picked), then accept it.
+            let own;
+            let listener = match bound {
+                Some(l) => l,
+                None => {
+                    own = TcpListener::bind(addr)
+                        .map_err(|e| rig_err(format!("listen on {addr} for PX4: {e}")))?;
+                    &own
+                }
+            };
+            let wd = px4_workdir(env, case, instance);
+            let _ = std::fs::remove_dir_all(&wd);
+            let p = px4.insert(tree.start(&wd, instance).map_err(rig_err)?);
+            let stream = accept_px4(listener, p, connect)?;
+            run.px4_startup_s = Some(p.started.elapsed().as_secs_f64());
+            let (r, w, c) = crate::hil::link::from_tcp(stream, &link)
+                .map_err(|e| rig_err(format!("PX4's connection: {e}")))?;
+            connection::start(r, w, c)
+        }
+    };
+    let mut pilot = RemotePilot::start(sim_port, shared_port, command.as_ref(), &link, cfg)
+        .map_err(rig_err)?;
+    fly_recorded(case, &mut sim, &mut pilot, opts, sinks, run)
+}
+
+/// Fly with `pilot` and record what the attempt measured and what the autopilot said; an
+/// arm the autopilot refused throughout is a case error quoting its reason.
+fn fly_recorded(
+    case: &Case,
+    sim: &mut crate::sim::Simulator,
+    pilot: &mut RemotePilot,
+    opts: &FlightOptions,
+    sinks: &mut dyn TraceSink,
+    run: &mut RigRun,
+) -> Result<FlightOutcome, FlightError> {
+    let flown = flight::fly_with_pilot(case, sim, pilot, opts, sinks);
+    let stats = pilot.driver_stats();
+    run.sim_s = stats.sim_time_us as f64 * 1e-6;
+    run.preroll_steps = stats.preroll_steps;
+    run.missed_replies = stats.missed_replies;
+    let words = pilot.words();
+    if let Some((v, h)) = &words.version {
+        run.firmware_version = Some(v.clone());
+        run.firmware_git_hash = h.clone();
     }
-    .map_err(rig_error)?;
-    flight::fly_with_pilot(case, &mut sim, &mut pilot, opts, sinks)
+    let outcome = flown?;
+    if !words.ever_armed
+        && let Some(reason) = &words.arm_refusal
+        && case
+            .sequence
+            .iter()
+            .any(|s| matches!(s, crate::case::Step::Arm))
+    {
+        return Err(FlightError::InvalidCase {
+            case: case.id.clone(),
+            message: format!("the autopilot refused to arm: {reason}"),
+        });
+    }
+    Ok(outcome)
+}
+
+/// Accept PX4's connection on `listener` within `timeout`, noticing a PX4 that exits first.
+fn accept_px4(
+    listener: &TcpListener,
+    p: &mut Px4Process,
+    timeout: Duration,
+) -> Result<std::net::TcpStream, FlightError> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let slice = Duration::from_millis(100).min(deadline.saturating_duration_since(Instant::now()));
+        match crate::hil::link::accept_within(listener, slice) {
+            Ok(s) => return Ok(s),
+            Err(crate::hil::link::LinkError::Timeout { .. }) => {}
+            Err(e) => return Err(rig_err(format!("accept PX4's connection: {e}"))),
+        }
+        if let Some(st) = p.exited() {
+            return Err(rig_err(format!(
+                "PX4 exited ({st}) before connecting; its console ends: {}",
+                p.console_tail(400).trim()
+            )));
+        }
+        if Instant::now() >= deadline {
+            return Err(rig_err(format!(
+                "PX4 did not connect within {:.0} s (started, but no connection to the simulator port)",
+                timeout.as_secs_f64()
+            )));
+        }
+    }
 }
 
 /// Flies HIL cases of one campaign on its rig pool.
@@ -267,6 +556,15 @@ pub struct HilExecutor<'a> {
     pub options: FlightOptions,
     /// Attempts per case (≥ 1): the first flight plus retries after rig errors.
     pub max_attempts: usize,
+    /// Per rig: the PX4 SITL tree rflysat starts for it (see [`HilExecutor::find_px4`]).
+    px4: Vec<Option<Px4Tree>>,
+    /// Where attempts keep their files (PX4 console, ULog): `OUT/artifacts/`.
+    pub out_dir: Option<PathBuf>,
+}
+
+/// Is `rig` a PX4 SITL rig rflysat starts PX4 for (tcp, PX4, port 4560 + i, not external)?
+pub fn starts_px4(rig: &Rig) -> bool {
+    !rig.external && px4_instance(rig).is_some()
 }
 
 impl<'a> HilExecutor<'a> {
@@ -278,7 +576,45 @@ impl<'a> HilExecutor<'a> {
             plots: PlotPolicy::auto(selected_cases),
             options: FlightOptions::default(),
             max_attempts: DEFAULT_MAX_ATTEMPTS,
+            px4: vec![None; campaign.rigs.len()],
+            out_dir: None,
         }
+    }
+
+    /// Find the PX4 SITL tree for every rig rflysat starts PX4 on: `cli` (`--px4`), else the
+    /// rig's `px4_dir` (relative to the campaign file), else `$RFLYSAT_PX4`. An error (exit
+    /// 2) names the rig and says how to point rflysat at a PX4 build.
+    pub fn find_px4(&mut self, cli: Option<&Path>) -> Result<(), String> {
+        let dir = self
+            .campaign
+            .source
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        for (i, rig) in self.campaign.rigs.iter().enumerate() {
+            if !starts_px4(rig) {
+                if rig.px4_dir.is_some() {
+                    return Err(format!(
+                        "rig `{}`: px4_dir needs a PX4 SITL rig (transport tcp, autopilot px4, address port 4560 + instance, not external)",
+                        rig.name
+                    ));
+                }
+                continue;
+            }
+            self.px4[i] = match Px4Tree::lookup(cli, rig.px4_dir.as_deref(), &dir)
+                .map_err(|e| format!("rig `{}`: {e}", rig.name))?
+            {
+                Some(t) => Some(t),
+                None => {
+                    return Err(format!(
+                        "rig `{}` is a PX4 SITL rig and no PX4 was found: {}",
+                        rig.name,
+                        crate::hil::px4::HOW_TO_POINT
+                    ));
+                }
+            };
+        }
+        Ok(())
     }
 
     pub fn pool(&self) -> &RigPool {
@@ -324,12 +660,29 @@ impl CaseExecutor for HilExecutor<'_> {
             let rig = lease.rig().clone();
             let rig_index = lease.index;
             let mut sink = ReportSink::new(self.plots);
-            let flown = match lease.listener() {
-                Ok(l) => fly_on_rig_via(case, &rig, l.as_ref(), &self.options, &mut sink),
-                Err(message) => Err(FlightError::Rig { t_s: 0.0, message }),
+            let listener = match lease.listener() {
+                Ok(l) => l,
+                Err(message) => {
+                    drop(lease);
+                    last_error = format!("rig {}: at t=0.0 s: {message}", rig.name);
+                    shell.attempts.push(last_error.clone());
+                    if !failed.contains(&rig_index) {
+                        failed.push(rig_index);
+                    }
+                    continue;
+                }
             };
+            let env = AttemptEnv {
+                px4: self.px4.get(rig_index).and_then(Option::as_ref),
+                out_dir: self.out_dir.as_deref(),
+                attempt: shell.attempts.len() + 1,
+                listener: listener.as_ref(),
+            };
+            let (flown, rig_run) = fly_attempt(case, &rig, &env, &self.options, &mut sink);
+            drop(listener);
             drop(lease);
             shell.rig = Some(rig.name.clone());
+            shell.rig_run = Some(rig_run);
             match flown {
                 Ok(outcome) => {
                     let (plots, events) = sink.into_parts();
@@ -419,6 +772,10 @@ mod tests {
             supports: supports.iter().map(|s| s.to_string()).collect(),
             connect_timeout_s: 1.0,
             case_timeout_s: None,
+            sensor_rate_hz: None,
+            command_address: None,
+            px4_dir: None,
+            external: false,
         }
     }
 

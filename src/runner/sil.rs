@@ -85,6 +85,7 @@ pub fn result_shell(index: usize, case: &Case) -> CaseResult {
         rig: case.rig.clone(),
         attempts: vec![],
         flaky: false,
+        rig_run: None,
         assessment: None,
     }
 }

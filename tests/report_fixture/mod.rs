@@ -238,6 +238,7 @@ fn base(
         rig: None,
         attempts: vec![],
         flaky: false,
+        rig_run: None,
         assessment: None,
     }
 }

@@ -1,0 +1,329 @@
+//! Starting PX4 SITL for a rig: a PX4 SITL tree (`bin/px4` + `etc/`, as in a PX4 build's
+//! `build/px4_sitl_default` or the prebuilt `shared/px4-sitl`) run as instance `i` in a fresh
+//! working directory per attempt, its console captured, stopped and reaped when the attempt
+//! ends (also on a panic: [`Px4Process`] kills on drop), its ULog and console kept.
+//!
+//! Where the tree comes from, first match wins: `rflysat run --px4 DIR`, the rig's
+//! `px4_dir`, the environment variable [`PX4_ENV`].
+
+use std::fs::File;
+use std::io::{self, Read, Seek, SeekFrom};
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+/// Environment variable naming a PX4 SITL tree.
+pub const PX4_ENV: &str = "RFLYSAT_PX4";
+/// The airframe rflysat flies PX4 as: `none_iris` (10016), a quadrotor X with no simulator
+/// of its own, which connects to the simulator on TCP 4560 + instance.
+pub const PX4_AIRFRAME: &str = "10016";
+/// How long PX4 gets to exit after SIGTERM before it is killed.
+const STOP_GRACE: Duration = Duration::from_secs(3);
+
+/// How to point rflysat at a PX4 build (the text of the "not found" error).
+pub const HOW_TO_POINT: &str = "give a PX4 SITL tree (a directory with bin/px4 and etc/, e.g. \
+    PX4-Autopilot/build/px4_sitl_default): `rflysat run CAMPAIGN --px4 DIR`, or `px4_dir: DIR` \
+    on the rig, or the environment variable RFLYSAT_PX4=DIR; or set `external: true` on the rig \
+    to connect to a PX4 you start yourself";
+
+/// A PX4 SITL tree that looks runnable.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Px4Tree {
+    pub root: PathBuf,
+}
+
+impl Px4Tree {
+    /// Check that `dir` holds `bin/px4` and `etc/init.d-posix/rcS`.
+    pub fn open(dir: &Path) -> Result<Px4Tree, String> {
+        let root = dir.canonicalize().map_err(|e| {
+            format!("PX4 SITL tree {}: {e}; {HOW_TO_POINT}", dir.display())
+        })?;
+        let tree = Px4Tree { root };
+        for need in [tree.binary(), tree.etc().join("init.d-posix/rcS")] {
+            if !need.is_file() {
+                return Err(format!(
+                    "{} is not a PX4 SITL tree: {} is missing; {HOW_TO_POINT}",
+                    dir.display(),
+                    need.display()
+                ));
+            }
+        }
+        Ok(tree)
+    }
+
+    /// The tree named by `cli`, else `rig`'s, else the environment's; `Ok(None)` when none is
+    /// given. `rig_dir` relative paths are relative to `campaign_dir`.
+    pub fn lookup(
+        cli: Option<&Path>,
+        rig_dir: Option<&Path>,
+        campaign_dir: &Path,
+    ) -> Result<Option<Px4Tree>, String> {
+        if let Some(d) = cli {
+            return Px4Tree::open(d).map(Some);
+        }
+        if let Some(d) = rig_dir {
+            let d = if d.is_relative() {
+                campaign_dir.join(d)
+            } else {
+                d.to_path_buf()
+            };
+            return Px4Tree::open(&d).map(Some);
+        }
+        match std::env::var_os(PX4_ENV) {
+            Some(d) if !d.is_empty() => Px4Tree::open(Path::new(&d)).map(Some),
+            _ => Ok(None),
+        }
+    }
+
+    pub fn binary(&self) -> PathBuf {
+        self.root.join("bin/px4")
+    }
+
+    pub fn etc(&self) -> PathBuf {
+        self.root.join("etc")
+    }
+
+    /// `workdir/bin/`: `px4` linked to the tree's binary and every `px4-MODULE` linked to
+    /// it. PX4's start-up script runs modules as `px4-MODULE` found next to the binary it
+    /// was started as; a tree copied without its symbolic links (module files holding the
+    /// text `px4`) runs this way too. Returns the path to start PX4 as.
+    fn link_binaries(&self, workdir: &Path) -> Result<PathBuf, String> {
+        let ctx = |e: io::Error| format!("link PX4's binaries into {}: {e}", workdir.display());
+        let bin = workdir.join("bin");
+        std::fs::create_dir_all(&bin).map_err(ctx)?;
+        let px4 = bin.join("px4");
+        std::os::unix::fs::symlink(self.binary(), &px4).map_err(ctx)?;
+        let entries = std::fs::read_dir(self.root.join("bin")).map_err(ctx)?;
+        for e in entries.flatten() {
+            let name = e.file_name();
+            let n = name.to_string_lossy();
+            if !n.starts_with("px4-") {
+                continue;
+            }
+            let target = if n.ends_with(".sh") {
+                e.path()
+            } else {
+                PathBuf::from("px4")
+            };
+            std::os::unix::fs::symlink(target, bin.join(&name)).map_err(ctx)?;
+        }
+        Ok(px4)
+    }
+
+    /// Start PX4 as SITL instance `instance` in the (fresh) working directory `workdir`,
+    /// its console (stdout and stderr) going to `workdir/px4-console.txt`.
+    pub fn start(&self, workdir: &Path, instance: u16) -> Result<Px4Process, String> {
+        std::fs::create_dir_all(workdir)
+            .map_err(|e| format!("create PX4's working directory {}: {e}", workdir.display()))?;
+        let bin = self.link_binaries(workdir)?;
+        let console_path = workdir.join("px4-console.txt");
+        let console = File::create(&console_path)
+            .map_err(|e| format!("create {}: {e}", console_path.display()))?;
+        let err = console
+            .try_clone()
+            .map_err(|e| format!("PX4 console: {e}"))?;
+        let mut cmd = Command::new(&bin);
+        cmd.arg("-d")
+            .arg("-i")
+            .arg(instance.to_string())
+            .arg("-w")
+            .arg(workdir)
+            .arg(self.etc())
+            .current_dir(workdir)
+            .env("PX4_SYS_AUTOSTART", PX4_AIRFRAME)
+            .env("PX4_SIM_MODEL", "none_iris")
+            .env("PX4_SIM_HOST_ADDR", "127.0.0.1")
+            .stdin(Stdio::null())
+            .stdout(Stdio::from(console))
+            .stderr(Stdio::from(err))
+            // Its own process group: PX4's start-up script and module clients are stopped
+            // with it.
+            .process_group(0);
+        let child = cmd
+            .spawn()
+            .map_err(|e| format!("start {}: {e}", self.binary().display()))?;
+        Ok(Px4Process {
+            child: Some(child),
+            workdir: workdir.to_path_buf(),
+            console: console_path,
+            started: Instant::now(),
+            exit: None,
+        })
+    }
+}
+
+/// A running PX4; stopped and reaped when dropped.
+#[derive(Debug)]
+pub struct Px4Process {
+    child: Option<Child>,
+    workdir: PathBuf,
+    console: PathBuf,
+    pub started: Instant,
+    exit: Option<ExitStatus>,
+}
+
+/// CPU time a process and its reaped children used, s (from /proc, Linux).
+fn cpu_seconds(pid: u32) -> Option<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // Fields after the command name (which may contain spaces) start after the last ')'.
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // utime, stime, cutime, cstime are fields 14–17 (1-based), i.e. 11–14 after the name.
+    let ticks: f64 = f.get(11..15)?.iter().filter_map(|x| x.parse::<f64>().ok()).sum();
+    Some(ticks / CLOCK_TICKS_PER_S)
+}
+
+/// USER_HZ on Linux (sysconf(_SC_CLK_TCK) is 100 on every mainstream architecture).
+const CLOCK_TICKS_PER_S: f64 = 100.0;
+
+impl Px4Process {
+    pub fn pid(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+
+    pub fn workdir(&self) -> &Path {
+        &self.workdir
+    }
+
+    pub fn console_path(&self) -> &Path {
+        &self.console
+    }
+
+    /// CPU seconds PX4 has used so far (user + system), if readable.
+    pub fn cpu_s(&self) -> Option<f64> {
+        self.pid().and_then(cpu_seconds)
+    }
+
+    /// `Some(status)` once PX4 has exited (crashed or stopped).
+    pub fn exited(&mut self) -> Option<ExitStatus> {
+        if self.exit.is_none()
+            && let Some(c) = self.child.as_mut()
+            && let Ok(Some(st)) = c.try_wait()
+        {
+            self.exit = Some(st);
+        }
+        self.exit
+    }
+
+    /// The last `max_bytes` of PX4's console (for error messages).
+    pub fn console_tail(&self, max_bytes: u64) -> String {
+        let Ok(mut f) = File::open(&self.console) else {
+            return String::new();
+        };
+        let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+        let _ = f.seek(SeekFrom::Start(len.saturating_sub(max_bytes)));
+        let mut s = String::new();
+        let _ = f.read_to_string(&mut s);
+        s
+    }
+
+    /// Stop PX4: SIGTERM to its process group, SIGKILL after a grace period, reap. Returns
+    /// PX4's CPU time (s) measured just before the stop, if readable.
+    pub fn stop(&mut self) -> Option<f64> {
+        let cpu = self.cpu_s();
+        let Some(mut child) = self.child.take() else {
+            return cpu;
+        };
+        let pgid = child.id() as i32;
+        if self.exit.is_none() {
+            signal_group(pgid, libc::SIGTERM);
+            let deadline = Instant::now() + STOP_GRACE;
+            loop {
+                match child.try_wait() {
+                    Ok(Some(st)) => {
+                        self.exit = Some(st);
+                        break;
+                    }
+                    Ok(None) if Instant::now() < deadline => {
+                        std::thread::sleep(Duration::from_millis(10));
+                    }
+                    _ => break,
+                }
+            }
+        }
+        // Whatever is left of the group (module clients, a PX4 that ignored SIGTERM).
+        signal_group(pgid, libc::SIGKILL);
+        if let Ok(st) = child.wait() {
+            self.exit.get_or_insert(st);
+        }
+        cpu
+    }
+
+    /// PX4's ULog files in its working directory (`log/**/*.ulg`), oldest first.
+    pub fn ulogs(&self) -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        collect_ulogs(&self.workdir.join("log"), &mut out);
+        out.sort();
+        out
+    }
+}
+
+fn collect_ulogs(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            collect_ulogs(&p, out);
+        } else if p.extension().is_some_and(|x| x == "ulg") {
+            out.push(p);
+        }
+    }
+}
+
+fn signal_group(pgid: i32, sig: i32) {
+    if pgid > 0 {
+        // SAFETY: kill(2) with a negative pid signals a process group; no memory involved.
+        unsafe {
+            libc::kill(-pgid, sig);
+        }
+    }
+}
+
+impl Drop for Px4Process {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// Move `from` to `to` (rename, or copy and delete across file systems).
+pub fn move_file(from: &Path, to: &Path) -> io::Result<()> {
+    if std::fs::rename(from, to).is_ok() {
+        return Ok(());
+    }
+    std::fs::copy(from, to)?;
+    std::fs::remove_file(from)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_directory_without_bin_px4_is_refused_with_directions() {
+        let d = tempfile::tempdir().unwrap();
+        let e = Px4Tree::open(d.path()).unwrap_err();
+        assert!(e.contains("bin/px4"), "{e}");
+        assert!(e.contains("--px4"), "{e}");
+        assert!(e.contains("RFLYSAT_PX4"), "{e}");
+    }
+
+    #[test]
+    fn the_command_line_wins_over_the_rig() {
+        let d = tempfile::tempdir().unwrap();
+        let bad = d.path().join("nope");
+        // The rig's (bad) directory is never looked at when --px4 is given; --px4 is.
+        let e = Px4Tree::lookup(Some(&bad), Some(Path::new("/")), d.path()).unwrap_err();
+        assert!(e.contains("nope"), "{e}");
+        let e = Px4Tree::lookup(None, Some(Path::new("rel")), d.path()).unwrap_err();
+        assert!(e.contains(&d.path().join("rel").display().to_string()), "{e}");
+    }
+
+    #[test]
+    fn cpu_time_of_this_process_is_readable() {
+        let t = cpu_seconds(std::process::id()).expect("/proc/self/stat");
+        assert!(t >= 0.0);
+    }
+}
