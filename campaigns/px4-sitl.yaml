@@ -1,12 +1,14 @@
-# One short hover flown through a MAVLink HIL rig: PX4 SITL (or rflysat's emulated autopilot)
-# connects to rflysat, which listens on 127.0.0.1:4560 as PX4's simulator does (jMAVSim,
-# Gazebo, CopterSim). rflysat is the simulator side: sensors out, actuator outputs in, in
-# lockstep; the mission (arm, take-off, hover, land) goes to the autopilot as MAVLink commands.
+# One short hover flown by real PX4 SITL: rflysat starts PX4 (instance 0, airframe none_iris),
+# listens on 127.0.0.1:4560 as PX4's simulator does (jMAVSim, Gazebo, CopterSim) and is the
+# simulator side: sensors out at 250 Hz, actuator outputs in, in lockstep. The mission (arm,
+# take-off, hover, land) goes to PX4 as MAVLink commands on its ground-station port (UDP 18570).
 #
-#   rflysat run campaigns/px4-sitl.yaml
-#   # then, within connect_timeout_s, start the autopilot:
-#   #   PX4:      make px4_sitl none_iris   (PX4_SIM_HOSTNAME=127.0.0.1; PX4 connects to 4560)
-#   #   emulated: rflysat rig emulate --connect tcp:127.0.0.1:4560 --campaign campaigns/px4-sitl.yaml
+#   rflysat run campaigns/px4-sitl.yaml --px4 ../shared/px4-sitl
+#   # or: RFLYSAT_PX4=PX4-Autopilot/build/px4_sitl_default rflysat run campaigns/px4-sitl.yaml
+#
+# PX4's console and ULog are kept in OUT/artifacts/SITL-HOVER/. To fly an autopilot you start
+# yourself instead, set `external: true` on the rig, run the campaign, then start it, e.g.
+#   rflysat rig emulate --connect tcp:127.0.0.1:4560 --campaign campaigns/px4-sitl.yaml
 #
 # A rig failure (nobody connects, no heartbeat, the link drops or stalls) is a rig error
 # (exit 3), never a pass or fail; the case is retried up to twice.
@@ -37,7 +39,8 @@ cases:
   - {id: SITL-HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}
 
 rigs:
-  # PX4 SITL instance 0 connects to 4560 (instance i to 4560 + i). Give PX4 time to boot.
+  # PX4 SITL instance 0 connects to 4560 (instance i to 4560 + i) and takes commands on UDP
+  # 18570 + i. Give PX4 time to boot.
   - {name: sitl-0, transport: tcp, address: "127.0.0.1:4560", autopilot: px4, connect_timeout_s: 60}
 
 gates:

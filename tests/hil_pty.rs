@@ -59,7 +59,8 @@ fn lockstep_over_a_serial_path_that_contains_a_colon() {
     drop(d);
     let rep = peer.finish();
     let t = u64s(&rep["sensor_time_us"]);
-    assert_eq!(t, (0..250).map(|k| k * 4000).collect::<Vec<_>>());
+    // Stamped one period ahead of the plant: PX4's lockstep clock starts at a nonzero time.
+    assert_eq!(t, (1..=250).map(|k| k * 4000).collect::<Vec<_>>());
     assert_eq!(rep["gps_time_us"].as_array().map(Vec::len), Some(10));
     assert_eq!(rep["bad_frames_received"], 0);
 }

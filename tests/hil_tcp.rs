@@ -48,7 +48,9 @@ fn lockstep_sends_250_hz_sensors_and_10_hz_gps_in_px4_units() {
 
     // HIL_SENSOR: every 4 ms of simulated time from 0, strictly increasing, all fields.
     let t = u64s(&rep["sensor_time_us"]);
-    assert_eq!(t, (0..500).map(|k| k * 4000).collect::<Vec<_>>());
+    // PX4 starts its lockstep clock at the first nonzero sensor time: stamps are one period
+    // ahead of the plant.
+    assert_eq!(t, (1..=500).map(|k| k * 4000).collect::<Vec<_>>());
     let rate_hz = (t.len() - 1) as f64 / ((t[t.len() - 1] - t[0]) as f64 * 1e-6);
     assert!((rate_hz - 250.0).abs() < 1e-9, "{rate_hz}");
     assert!(u64s(&rep["sensor_fields"]).iter().all(|&x| x == 0x1BFF));
@@ -72,7 +74,7 @@ fn lockstep_sends_250_hz_sensors_and_10_hz_gps_in_px4_units() {
 
     // HIL_GPS at 10 Hz of simulated time, degE7 / mm / cm, course unknown at rest.
     let g = u64s(&rep["gps_time_us"]);
-    assert_eq!(g, (0..20).map(|k| k * 100_000).collect::<Vec<_>>());
+    assert_eq!(g, (0..20).map(|k| 4000 + k * 100_000).collect::<Vec<_>>());
     let g0 = &rep["gps_first"];
     assert_eq!(g0["lat"], 473_977_420);
     assert_eq!(g0["lon"], 85_455_940);
@@ -118,8 +120,8 @@ fn no_sensor_is_sent_before_the_autopilot_heartbeat() {
 }
 
 #[test]
-fn a_stalled_autopilot_freezes_simulated_time_and_times_out() {
-    if !python_peer_available("a_stalled_autopilot_freezes_simulated_time_and_times_out") {
+fn a_stalled_autopilot_is_stepped_over_until_the_watchdog() {
+    if !python_peer_available("a_stalled_autopilot_is_stepped_over_until_the_watchdog") {
         return;
     }
     let (sim, _, peer) = tcp_rig(&["--mode", "stall", "--after", "30"]);
@@ -138,14 +140,16 @@ fn a_stalled_autopilot_freezes_simulated_time_and_times_out() {
         "{e}"
     );
     let stats = d.stats();
-    assert_eq!(stats.steps, 30);
-    // The clock stopped at the unanswered HIL_SENSOR: nothing was sent after it.
-    assert_eq!(plant.time_us(), 30 * 4000);
+    // 30 answered steps, then each unanswered one waits `step_timeout` (200 ms) and steps on
+    // with the last outputs, until the autopilot has been silent past the 300 ms watchdog.
+    assert_eq!(stats.replies, 30);
+    assert!(stats.missed_replies >= 1, "{stats:?}");
+    assert_eq!(stats.steps, stats.replies + stats.missed_replies - 1);
+    assert_eq!(plant.time_us(), stats.steps * 4000);
     let rep = finish(d, peer);
     let t = u64s(&rep["sensor_time_us"]);
-    assert_eq!(t.len(), 31);
-    assert_eq!(t.last(), Some(&(30 * 4000)));
-    assert_eq!(rep["sensors_after_misbehaving"], 0);
+    assert_eq!(t.len() as u64, stats.steps + 1);
+    assert_eq!(t.last(), Some(&((stats.steps + 1) * 4000)));
 }
 
 #[test]

@@ -1050,10 +1050,7 @@ fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>]) -> Vec<Rig> {
         {
             cx.err(
                 r,
-                format!(
-                    "rig `{}`: command_address `{a}` is not `host:port`",
-                    v.name
-                ),
+                format!("rig `{}`: command_address `{a}` is not `host:port`", v.name),
             );
         }
         for k in &v.supports {

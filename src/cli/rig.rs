@@ -160,7 +160,12 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
-    let command = match args.command.as_deref().map(str::parse::<LinkSpec>).transpose() {
+    let command = match args
+        .command
+        .as_deref()
+        .map(str::parse::<LinkSpec>)
+        .transpose()
+    {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: --command: {e}");

@@ -450,25 +450,31 @@ impl Emulator {
         let st = self.ap.status();
         let ms = (t_us / 1000) as u32;
         let e = &st.estimate;
-        self.send_gcs(w, &MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
-            time_boot_ms: ms,
-            x: e.pos_ned_m.x as f32,
-            y: e.pos_ned_m.y as f32,
-            z: e.pos_ned_m.z as f32,
-            vx: e.vel_ned_mps.x as f32,
-            vy: e.vel_ned_mps.y as f32,
-            vz: e.vel_ned_mps.z as f32,
-        }))?;
+        self.send_gcs(
+            w,
+            &MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                time_boot_ms: ms,
+                x: e.pos_ned_m.x as f32,
+                y: e.pos_ned_m.y as f32,
+                z: e.pos_ned_m.z as f32,
+                vx: e.vel_ned_mps.x as f32,
+                vy: e.vel_ned_mps.y as f32,
+                vz: e.vel_ned_mps.z as f32,
+            }),
+        )?;
         let (roll, pitch, yaw) = e.att.euler_angles();
-        self.send_gcs(w, &MavMessage::ATTITUDE(ATTITUDE_DATA {
-            time_boot_ms: ms,
-            roll: roll as f32,
-            pitch: pitch as f32,
-            yaw: yaw as f32,
-            rollspeed: e.rates_radps.x as f32,
-            pitchspeed: e.rates_radps.y as f32,
-            yawspeed: e.rates_radps.z as f32,
-        }))?;
+        self.send_gcs(
+            w,
+            &MavMessage::ATTITUDE(ATTITUDE_DATA {
+                time_boot_ms: ms,
+                roll: roll as f32,
+                pitch: pitch as f32,
+                yaw: yaw as f32,
+                rollspeed: e.rates_radps.x as f32,
+                pitchspeed: e.rates_radps.y as f32,
+                yawspeed: e.rates_radps.z as f32,
+            }),
+        )?;
         let landed_state = match st.mode {
             _ if st.landed => MavLandedState::MAV_LANDED_STATE_ON_GROUND,
             ApMode::Takeoff => MavLandedState::MAV_LANDED_STATE_TAKEOFF,

@@ -73,12 +73,15 @@ pub fn firmware_version_text(v: u32) -> String {
 }
 
 /// AUTOPILOT_VERSION's `flight_custom_version` as the git hash prefix it carries (PX4 copies
-/// the first 8 bytes of its hash as a little-endian integer); `None` when all zero.
+/// up to the first 8 bytes of its hash as a little-endian integer, zero-padded: the padding
+/// is dropped); `None` when all zero.
 pub fn firmware_git_hash(custom: &[u8]) -> Option<String> {
-    if custom.iter().all(|&b| b == 0) {
-        return None;
+    let hex: String = custom.iter().rev().map(|b| format!("{b:02x}")).collect();
+    let mut h = hex.as_str();
+    while let Some(rest) = h.strip_suffix("00") {
+        h = rest;
     }
-    Some(custom.iter().rev().map(|b| format!("{b:02x}")).collect())
+    (!h.is_empty()).then(|| h.to_string())
 }
 
 /// `fields_updated` groups of HIL_SENSOR: PX4 uses a group only when all its bits are set.
@@ -465,6 +468,8 @@ mod px4_words {
         // PX4 9ececfdd65…: the first 8 bytes, little-endian.
         let le = 0x9ece_cfdd_6514_f4f3_u64.to_le_bytes();
         assert_eq!(firmware_git_hash(&le).as_deref(), Some("9ececfdd6514f4f3"));
+        let padded = 0x9ece_cfdd_6500_0000_u64.to_le_bytes();
+        assert_eq!(firmware_git_hash(&padded).as_deref(), Some("9ececfdd65"));
         assert_eq!(firmware_git_hash(&[0; 8]), None);
     }
 }

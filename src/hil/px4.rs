@@ -36,9 +36,9 @@ pub struct Px4Tree {
 impl Px4Tree {
     /// Check that `dir` holds `bin/px4` and `etc/init.d-posix/rcS`.
     pub fn open(dir: &Path) -> Result<Px4Tree, String> {
-        let root = dir.canonicalize().map_err(|e| {
-            format!("PX4 SITL tree {}: {e}; {HOW_TO_POINT}", dir.display())
-        })?;
+        let root = dir
+            .canonicalize()
+            .map_err(|e| format!("PX4 SITL tree {}: {e}; {HOW_TO_POINT}", dir.display()))?;
         let tree = Px4Tree { root };
         for need in [tree.binary(), tree.etc().join("init.d-posix/rcS")] {
             if !need.is_file() {
@@ -170,7 +170,11 @@ fn cpu_seconds(pid: u32) -> Option<f64> {
     let rest = stat.rsplit_once(')')?.1;
     let f: Vec<&str> = rest.split_whitespace().collect();
     // utime, stime, cutime, cstime are fields 14–17 (1-based), i.e. 11–14 after the name.
-    let ticks: f64 = f.get(11..15)?.iter().filter_map(|x| x.parse::<f64>().ok()).sum();
+    let ticks: f64 = f
+        .get(11..15)?
+        .iter()
+        .filter_map(|x| x.parse::<f64>().ok())
+        .sum();
     Some(ticks / CLOCK_TICKS_PER_S)
 }
 
@@ -318,7 +322,10 @@ mod tests {
         let e = Px4Tree::lookup(Some(&bad), Some(Path::new("/")), d.path()).unwrap_err();
         assert!(e.contains("nope"), "{e}");
         let e = Px4Tree::lookup(None, Some(Path::new("rel")), d.path()).unwrap_err();
-        assert!(e.contains(&d.path().join("rel").display().to_string()), "{e}");
+        assert!(
+            e.contains(&d.path().join("rel").display().to_string()),
+            "{e}"
+        );
     }
 
     #[test]

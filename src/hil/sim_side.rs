@@ -70,7 +70,7 @@ impl Default for DriverConfig {
             gps_period_us: 100_000,
             reply_timeout: Duration::from_secs(2),
             step_timeout: Duration::from_millis(200),
-            preroll_wait: Duration::from_millis(4),
+            preroll_wait: Duration::from_millis(20),
             preroll_timeout: Duration::from_secs(30),
             heartbeat_timeout: Duration::from_secs(30),
             sensor_id: 0,

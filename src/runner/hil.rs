@@ -356,7 +356,10 @@ fn keep_px4_files(p: &Px4Process, case: &Case, env: &AttemptEnv<'_>) -> Vec<Stri
         return Vec::new();
     }
     let mut kept = Vec::new();
-    let mut files = vec![(p.console_path().to_path_buf(), "px4-console.txt".to_string())];
+    let mut files = vec![(
+        p.console_path().to_path_buf(),
+        "px4-console.txt".to_string(),
+    )];
     for u in p.ulogs() {
         let name = u
             .file_name()
@@ -437,12 +440,13 @@ fn fly_attempt_inner(
     };
     let (sim_port, shared_port) = match (env.px4, env.listener) {
         (None, Some(l)) => {
-            let mut pilot = RemotePilot::accept_on(l, command.as_ref(), &link, cfg)
-                .map_err(rig_err)?;
+            let mut pilot =
+                RemotePilot::accept_on(l, command.as_ref(), &link, cfg).map_err(rig_err)?;
             return fly_recorded(case, &mut sim, &mut pilot, opts, sinks, run);
         }
-        (None, None) => connection::open(&spec, &link)
-            .map_err(|e| rig_err(format!("connect {spec}: {e}")))?,
+        (None, None) => {
+            connection::open(&spec, &link).map_err(|e| rig_err(format!("connect {spec}: {e}")))?
+        }
         (Some(tree), bound) => {
             let LinkSpec::TcpListen { addr } = spec else {
                 return Err(rig_err(format!(
@@ -477,8 +481,8 @@ fn fly_attempt_inner(
             connection::start(r, w, c)
         }
     };
-    let mut pilot = RemotePilot::start(sim_port, shared_port, command.as_ref(), &link, cfg)
-        .map_err(rig_err)?;
+    let mut pilot =
+        RemotePilot::start(sim_port, shared_port, command.as_ref(), &link, cfg).map_err(rig_err)?;
     fly_recorded(case, &mut sim, &mut pilot, opts, sinks, run)
 }
 
@@ -526,7 +530,8 @@ fn accept_px4(
 ) -> Result<std::net::TcpStream, FlightError> {
     let deadline = Instant::now() + timeout;
     loop {
-        let slice = Duration::from_millis(100).min(deadline.saturating_duration_since(Instant::now()));
+        let slice =
+            Duration::from_millis(100).min(deadline.saturating_duration_since(Instant::now()));
         match crate::hil::link::accept_within(listener, slice) {
             Ok(s) => return Ok(s),
             Err(crate::hil::link::LinkError::Timeout { .. }) => {}

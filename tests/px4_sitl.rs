@@ -1,0 +1,334 @@
+//! Real PX4 in the loop: `rflysat run --px4 ../shared/px4-sitl` starts PX4 SITL (v1.15.0-dev)
+//! itself and flies it in lockstep. Skipped with a notice when the PX4 build is not there.
+//!
+//! The PX4 tests take one lock (the machine has two cores; PX4 is the expensive part) and
+//! each uses its own instance numbers, so ports never clash. After every run no PX4 process
+//! of that run may be left (they are found by their working directory under the run's output).
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rflysat");
+/// No-hang watchdog for one `rflysat run` (generous: the machine is shared).
+const RUN_WATCHDOG: Duration = Duration::from_secs(400);
+
+static PX4_LOCK: Mutex<()> = Mutex::new(());
+
+fn px4_dir(test: &str) -> Option<PathBuf> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/px4-sitl");
+    if d.join("bin/px4").is_file() {
+        Some(d)
+    } else {
+        eprintln!("{test}: skipped: no PX4 SITL build at {}", d.display());
+        None
+    }
+}
+
+/// A campaign of `cases` (YAML list entries) on PX4 SITL rigs at `instances` (4560 + i).
+fn campaign(dir: &Path, instances: &[u16], cases: &str, extra_rig: &str) -> PathBuf {
+    let mut y = String::from(
+        "name: PX4 SITL test\nid: px4-test\n\
+         defaults: {mode: hil, seed: 1, max_time_s: 45}\n\
+         frames: [rflysim-quadx-default]\n\
+         faults:\n  motor1_stop: {kind: motor_efficiency, with: {efficiency: [0.0, 1.0, 1.0, 1.0]}}\n\
+         sequences:\n\
+         \x20 hover:\n    - wait: {s: 8}\n    - arm\n    - takeoff: {alt_m: 2.5}\n    - wait_until: {condition: {altitude_above: {alt_m: 2.2}}, timeout_s: 15}\n    - wait: {s: 4}\n    - land\n    - wait: {s: 2}\n\
+         \x20 motor_stop:\n    - wait: {s: 8}\n    - arm\n    - takeoff: {alt_m: 5}\n    - wait_until: {condition: {altitude_above: {alt_m: 4.5}}, timeout_s: 15}\n    - wait: {s: 2}\n    - inject: {fault: motor1_stop}\n    - wait: {s: 10}\n\
+         gates: {no_fall: true}\n",
+    );
+    y.push_str("cases:\n");
+    y.push_str(cases);
+    y.push_str("rigs:\n");
+    for i in instances {
+        y.push_str(&format!(
+            "  - {{name: px4-{i}, transport: tcp, address: \"127.0.0.1:{}\", autopilot: px4, connect_timeout_s: 60{extra_rig}}}\n",
+            4560 + i
+        ));
+    }
+    let p = dir.join("campaign.yaml");
+    std::fs::write(&p, y).expect("write campaign");
+    p
+}
+
+/// A child process killed when dropped.
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+fn start_run(campaign: &Path, out: &Path, px4: &Path, extra: &[&str]) -> Proc {
+    let child = Command::new(BIN)
+        .arg("run")
+        .arg(campaign)
+        .arg("--out")
+        .arg(out)
+        .arg("--px4")
+        .arg(px4)
+        .arg("-q")
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start rflysat");
+    Proc(child)
+}
+
+fn finish_run(mut p: Proc, out: &Path) -> (i32, Value) {
+    let deadline = Instant::now() + RUN_WATCHDOG;
+    let code = loop {
+        if let Some(st) = p.0.try_wait().expect("wait") {
+            break st.code().unwrap_or(-1);
+        }
+        assert!(Instant::now() < deadline, "rflysat run did not finish");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let mut err = String::new();
+    if let Some(mut e) = p.0.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut err);
+    }
+    eprintln!("{err}");
+    assert_no_px4_left(out);
+    let text = std::fs::read_to_string(out.join("results.json"))
+        .unwrap_or_else(|e| panic!("results.json: {e}\n{err}"));
+    (
+        code,
+        serde_json::from_str(&text).expect("results.json parses"),
+    )
+}
+
+fn run(campaign: &Path, out: &Path, px4: &Path, extra: &[&str]) -> (i32, Value) {
+    finish_run(start_run(campaign, out, px4, extra), out)
+}
+
+/// PIDs of processes whose command line mentions `needle`.
+fn processes_mentioning(needle: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Some(pid) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else {
+            continue;
+        };
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline"))
+            && String::from_utf8_lossy(&cmd).contains(needle)
+        {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+fn assert_no_px4_left(out: &Path) {
+    let left = processes_mentioning(&out.join("artifacts").display().to_string());
+    assert!(left.is_empty(), "PX4 processes left behind: {left:?}");
+}
+
+fn case<'a>(r: &'a Value, id: &str) -> &'a Value {
+    r["cases"]
+        .as_array()
+        .expect("cases")
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("no case {id}"))
+}
+
+fn event_details(c: &Value, event: &str) -> Vec<String> {
+    c["events"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter(|e| e["event"] == event)
+                .map(|e| e["detail"].as_str().unwrap_or("").to_string())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn lock() -> std::sync::MutexGuard<'static, ()> {
+    PX4_LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+#[test]
+fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
+    let Some(px4) = px4_dir("a_hover_on_real_px4_passes") else {
+        return;
+    };
+    let _l = lock();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let c = campaign(
+        dir.path(),
+        &[1],
+        "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        "",
+    );
+    let out = dir.path().join("out");
+    let (code, r) = run(&c, &out, &px4, &[]);
+    let h = case(&r, "HOVER");
+    assert_eq!(code, 0, "{h}");
+    assert_eq!(h["verdict"], "pass");
+    assert_eq!(h["is_fall"], false);
+    assert!(h["attempts"].is_null(), "{h}");
+    // PX4 in its own words: it armed on our command, took off and landed.
+    let said = event_details(h, "autopilot_message").join("\n");
+    for line in [
+        "Armed by external command",
+        "Takeoff detected",
+        "Landing detected",
+    ] {
+        assert!(said.contains(line), "PX4 never said `{line}`:\n{said}");
+    }
+    assert!(
+        event_details(h, "mode_changed")
+            .iter()
+            .any(|m| m == "mode=AUTO.LAND")
+    );
+    let rr = &h["rig_run"];
+    assert_eq!(rr["firmware_version"], "1.15.0-dev");
+    assert!(
+        rr["firmware_git_hash"]
+            .as_str()
+            .is_some_and(|g| "9ececfdd6514f4f39be531e29b25ed43eabac815".starts_with(g)),
+        "{rr}"
+    );
+    assert_eq!(rr["missed_replies"], 0, "{rr}");
+    assert!(rr["preroll_steps"].as_u64().is_some_and(|n| n > 0), "{rr}");
+    let arts: Vec<&str> = rr["artifacts"]
+        .as_array()
+        .expect("artifacts")
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert!(
+        arts.contains(&"artifacts/HOVER/px4-console.txt"),
+        "{arts:?}"
+    );
+    let console = std::fs::read_to_string(out.join("artifacts/HOVER/px4-console.txt")).unwrap();
+    assert!(console.contains("Disarmed by landing"), "{console}");
+    let ulog = arts
+        .iter()
+        .find(|a| a.ends_with(".ulg"))
+        .expect("PX4's ULog kept");
+    let bytes = std::fs::read(out.join(ulog)).expect("ULog readable");
+    assert!(bytes.starts_with(b"ULog"), "not a ULog file");
+    // PX4's working directory (parameters, dataman) is gone.
+    assert!(
+        !out.join("artifacts/.px4-work")
+            .read_dir()
+            .is_ok_and(|mut d| d.next().is_some())
+    );
+}
+
+#[test]
+fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
+    let Some(px4) = px4_dir("px4_killed_mid_case") else {
+        return;
+    };
+    let _l = lock();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let c = campaign(
+        dir.path(),
+        &[2],
+        "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        "",
+    );
+    let out = dir.path().join("out");
+    let p = start_run(&c, &out, &px4, &[]);
+    // Kill the first PX4 once it has taken off (its console says so).
+    let work = out.join("artifacts/.px4-work");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let victim = loop {
+        assert!(Instant::now() < deadline, "PX4 never took off");
+        let took_off = std::fs::read_dir(&work)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .find(|e| {
+                std::fs::read_to_string(e.path().join("px4-console.txt"))
+                    .is_ok_and(|t| t.contains("Takeoff detected"))
+            });
+        if let Some(e) = took_off {
+            let pids = processes_mentioning(&e.path().display().to_string());
+            if let Some(&pid) = pids.first() {
+                break pid;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let killed = Command::new("kill")
+        .arg("-KILL")
+        .arg(victim.to_string())
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let (code, r) = finish_run(p, &out);
+    let h = case(&r, "HOVER");
+    assert_eq!(code, 0, "{h}");
+    assert_eq!(h["verdict"], "pass", "{h}");
+    let attempts: Vec<&str> = h["attempts"]
+        .as_array()
+        .expect("one failed attempt recorded")
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert_eq!(attempts.len(), 1, "{attempts:?}");
+    assert!(
+        attempts[0].starts_with("rig px4-2: at t="),
+        "{}",
+        attempts[0]
+    );
+    assert!(
+        attempts[0].contains("PX4 exited") || attempts[0].contains("link lost"),
+        "{}",
+        attempts[0]
+    );
+    // The retry's files are kept apart from the killed attempt's.
+    assert!(out.join("artifacts/HOVER/px4-console.txt").is_file());
+    assert!(
+        out.join("artifacts/HOVER/attempt-2/px4-console.txt")
+            .is_file()
+    );
+}
+
+#[test]
+fn without_a_px4_build_the_run_says_how_to_point_rflysat_at_one() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let c = campaign(
+        dir.path(),
+        &[3],
+        "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
+        "",
+    );
+    let out = Command::new(BIN)
+        .arg("run")
+        .arg(&c)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .env_remove("RFLYSAT_PX4")
+        .output()
+        .expect("run rflysat");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for word in ["px4-3", "--px4", "px4_dir", "RFLYSAT_PX4", "external"] {
+        assert!(err.contains(word), "`{word}` missing from: {err}");
+    }
+    // A directory that is not a PX4 tree is refused just as clearly.
+    let out = Command::new(BIN)
+        .arg("run")
+        .arg(&c)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .env("RFLYSAT_PX4", dir.path())
+        .output()
+        .expect("run rflysat");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("bin/px4"), "{err}");
+}
