@@ -668,7 +668,6 @@ impl CaseExecutor for HilExecutor<'_> {
             let listener = match lease.listener() {
                 Ok(l) => l,
                 Err(message) => {
-                    drop(lease);
                     last_error = format!("rig {}: at t=0.0 s: {message}", rig.name);
                     shell.attempts.push(last_error.clone());
                     if !failed.contains(&rig_index) {
