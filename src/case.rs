@@ -5,7 +5,7 @@
 //! looks back at the campaign file. Frames and faults are resolved (no names left to look
 //! up), times are seconds, positions NED metres.
 
-use crate::fault::{FaultId, FaultKind};
+use crate::fault::{FaultId, FaultKind, FmeaInfo};
 use crate::frame::Frame;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -90,25 +90,6 @@ pub enum Trigger {
     AfterDuration { duration_s: f64 },
     /// Never (clear only: the fault latches, as in RflySim).
     Never,
-}
-
-/// Ratings that feed the FMEA row of a fault, from the catalog or the campaign.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, Default)]
-#[serde(deny_unknown_fields)]
-pub struct FmeaInfo {
-    /// Component (e.g. "motor", "IMU").
-    pub component: String,
-    /// Failure mode (e.g. "loss of efficiency").
-    pub failure_mode: String,
-    /// Occurrence rating 1–5, if known.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub occurrence: Option<u8>,
-    /// Detection rating 1–5 from the catalog/campaign; `None` = rate from the autopilot's detection.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub detection: Option<u8>,
-    /// Claimed MTBF of the component (h), if the campaign states one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mtbf_h: Option<f64>,
 }
 
 /// A resolved fault of a case: what it does, and when.

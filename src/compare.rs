@@ -8,8 +8,8 @@
 //! (the case itself changed, not only the software under test).
 
 use crate::assess::profust::SafetyLevel;
+use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
-use crate::runner::Verdict;
 use serde::Serialize;
 use std::collections::BTreeMap;
 

@@ -12,35 +12,23 @@
 //!
 //! The loop is shared by every autopilot: a [`Pilot`] is either the built-in autopilot
 //! in-process ([`BuiltinPilot`], SIL) or a remote autopilot behind a MAVLink HIL link
-//! ([`remote::RemotePilot`], PX4 SITL/HITL or an emulated rig). The simulator, the mission
+//! (`hil::remote::RemotePilot`, PX4 SITL/HITL or an emulated rig). The simulator, the mission
 //! sequence, the simulator-side fault injection, the outcome accumulator and the trace are
 //! the same code either way.
 
-pub mod remote;
-mod sim_plant;
 #[cfg(test)]
 mod testplant;
 
-use crate::assess::outcome::{FaultEffect, FlightOutcome, OutcomeAccumulator, OutcomeParams};
+use crate::assess::outcome::{FlightOutcome, OutcomeAccumulator, OutcomeParams};
 use crate::autopilot::{ApMode, ApStatus, Autopilot, AutopilotParams};
 use crate::case::{Case, CaseFault, Trigger};
+use crate::fault::EffectCheck;
 use crate::fault::{FaultKind, Sensor};
 use crate::mission::{Actions, CommandTarget, MissionAction, MissionExecutor};
-use crate::signals::{ActuatorCommand, MAX_MOTORS, SensorFrame, TruthState};
+use crate::signals::{ActuatorCommand, MAX_MOTORS, TruthState};
+use crate::sim::Plant;
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
 use nalgebra::Vector3;
-
-/// What the flight loop needs from a simulator.
-pub trait Plant {
-    fn dt_s(&self) -> f64;
-    fn step(&mut self, cmd: &ActuatorCommand);
-    fn time_us(&self) -> u64;
-    fn truth(&self) -> TruthState;
-    fn sensors(&mut self) -> SensorFrame;
-    fn inject(&mut self, slot: usize, kind: &FaultKind);
-    fn clear(&mut self, slot: usize);
-    fn effect_checks(&self) -> Vec<FaultEffect>;
-}
 
 /// Why a flight could not be flown.
 #[derive(Debug, thiserror::Error)]
@@ -102,7 +90,7 @@ pub trait Pilot: CommandTarget {
         false
     }
     /// Effect checks of autopilot-internal injections.
-    fn internal_effects(&self) -> Vec<FaultEffect> {
+    fn internal_effects(&self) -> Vec<EffectCheck> {
         Vec::new()
     }
 }
@@ -160,11 +148,11 @@ impl Pilot for BuiltinPilot {
 }
 
 impl FlightError {
-    /// Process exit code for this error (see [`crate::diag`]).
+    /// Process exit code for this error (see [`crate::basics::diag`]).
     pub fn exit_code(&self) -> u8 {
         match self {
-            FlightError::InvalidCase { .. } => crate::diag::EXIT_INVALID_INPUT,
-            _ => crate::diag::EXIT_INFRA,
+            FlightError::InvalidCase { .. } => crate::basics::diag::EXIT_INVALID_INPUT,
+            _ => crate::basics::diag::EXIT_INFRA,
         }
     }
 }
@@ -316,18 +304,12 @@ impl<P: Plant, A: Pilot> Loop<'_, P, A> {
                 Trigger::AfterDuration { duration_s } => t - onset + 1e-9 >= duration_s,
                 Trigger::AtStep | Trigger::Never => false,
             };
-            for k in &f.effects {
-                if let FaultKind::SensorDropout {
-                    duration_s: Some(d),
-                    ..
-                }
-                | FaultKind::LinkLoss {
-                    duration_s: Some(d),
-                } = k
-                    && t - onset + 1e-9 >= *d
-                {
-                    due = true;
-                }
+            if f.effects
+                .iter()
+                .filter_map(FaultKind::own_duration_s)
+                .any(|d| t - onset + 1e-9 >= d)
+            {
+                due = true;
             }
             if due {
                 self.clear(slot);
@@ -631,7 +613,8 @@ mod tests {
     use super::testplant::TestPlant;
     use super::*;
     use crate::autopilot::mixer::test_frames;
-    use crate::case::{CaseFault, FmeaInfo, Mode, Rates, Site, Step};
+    use crate::case::{CaseFault, Mode, Rates, Site, Step};
+    use crate::fault::FmeaInfo;
     use crate::fault::NoiseModel;
     use crate::trace::MemorySink;
 

@@ -10,14 +10,37 @@
 //!
 //! Each stage owns one module and hands plain typed data to the next. Units are SI, world
 //! frame NED, body frame FRD; names carry the unit when it is not obvious (`alt_m`).
+//!
+//! # Layers
+//!
+//! The top-level modules, bottom up. A module may import only modules of lower layers (never
+//! one of its own layer or above); `tests/layering.rs` reads `src/` and fails on any other
+//! import. `docs/architecture.md` says what each layer owns and where new things go.
+//!
+//! ```text
+//! layer  0: basics
+//! layer  1: fault frame signals
+//! layer  2: case trace
+//! layer  3: campaign
+//! layer  4: results
+//! layer  5: sim autopilot
+//! layer  6: mission
+//! layer  7: assess
+//! layer  8: flight
+//! layer  9: hil
+//! layer 10: logs montecarlo search compare
+//! layer 11: runner merge
+//! layer 12: report
+//! layer 13: cli
+//! ```
 
 pub mod assess;
 pub mod autopilot;
+pub mod basics;
 pub mod campaign;
 pub mod case;
 pub mod cli;
 pub mod compare;
-pub mod diag;
 pub mod fault;
 pub mod flight;
 pub mod frame;

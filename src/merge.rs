@@ -10,8 +10,8 @@
 //! * The merged campaign metadata is the unsharded one, so merging every shard of a run gives
 //!   the bytes of the unsharded run's results.
 
+use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
-use crate::runner::Verdict;
 use std::collections::BTreeMap;
 
 /// Why inputs cannot be merged.

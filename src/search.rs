@@ -29,114 +29,28 @@
 
 use crate::campaign::{Criterion, HoverLimits, SearchSpec, hash::case_hash};
 use crate::case::Case;
+use crate::fault::params;
 use crate::results::CaseResult;
-use crate::runner::Verdict;
-use serde::{Deserialize, Serialize};
-
-/// A parsed parameter path: `field` or `field[i]`.
-fn parse_path(path: &str) -> Result<(&str, Option<usize>), String> {
-    let bad =
-        || format!("parameter `{path}`: expected a field name like `gain` or `efficiency[0]`");
-    match path.split_once('[') {
-        None if !path.is_empty() => Ok((path, None)),
-        None => Err(bad()),
-        Some((field, rest)) => {
-            let idx = rest.strip_suffix(']').ok_or_else(bad)?;
-            let i: usize = idx.trim().parse().map_err(|_| bad())?;
-            if field.is_empty() {
-                Err(bad())
-            } else {
-                Ok((field, Some(i)))
-            }
-        }
-    }
-}
+use crate::results::Verdict;
+pub use crate::results::search::{HoverCheck, SearchFlight, SearchResult};
 
 /// Index of the first effect of the case's first fault that has the parameter as a number.
 pub fn effect_with(case: &Case, path: &str) -> Result<usize, String> {
-    let (field, idx) = parse_path(path)?;
     let fault = case.faults.first().ok_or("the search case has no fault")?;
-    for (j, e) in fault.effects.iter().enumerate() {
-        let v = serde_json::to_value(e).map_err(|e| e.to_string())?;
-        let slot = v.get(field).and_then(|x| match idx {
-            None => Some(x),
-            Some(i) => x.get(i),
-        });
-        if slot.is_some_and(serde_json::Value::is_number) {
-            return Ok(j);
-        }
-    }
-    let kinds: Vec<&str> = fault.effects.iter().map(|e| e.name()).collect();
-    Err(format!(
-        "parameter `{path}`: fault `{}` ({}) has no numeric parameter by that name{}",
-        fault.name,
-        kinds.join(", "),
-        if idx.is_none() {
-            " (a list needs an index, e.g. `efficiency[0]` for motor 1)"
-        } else {
-            ""
-        }
-    ))
+    params::effect_with(&fault.effects, &fault.name, path)
 }
 
 /// The case with the parameter set to `value`: a new id suffix, the raw ID floats dropped (they
 /// no longer describe the effect) and the content hash recomputed.
 pub fn with_parameter(case: &Case, path: &str, value: f64) -> Result<Case, String> {
-    let (field, idx) = parse_path(path)?;
     let j = effect_with(case, path)?;
     let mut c = case.clone();
     let fault = &mut c.faults[0];
-    let mut v = serde_json::to_value(&fault.effects[j]).map_err(|e| e.to_string())?;
-    let num = serde_json::Number::from_f64(value)
-        .ok_or_else(|| format!("parameter value {value} is not finite"))?;
-    let slot = v.get_mut(field).and_then(|x| match idx {
-        None => Some(x),
-        Some(i) => x.get_mut(i),
-    });
-    match slot {
-        Some(s) => *s = serde_json::Value::Number(num),
-        None => return Err(format!("parameter `{path}` not found")),
-    }
-    fault.effects[j] =
-        serde_json::from_value(v).map_err(|e| format!("parameter `{path}` = {value}: {e}"))?;
+    fault.effects[j] = params::with_parameter(&fault.effects[j], path, value)?;
     fault.raw_params.clear();
     c.id = format!("{}@{value}", case.id);
     c.hash = case_hash(&c);
     Ok(c)
-}
-
-/// One flight of a search.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SearchFlight {
-    pub value: f64,
-    /// Did the criterion hold? `None` when the flight errored.
-    pub holds: Option<bool>,
-    pub is_fall: Option<bool>,
-    pub safety_score: Option<f64>,
-    pub verdict: Verdict,
-    pub case_hash: String,
-    /// What the `hover` criterion measured after settling (only for that criterion).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub hover: Option<HoverCheck>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub error: Option<String>,
-}
-
-/// The largest errors a flight showed after the settling time, against the `hover` limits.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct HoverCheck {
-    pub max_hold_error_m: f64,
-    pub max_yaw_rate_radps: f64,
-    pub max_heading_error_deg: f64,
-}
-
-impl HoverCheck {
-    /// Whether every measured error is within its limit.
-    pub fn within(&self, l: &HoverLimits) -> bool {
-        self.max_hold_error_m <= l.max_hold_error_m
-            && self.max_yaw_rate_radps <= l.max_yaw_rate_radps
-            && self.max_heading_error_deg <= l.max_heading_error_deg
-    }
 }
 
 /// The `hover` measurements of a flown case: `Err` when the case has no hold profile (no
@@ -162,34 +76,6 @@ pub fn hover_check(l: &HoverLimits, r: &CaseResult) -> Result<Option<HoverCheck>
             l.settle_s
         )),
     }
-}
-
-/// Result of one search on one frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SearchResult {
-    pub name: String,
-    pub frame: String,
-    pub fault: String,
-    pub fault_kind: String,
-    pub parameter: String,
-    pub criterion: String,
-    pub range: [f64; 2],
-    pub tolerance: f64,
-    /// `found`, `not_bracketed`, `max_flights` (bracket still wider than the tolerance) or `error`.
-    pub status: String,
-    /// Last value at which the criterion held (safe side of the final bracket).
-    pub threshold: Option<f64>,
-    /// The value at which it broke, nearest the threshold.
-    pub threshold_breaks: Option<f64>,
-    /// Final bracket [lo, hi].
-    pub bracket: [f64; 2],
-    /// Which end of the range is safe (`lo` or `hi`), once bracketed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub safe_end: Option<String>,
-    pub flights: u32,
-    /// Every flight in the order flown.
-    pub log: Vec<SearchFlight>,
-    pub message: String,
 }
 
 /// Does the criterion hold for a flown case? `None` if the case produced no assessment or

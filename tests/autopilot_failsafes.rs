@@ -1,7 +1,9 @@
 //! The built-in autopilot's fault detection and failsafes, flown in SIL: faults act on the
 //! simulated sensors and the autopilot only learns of them through its estimator.
 
-use rflysat::case::{Case, CaseFault, FmeaInfo, Mode, Rates, Site, Step, Trigger};
+use rflysat::case::{Case, CaseFault, Mode, Rates, Site, Step, Trigger};
+
+use rflysat::fault::FmeaInfo;
 use rflysat::fault::{FaultKind, NoiseModel};
 use rflysat::flight::fly;
 use rflysat::frame::builtin_frame;

@@ -12,7 +12,7 @@ use rflysat::campaign::{self, Campaign};
 use rflysat::case::{Case, Mode};
 use rflysat::flight::{self, FlightOptions};
 use rflysat::hil::emulator::EmulatorConfig;
-use rflysat::runner::hil::fly_on_rig_via;
+use rflysat::hil::rig::fly_on_rig_via;
 use rflysat::trace::MemorySink;
 use serde_json::Value;
 use std::io::{BufRead, BufReader};

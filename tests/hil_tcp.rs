@@ -5,7 +5,8 @@ mod hil_common;
 
 use hil_common::{Peer, f, python_peer_available, tcp_rig, u64s};
 use rflysat::hil::link::LinkError;
-use rflysat::hil::{DriverConfig, HilDriver, Pacing, Plant, PointMass};
+use rflysat::hil::{DriverConfig, HilDriver, Pacing, PointMass};
+use rflysat::sim::Plant;
 use std::time::Duration;
 
 fn driver(sim: rflysat::hil::SimPort, pacing: Pacing, reply_timeout_ms: u64) -> HilDriver {

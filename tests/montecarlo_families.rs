@@ -2,8 +2,8 @@
 
 use rflysat::campaign;
 use rflysat::montecarlo;
+use rflysat::results::Verdict;
 use rflysat::results::sample;
-use rflysat::runner::Verdict;
 use std::path::Path;
 
 const TEXT: &str = "\

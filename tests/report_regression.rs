@@ -5,7 +5,7 @@ mod report_fixture;
 
 use rflysat::compare::{CompareOptions, compare};
 use rflysat::report::{self, ReportOptions, html::Baseline};
-use rflysat::runner::Verdict;
+use rflysat::results::Verdict;
 
 /// The fixture as "new" results; the baseline had the first case passing with a high score
 /// and no fall, lacked the last case, and had one case since removed.

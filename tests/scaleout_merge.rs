@@ -2,8 +2,8 @@
 //! shards of a run gives the unsharded run's bytes, the exit code is the gate, and repeated
 //! attempts keep the worst verdict and are marked flaky.
 
+use rflysat::results::Verdict;
 use rflysat::results::{CampaignMeta, CaseResult, GateFailure, RESULTS_FORMAT, Results};
-use rflysat::runner::Verdict;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

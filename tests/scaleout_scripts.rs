@@ -3,8 +3,8 @@
 //! test double that logs its arguments and exits with scripted codes (the recipes' job is to pass
 //! the right shard and map exit codes); `rflysat merge` is the real binary.
 
+use rflysat::results::Verdict;
 use rflysat::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
-use rflysat::runner::Verdict;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

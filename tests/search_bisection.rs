@@ -4,8 +4,8 @@
 use rflysat::campaign::{self, Criterion};
 use rflysat::case::Case;
 use rflysat::fault::FaultKind;
+use rflysat::results::Verdict;
 use rflysat::results::{CaseResult, sample};
-use rflysat::runner::Verdict;
 use rflysat::search;
 use std::path::Path;
 

@@ -3,10 +3,11 @@
 
 use nalgebra::Vector3;
 use rflysat::case::{Rates, Site};
+use rflysat::fault::EffectCheck;
 use rflysat::fault::{BaroFault, FaultKind, NoiseModel, Sensor};
 use rflysat::signals::{ActuatorCommand, SensorFrame};
 use rflysat::sim::reference_frames::{feisi_x200, rflysim_quadx};
-use rflysat::sim::{EffectCheck, InitialState, Simulator, gain_scale};
+use rflysat::sim::{InitialState, Simulator, gain_scale};
 
 fn hovering(seed: u64) -> Simulator {
     Simulator::new_at(

@@ -25,9 +25,7 @@ use crate::assess::outcome::FlightOutcome;
 use crate::assess::profust::{self, ProfustInput};
 use crate::campaign::{Assessment, Density, Elos, Quantity};
 use crate::case::{Case, CaseFault};
-use crate::results::{
-    CaseAssessment, DetectionRecord, EffectCheck, EventRecord, FmeaRecord, MtbfRow, PlotSeries,
-};
+use crate::results::{CaseAssessment, DetectionRecord, EventRecord, FmeaRecord, PlotSeries};
 
 /// Campaign-level settings the assessment needs.
 #[derive(Debug, Clone)]
@@ -93,7 +91,7 @@ pub fn assess_faults(
         .mtbf_required_h
         .iter()
         .enumerate()
-        .map(|(i, c)| MtbfRow::from_cell(&ctx.densities[i / per_density].name, c))
+        .map(|(i, c)| c.row(&ctx.densities[i / per_density].name))
         .collect();
 
     let fmea = fmea_row(faults, outcome, claimed_mtbf_h)?;
@@ -126,17 +124,7 @@ pub fn assess_faults(
             .injection_t_s
             .map(|_| outcome.post_fault.hold.clone()),
         fault_effective: outcome.fault_effective,
-        effect_checks: outcome
-            .fault_effects
-            .iter()
-            .map(|e| EffectCheck {
-                fault: e.slot,
-                kind: e.kind.clone(),
-                effective: e.effective,
-                metric: e.metric,
-                evidence: e.evidence.clone(),
-            })
-            .collect(),
+        effect_checks: outcome.fault_effects.clone(),
         detected: outcome.detected,
         detection_time_s: outcome.detection_time_s,
         detections: outcome

@@ -17,8 +17,9 @@ use serde::Serialize;
 
 /// The paper's pass mark: η_p ≥ 0.60.
 pub const PASS_THRESHOLD: f64 = 0.60;
-/// Mapping coefficient K_e (not printed in the paper; 0.74 reproduces Table V).
-pub const DEFAULT_MAPPING_COEFFICIENT: f64 = 0.74;
+/// Mapping coefficient K_e (not printed in the paper; 0.74 reproduces Table V). Defined with the
+/// campaign setting it defaults.
+pub use crate::campaign::model::DEFAULT_MAPPING_COEFFICIENT;
 
 /// An input outside the domain of Eq. 7.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -7,6 +7,7 @@
 //! Table VI is only reproduced with it (`shared/spec/safety-math.md` §2). Keeping P_elos at or
 //! below the target P_clos requires t_mtbf ≥ P_crash·A_exp·ρ·P_pen·(1 − P_mit) / P_clos.
 
+use crate::results::MtbfRow;
 use serde::Serialize;
 
 /// The paper's adjustment coefficient η (not printed in the paper; 5 reproduces its values).
@@ -187,6 +188,20 @@ pub struct MtbfCell {
     /// Whether P_elos ≤ P_clos, when an MTBF was given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub passed: Option<bool>,
+}
+
+impl MtbfCell {
+    /// The cell as a results row, named by its district.
+    pub fn row(&self, district: &str) -> MtbfRow {
+        MtbfRow {
+            district: district.to_string(),
+            density_per_m2: self.density,
+            mitigation: self.mitigation,
+            hours: self.hours,
+            p_elos: self.p_elos,
+            passed: self.passed,
+        }
+    }
 }
 
 /// The ELOS assessment of one failure mode over several districts and mitigations.

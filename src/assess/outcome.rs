@@ -44,77 +44,13 @@
 //!   the first fault acts; `exit_index` = the last row; `fall_index` = the row recorded when
 //!   the fall was detected (0 = none). Recording stops at the fall, as on the platform.
 
+use crate::basics::num::round_np;
+use crate::fault::EffectCheck;
+pub use crate::results::hold::{HOLD_BIN_S, HoldProfile};
 use crate::signals::TruthState;
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
-
-/// Width of a [`HoldProfile`] bin, s.
-pub const HOLD_BIN_S: f64 = 1.0;
-
-/// How well the vehicle held station and heading after the injection, per [`HOLD_BIN_S`] bin
-/// (bin k covers k·bin_s ≤ t − t_injection < (k+1)·bin_s), up to the fall or the end of the
-/// flight. Values are rounded to 4 decimals (results.json stays compact and diffable).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-pub struct HoldProfile {
-    pub bin_s: f64,
-    /// Largest distance (m) from the hold point in each bin.
-    pub hold_error_m: Vec<f64>,
-    /// Largest |body z rate| (rad/s) in each bin.
-    pub yaw_rate_radps: Vec<f64>,
-    /// Largest |heading − heading at injection| (deg, wrapped to ±180) in each bin.
-    pub heading_error_deg: Vec<f64>,
-}
-
-impl HoldProfile {
-    /// Post-injection time covered, s.
-    pub fn span_s(&self) -> f64 {
-        self.bin_s * self.hold_error_m.len() as f64
-    }
-
-    /// Largest values (hold error m, yaw rate rad/s, heading error deg) over the bins that
-    /// start at or after `from_s` past the injection; `None` if no bin does.
-    pub fn max_from(&self, from_s: f64) -> Option<(f64, f64, f64)> {
-        let k0 = if self.bin_s > 0.0 {
-            (from_s.max(0.0) / self.bin_s - 1e-9).ceil() as usize
-        } else {
-            0
-        };
-        if k0 >= self.hold_error_m.len() {
-            return None;
-        }
-        let m = |v: &[f64]| v.iter().skip(k0).copied().fold(0.0f64, f64::max);
-        Some((
-            m(&self.hold_error_m),
-            m(&self.yaw_rate_radps),
-            m(&self.heading_error_deg),
-        ))
-    }
-
-    fn push_max(&mut self, k: usize, hold_m: f64, yaw_radps: f64, heading_deg: f64) {
-        while self.hold_error_m.len() <= k {
-            self.hold_error_m.push(0.0);
-            self.yaw_rate_radps.push(0.0);
-            self.heading_error_deg.push(0.0);
-        }
-        self.hold_error_m[k] = self.hold_error_m[k].max(hold_m);
-        self.yaw_rate_radps[k] = self.yaw_rate_radps[k].max(yaw_radps);
-        self.heading_error_deg[k] = self.heading_error_deg[k].max(heading_deg);
-    }
-
-    fn rounded(mut self) -> Self {
-        for v in [
-            &mut self.hold_error_m,
-            &mut self.yaw_rate_radps,
-            &mut self.heading_error_deg,
-        ] {
-            for x in v.iter_mut() {
-                *x = round_np(*x, 4);
-            }
-        }
-        self
-    }
-}
+use serde::Serialize;
 
 /// Heading (yaw, rad, ±π) of a body→NED attitude: the Z-Y-X yaw angle, from the quaternion
 /// directly (one atan2; the step loop calls it after every injection).
@@ -164,16 +100,6 @@ impl Default for OutcomeParams {
             drift_m: 2.0,
         }
     }
-}
-
-/// Did an injected fault visibly act (from the simulator's effect checks)?
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FaultEffect {
-    pub slot: usize,
-    pub kind: String,
-    pub effective: bool,
-    pub metric: f64,
-    pub evidence: String,
 }
 
 /// A sensor the autopilot flagged.
@@ -260,7 +186,7 @@ pub struct FlightOutcome {
     pub post_fault: PostFaultMetrics,
     /// All effects effective (None: nothing injected).
     pub fault_effective: Option<bool>,
-    pub fault_effects: Vec<FaultEffect>,
+    pub fault_effects: Vec<EffectCheck>,
     /// A faulted sensor was flagged at or after the injection.
     pub detected: bool,
     pub detection_time_s: Option<f64>,
@@ -268,12 +194,6 @@ pub struct FlightOutcome {
     pub failsafes: Vec<(String, f64)>,
     #[serde(skip)]
     pub profust: ProfustSeries,
-}
-
-/// Rounds half to even at `digits` decimals the way numpy does (x·10^d, rint, ÷10^d).
-pub fn round_np(x: f64, digits: i32) -> f64 {
-    let s = 10f64.powi(digits);
-    (x * s).round_ties_even() / s
 }
 
 /// Builds a [`FlightOutcome`] from the streamed truth and events.
@@ -539,7 +459,7 @@ impl OutcomeAccumulator {
         case_id: &str,
         seed: u64,
         end_reason: &str,
-        effects: Vec<FaultEffect>,
+        effects: Vec<EffectCheck>,
     ) -> FlightOutcome {
         let s = &mut self.series;
         s.exit_index = s.vel.len() - 1;

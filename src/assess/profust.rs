@@ -11,6 +11,7 @@
 //! Bit-exactness depends on three C-library functions: `pow` (never replaced by `x*x` or
 //! `sqrt`, see [`c_pow`]), `exp` and `log`, as provided by glibc ≥ 2.28 on x86-64.
 
+pub use crate::basics::num::round_np;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::hint::black_box;
@@ -225,13 +226,6 @@ pub enum ProfustError {
 /// ulp on about 0.08 % of inputs, and the reference uses `pow`.
 pub fn c_pow(x: f64, y: f64) -> f64 {
     x.powf(black_box(y))
-}
-
-/// numpy's `round(x, decimals)` for a float64 scalar: scale, round half to even, unscale.
-/// (Not decimal rounding: `round_np(0.0025, 3) == 0.002`.)
-pub fn round_np(x: f64, decimals: u32) -> f64 {
-    let scale = 10u64.pow(decimals) as f64;
-    (x * scale).round_ties_even() / scale
 }
 
 /// Python's `round(x, 3)` for a float: the double nearest to the exact decimal value of `x`

@@ -10,11 +10,12 @@ use super::model::{
     Assessment, CampaignCredibility, Criterion, Density, Elos, Gates, HoverLimits, Rig, SearchSpec,
     TraceItem, Transport,
 };
-use super::yaml::{self, At};
 use super::{Campaign, hash};
-use crate::case::{Case, CaseFault, FmeaInfo, Mode, Rates, Site, Step, Trigger};
-use crate::diag::Diagnostic;
-use crate::fault::{Catalog, FaultKind, KIND_NAMES};
+use crate::basics::diag::Diagnostic;
+use crate::basics::ids::sanitize;
+use crate::basics::yaml::{self, At};
+use crate::case::{Case, CaseFault, Mode, Rates, Site, Step, Trigger};
+use crate::fault::{Catalog, FaultKind, KIND_NAMES, KindError, params};
 use crate::frame::{self, Frame};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -570,7 +571,7 @@ fn resolve_fault(
                 cx.err(def, format!("fault `{name}`: `with` goes with `kind`; an `id` fault takes `params` (floats)"));
                 return None;
             }
-            let id = match yaml::fault_id(idv, cx.text) {
+            let id = match crate::fault::FaultId::from_yaml(idv, cx.text) {
                 Ok(id) => id,
                 Err(m) => {
                     cx.err(idv, m);
@@ -618,14 +619,7 @@ fn resolve_fault(
                 onset: Trigger::AtStep,
                 clear: Trigger::Never,
                 penalty_k: kind.default_penalty_k(),
-                fmea: FmeaInfo {
-                    component: kind
-                        .sensor()
-                        .map(|s| s.name().to_string())
-                        .unwrap_or_else(|| kind.name().to_string()),
-                    failure_mode: kind.name().replace('_', " "),
-                    ..FmeaInfo::default()
-                },
+                fmea: kind.default_fmea(),
                 px4_failure: None,
             }
         }
@@ -753,67 +747,51 @@ fn resolve_fault(
     })
 }
 
-/// A kind with named parameters: `{kind: <name>, ...with}` through serde, then a check that
-/// every given parameter was used (so a typo is not silently dropped).
+/// A kind with named parameters (`{kind: <name>, ...with}`), located for diagnostics.
 fn build_kind(
     cx: &mut Ctx,
     name: &str,
     k: &At<String>,
     with: Option<&At<serde_json::Value>>,
 ) -> Option<FaultKind> {
-    if !KIND_NAMES.contains(&k.value.as_str()) {
-        cx.err(
-            k,
-            format!(
-                "fault `{name}`: unknown fault kind `{}`{}",
-                k.value,
-                suggest(&k.value, KIND_NAMES.iter().copied())
-            ),
-        );
-        return None;
-    }
-    let mut obj = match with.map(|w| &w.value) {
-        None | Some(serde_json::Value::Null) => serde_json::Map::new(),
-        Some(serde_json::Value::Object(m)) => m.clone(),
-        Some(_) => {
+    let at_line = with.map(|w| (w.line, w.col)).unwrap_or((k.line, k.col));
+    match FaultKind::from_named(&k.value, with.map(|w| &w.value)) {
+        Ok(kind) => Some(kind),
+        Err(KindError::UnknownKind { .. }) => {
+            cx.err(
+                k,
+                format!(
+                    "fault `{name}`: unknown fault kind `{}`{}",
+                    k.value,
+                    suggest(&k.value, KIND_NAMES.iter().copied())
+                ),
+            );
+            None
+        }
+        Err(KindError::NotAMapping) => {
             if let Some(w) = with {
                 cx.err(
                     w,
                     format!("fault `{name}`: `with` must be a mapping of the kind's parameters"),
                 );
             }
-            return None;
+            None
         }
-    };
-    let given: Vec<String> = obj.keys().cloned().collect();
-    obj.insert("kind".into(), serde_json::Value::String(k.value.clone()));
-    let at_line = with.map(|w| (w.line, w.col)).unwrap_or((k.line, k.col));
-    match serde_json::from_value::<FaultKind>(serde_json::Value::Object(obj)) {
-        Ok(kind) => {
-            let used: Vec<String> = match serde_json::to_value(&kind) {
-                Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
-                _ => vec![],
-            };
-            for g in given {
-                if !used.contains(&g) {
-                    let hint =
-                        yaml::closest(&g, used.iter().map(String::as_str).filter(|u| *u != "kind"))
-                            .map(|c| format!(" (did you mean `{c}`?)"))
-                            .unwrap_or_default();
-                    cx.err_at(
-                        at_line.0,
-                        at_line.1,
-                        format!(
-                            "fault `{name}`: unknown parameter `{g}` for kind `{}`{hint}",
-                            k.value
-                        ),
-                    );
-                    return None;
-                }
-            }
-            Some(kind)
+        Err(KindError::UnknownParameter { name: g, hint }) => {
+            let hint = hint
+                .map(|c| format!(" (did you mean `{c}`?)"))
+                .unwrap_or_default();
+            cx.err_at(
+                at_line.0,
+                at_line.1,
+                format!(
+                    "fault `{name}`: unknown parameter `{g}` for kind `{}`{hint}",
+                    k.value
+                ),
+            );
+            None
         }
-        Err(e) => {
+        Err(KindError::Bad(e)) => {
             cx.err_at(
                 at_line.0,
                 at_line.1,
@@ -1368,21 +1346,6 @@ fn build_explicit(
     )
 }
 
-/// `[A-Za-z0-9._-]` kept, anything else becomes `_` (ids stay safe as file names).
-pub fn sanitize(s: &str) -> String {
-    let out: String = s
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if out.is_empty() { "_".into() } else { out }
-}
-
 /// The seeds a `seeds` entry lists (`default` when absent).
 fn resolve_seeds(cx: &mut Ctx, seeds: Option<&At<SeedsDef>>, default: u64, what: &str) -> Vec<u64> {
     let range = |cx: &mut Ctx, at: &At<SeedsDef>, count: u64, start: u64| {
@@ -1510,15 +1473,21 @@ fn resolve_searches(
             ) else {
                 continue;
             };
-            let kind = match crate::search::effect_with(&case, &v.parameter.value) {
-                Ok(j) => case.faults[0].effects[j].name().to_string(),
+            let Some(fault) = case.faults.first() else {
+                cx.err(&v.parameter, "the search case has no fault");
+                continue;
+            };
+            let effect = match params::effect_with(&fault.effects, &fault.name, &v.parameter.value)
+            {
+                Ok(j) => &fault.effects[j],
                 Err(m) => {
                     cx.err(&v.parameter, m);
                     continue;
                 }
             };
+            let kind = effect.name().to_string();
             for x in [lo, hi] {
-                if let Err(m) = crate::search::with_parameter(&case, &v.parameter.value, x) {
+                if let Err(m) = params::with_parameter(effect, &v.parameter.value, x) {
                     cx.err(&v.range, m);
                 }
             }

@@ -6,7 +6,7 @@ use super::model::{
     Assessment, CredibilitySettings, Criterion, Elos, Gates, HoverLimits, MonteCarlo, Rig,
     TraceItem,
 };
-use super::yaml::{At, Scalar};
+use crate::basics::yaml::{At, Scalar};
 use crate::case::{Condition, Mode};
 use crate::frame::Frame;
 use schemars::JsonSchema;

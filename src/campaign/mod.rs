@@ -10,9 +10,8 @@ pub mod file;
 pub mod hash;
 pub mod legacy;
 pub mod model;
-pub mod yaml;
 
-pub use expand::{DEFAULT_MAX_TIME_S, MAX_CASES, all_trace_items, sanitize};
+pub use expand::{DEFAULT_MAX_TIME_S, MAX_CASES, all_trace_items};
 pub use file::CampaignFile;
 pub use hash::{HASH_HEX_LEN, canonical_flight_json, case_hash};
 pub use model::{
@@ -21,8 +20,9 @@ pub use model::{
     Quantity, Rig, SearchSpec, TraceItem, Transport,
 };
 
+use crate::basics::diag::Diagnostic;
+use crate::basics::yaml;
 use crate::case::Case;
-use crate::diag::Diagnostic;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

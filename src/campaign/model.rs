@@ -391,13 +391,17 @@ pub struct CredibilitySettings {
     pub from_s: Option<f64>,
 }
 
+/// K_e of Eq. 7 when a campaign gives none (not printed in the paper; 0.74 reproduces its
+/// Table V).
+pub const DEFAULT_MAPPING_COEFFICIENT: f64 = 0.74;
+
 impl Default for CredibilitySettings {
     fn default() -> Self {
         CredibilitySettings {
             real_log: None,
             metric: CredibilityMetric::Mean,
             threshold_percent: 50.0,
-            mapping_coefficient: crate::assess::credibility::DEFAULT_MAPPING_COEFFICIENT,
+            mapping_coefficient: DEFAULT_MAPPING_COEFFICIENT,
             from_s: None,
         }
     }

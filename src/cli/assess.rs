@@ -1,8 +1,8 @@
 //! `rflysat assess …`: safety assessment commands, one subcommand per kind of input.
 
 use crate::assess::profust::{self, ProfustInput};
+use crate::basics::diag::{Diagnostic, EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::campaign;
-use crate::diag::{Diagnostic, EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::logs::dataset::{self, FallRule};
 use crate::logs::offline::{self, InjectionTime, OfflineOptions};
 use clap::{Args, Subcommand};

@@ -1,9 +1,11 @@
 //! `rflysat bench`: closed-loop SIL speed (simulator + autopilot + mission + outcome), one
 //! thread, median of repeated runs. Build with `--release` for meaningful figures.
 
-use crate::case::{Case, CaseFault, FmeaInfo, Mode, Rates, Site, Step, Trigger};
-use crate::diag::EXIT_INFRA;
+use crate::case::{Case, CaseFault, Mode, Rates, Site, Step, Trigger};
+
+use crate::basics::diag::EXIT_INFRA;
 use crate::fault::FaultKind;
+use crate::fault::FmeaInfo;
 use crate::trace::NullSink;
 use clap::Args;
 use serde::Serialize;

@@ -1,9 +1,9 @@
 //! `rflysat cases FILE [--json]`: list a campaign's expanded cases.
 
 use super::validate::print_errors;
+use crate::basics::diag::{EXIT_INVALID_INPUT, EXIT_OK};
 use crate::campaign;
 use crate::case::{Case, Step, Trigger};
-use crate::diag::{EXIT_INVALID_INPUT, EXIT_OK};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -21,7 +21,7 @@ pub fn run(file: &Path, json: bool) -> ExitCode {
             Ok(s) => println!("{s}"),
             Err(e) => {
                 eprintln!("cannot serialise cases: {e}");
-                return ExitCode::from(crate::diag::EXIT_INFRA);
+                return ExitCode::from(crate::basics::diag::EXIT_INFRA);
             }
         }
         return ExitCode::from(EXIT_OK);

@@ -1,7 +1,7 @@
 //! `rflysat compare BASELINE NEW`: regressions against a baseline's results.
 
+use crate::basics::diag::{EXIT_GATE_FAILED, EXIT_INVALID_INPUT, EXIT_OK};
 use crate::compare::{CompareOptions, compare};
-use crate::diag::{EXIT_GATE_FAILED, EXIT_INVALID_INPUT, EXIT_OK};
 use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -90,7 +90,7 @@ pub fn run(args: CompareArgs) -> ExitCode {
             Ok(_) => eprintln!("report: {}", dir.join(crate::report::HTML_FILE).display()),
             Err(e) => {
                 eprintln!("writing reports to {}: {e}", dir.display());
-                return ExitCode::from(crate::diag::EXIT_INFRA);
+                return ExitCode::from(crate::basics::diag::EXIT_INFRA);
             }
         }
     }

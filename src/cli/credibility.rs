@@ -1,7 +1,7 @@
 //! `rflysat credibility`: credibility of a simulation metric against real flight (Eq. 7).
 
 use crate::assess::credibility::{self, DEFAULT_MAPPING_COEFFICIENT, PASS_THRESHOLD};
-use crate::diag::{EXIT_GATE_FAILED, EXIT_INFRA, EXIT_INVALID_INPUT};
+use crate::basics::diag::{EXIT_GATE_FAILED, EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::logs::credibility::{CompareOptions, DEFAULT_THRESHOLD_PERCENT, Metric, compare_tracks};
 use crate::logs::track::read_track;
 use clap::Args;

@@ -1,7 +1,7 @@
 //! `rflysat elos`: crash probability and the MTBF a design needs (paper Eqs. 5–6, Table VI).
 
 use crate::assess::elos::{self, ElosQuery, ElosReport, GroundRisk};
-use crate::diag::{EXIT_GATE_FAILED, EXIT_INVALID_INPUT};
+use crate::basics::diag::{EXIT_GATE_FAILED, EXIT_INVALID_INPUT};
 use clap::Args;
 use std::process::ExitCode;
 

@@ -1,7 +1,7 @@
 //! `rflysat faults list|show`: the fault IDs of a catalog and how their floats decode.
 
 use super::validate::print_errors;
-use crate::diag::{EXIT_INFRA, EXIT_INVALID_INPUT, EXIT_OK};
+use crate::basics::diag::{EXIT_INFRA, EXIT_INVALID_INPUT, EXIT_OK};
 use crate::fault::{Catalog, CatalogEntry, FaultId};
 use clap::Subcommand;
 use std::process::ExitCode;

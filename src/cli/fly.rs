@@ -1,7 +1,7 @@
 //! `rflysat fly CAMPAIGN --case ID`: fly one case in SIL and print its outcome.
 
 use crate::assess::outcome::FlightOutcome;
-use crate::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
+use crate::basics::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::trace::{CsvSink, NullSink, TraceSink};
 use clap::Args;
 use serde::Serialize;

@@ -1,8 +1,8 @@
 //! The gate: which cases broke which gates, and the exit code of a run.
 
-use crate::diag::{EXIT_GATE_FAILED, EXIT_INFRA, EXIT_OK};
+use crate::basics::diag::{EXIT_GATE_FAILED, EXIT_INFRA, EXIT_OK};
 use crate::results::Results;
-use crate::runner::Verdict;
+use crate::results::Verdict;
 
 /// Name every case that broke a gate or errored, on standard error.
 pub fn print_summary(results: &Results) {
@@ -79,7 +79,7 @@ pub fn run(args: GateArgs) -> std::process::ExitCode {
         Ok(r) => r,
         Err(e) => {
             eprintln!("{e}");
-            return std::process::ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+            return std::process::ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
         }
     };
     print_summary(&results);

@@ -1,6 +1,6 @@
 //! `rflysat merge DIR... --out DIR`: combine shard results, then gate on the merged results.
 
-use crate::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
+use crate::basics::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::merge::merge;
 use crate::results::Results;
 use clap::Args;
@@ -180,9 +180,11 @@ pub fn run(args: MergeArgs) -> ExitCode {
     }
     // Missing evidence fails the gate, as cases a run did not fly do.
     let code = super::gate::exit_code(&merged, not_run);
-    ExitCode::from(if code == crate::diag::EXIT_OK && !beyond.is_empty() {
-        crate::diag::EXIT_GATE_FAILED
-    } else {
-        code
-    })
+    ExitCode::from(
+        if code == crate::basics::diag::EXIT_OK && !beyond.is_empty() {
+            crate::basics::diag::EXIT_GATE_FAILED
+        } else {
+            code
+        },
+    )
 }

@@ -1,7 +1,7 @@
 //! Command-line front end: argument parsing and dispatch to one module per command.
 //!
 //! Commands print machine-readable JSON where asked (`--json`) and use the exit codes in
-//! [`crate::diag`].
+//! [`crate::basics::diag`].
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

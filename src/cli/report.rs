@@ -2,8 +2,8 @@
 //! certification report, HTML) from a results file alone.
 
 use crate::assess::fmea::Scale;
+use crate::basics::diag::{Diagnostic, EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::cli::fmea::ScaleArg;
-use crate::diag::{Diagnostic, EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::report::{self, ReportOptions};
 use crate::results::Results;
 use clap::Args;
@@ -112,7 +112,7 @@ pub fn run(args: ReportArgs) -> ExitCode {
                         c.regressions, c.improvements
                     );
                     if args.fail_on_regression && c.regressions > 0 {
-                        ExitCode::from(crate::diag::EXIT_GATE_FAILED)
+                        ExitCode::from(crate::basics::diag::EXIT_GATE_FAILED)
                     } else {
                         ExitCode::SUCCESS
                     }

@@ -131,13 +131,13 @@ fn emulator_config(args: &EmulateArgs) -> Result<EmulatorConfig, String> {
 fn run_emulate(args: &EmulateArgs) -> ExitCode {
     if !(args.timeout_s.is_finite() && args.timeout_s > 0.0) {
         eprintln!("error: --timeout-s must be a positive number of seconds");
-        return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+        return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
     }
     let mut cfg = match emulator_config(args) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
-            return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+            return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
         }
     };
     if let Some(m) = &args.misbehave {
@@ -145,13 +145,13 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
             Ok(m) => cfg.misbehave = Some(m),
             Err(e) => {
                 eprintln!("error: --misbehave: {e}");
-                return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+                return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
             }
         }
     }
     if args.flights == 0 {
         eprintln!("error: --flights must be at least 1");
-        return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+        return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
     }
     let spec = match args.connect.parse::<LinkSpec>() {
         Ok(s) => s,
@@ -206,7 +206,7 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
 fn run_probe(args: &ProbeArgs) -> ExitCode {
     if !(args.timeout_s.is_finite() && args.timeout_s > 0.0) {
         eprintln!("error: --timeout-s must be a positive number of seconds");
-        return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+        return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
     }
     let timeout = Duration::from_secs_f64(args.timeout_s);
     let result = args.connect.parse::<LinkSpec>().and_then(|spec| {
@@ -235,7 +235,7 @@ fn run_probe(args: &ProbeArgs) -> ExitCode {
 fn run_bench(args: &BenchArgs) -> ExitCode {
     if !(args.rt_seconds.is_finite() && args.rt_seconds >= 0.0) {
         eprintln!("error: --rt-seconds must be a non-negative number of seconds");
-        return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+        return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
     }
     let lockstep = match bench::lockstep(args.steps) {
         Ok(f) => f,

@@ -2,12 +2,13 @@
 //! and gate (exit 0 all gates hold, 1 a gate failed, 2 invalid input, 3 infrastructure error).
 
 use crate::assess::plots::PlotPolicy;
+use crate::basics::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
+use crate::basics::fs::write_atomic;
 use crate::campaign::{self, Campaign};
 use crate::case::{Case, Mode};
-use crate::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
+use crate::hil::rig::unsupported_kind;
 use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
-use crate::runner::hil::{CampaignExecutor, HilExecutor, unsupported_kind};
-use crate::runner::journal::write_atomic;
+use crate::runner::hil::{CampaignExecutor, HilExecutor};
 use crate::runner::progress::Progress;
 use crate::runner::sil::SilExecutor;
 use crate::runner::{self, Filter, RunOptions};
@@ -308,8 +309,8 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     let beyond_failed = print_beyond_summary(&results);
     eprintln!("results: {}", out.join("results.json").display());
     let code = super::gate::exit_code(&results, output.counts.not_run);
-    Ok(if code == crate::diag::EXIT_OK && beyond_failed {
-        crate::diag::EXIT_GATE_FAILED
+    Ok(if code == crate::basics::diag::EXIT_OK && beyond_failed {
+        crate::basics::diag::EXIT_GATE_FAILED
     } else {
         code
     })

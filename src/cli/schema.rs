@@ -1,6 +1,6 @@
 //! `rflysat schema`: the JSON Schema of the campaign file format (from the campaign types).
 
-use crate::diag::{EXIT_INFRA, EXIT_OK};
+use crate::basics::diag::{EXIT_INFRA, EXIT_OK};
 use std::process::ExitCode;
 
 pub fn run() -> ExitCode {

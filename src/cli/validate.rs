@@ -1,7 +1,7 @@
 //! `rflysat validate FILE`: check a campaign without running anything; nothing is written.
 
+use crate::basics::diag::{EXIT_INVALID_INPUT, EXIT_OK};
 use crate::campaign;
-use crate::diag::{EXIT_INVALID_INPUT, EXIT_OK};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -31,7 +31,7 @@ pub fn run(file: &Path) -> ExitCode {
 }
 
 /// Every diagnostic on stderr, then a count.
-pub fn print_errors(errors: &[crate::diag::Diagnostic]) {
+pub fn print_errors(errors: &[crate::basics::diag::Diagnostic]) {
     for e in errors {
         eprintln!("{e}");
     }

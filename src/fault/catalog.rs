@@ -4,11 +4,11 @@
 //! (`fault-catalog/*.yaml`), named by campaigns and recorded in reports. Two are shipped and
 //! embedded in the binary: `rflysim-default` (paper + public data set) and `rflysim-2022-code`.
 
+use super::FmeaInfo;
 use super::decode::Decoder;
 use super::{FaultId, FaultKind, KIND_NAMES};
-use crate::campaign::yaml::{self, At, Scalar};
-use crate::case::FmeaInfo;
-use crate::diag::Diagnostic;
+use crate::basics::diag::Diagnostic;
+use crate::basics::yaml::{self, At, Scalar};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -180,7 +180,7 @@ impl Catalog {
         for e in file.entries {
             let at = (e.line, e.col);
             let e = e.value;
-            let id = match yaml::fault_id(&e.id, text) {
+            let id = match crate::fault::FaultId::from_yaml(&e.id, text) {
                 Ok(id) => id,
                 Err(m) => {
                     errors.push(e.id.diag(path, m));

@@ -1,5 +1,6 @@
 //! Fault IDs as users write them: decimal `123544`, hex `1E298` or `0x1E298`.
 
+use crate::basics::yaml::{At, Scalar};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -64,6 +65,30 @@ impl FromStr for FaultId {
         u32::from_str_radix(digits, radix)
             .map(FaultId)
             .map_err(|_| err())
+    }
+}
+
+impl FaultId {
+    /// The fault ID written at `at`, read from the source text when it is available, so that an
+    /// unquoted `1E298` (a float to YAML) still means hex 1E298.
+    pub fn from_yaml(at: &At<Scalar>, text: &str) -> Result<FaultId, String> {
+        if let Some(src) = at.source(text) {
+            let t = src.trim().trim_matches(|c| c == '"' || c == '\'');
+            return t.parse().map_err(|e: FaultIdError| e.to_string());
+        }
+        let spelled = match &at.value {
+            Scalar::Int(i) => i.to_string(),
+            Scalar::Str(s) => s.clone(),
+            Scalar::Float(f) if f.fract() == 0.0 && *f >= 0.0 && *f < 4.3e9 => format!("{f:.0}"),
+            Scalar::Float(f) => {
+                return Err(format!(
+                    "`{f}` is not a fault ID: expected decimal digits (123544) or hex (1E298, 0x1E298); quote hex IDs"
+                ));
+            }
+            Scalar::Bool(b) => b.to_string(),
+            Scalar::Null => String::new(),
+        };
+        spelled.parse().map_err(|e: FaultIdError| e.to_string())
     }
 }
 

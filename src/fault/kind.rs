@@ -227,6 +227,58 @@ impl FaultKind {
         }
     }
 
+    /// The kind's own random stream: with the case seed and the fault's slot it seeds the noise
+    /// of this kind (gust timing, …), so it is part of every result's reproducibility. Each
+    /// kind's number is fixed here once and never reused or renumbered: adding a kind takes the
+    /// next free number and leaves every other kind's noise as it was. (The numbers are the
+    /// kinds' positions in the list of 2026-12, when the id was still derived from that list.)
+    pub fn stream_id(&self) -> u64 {
+        match self {
+            FaultKind::MotorEfficiency { .. } => 0,
+            FaultKind::MotorStuck { .. } => 1,
+            FaultKind::PropDamage { .. } => 2,
+            FaultKind::BatteryPowerOff => 3,
+            FaultKind::BatteryLowVoltage { .. } => 4,
+            FaultKind::BatteryLowCapacity { .. } => 5,
+            FaultKind::BatteryCustomHoverTime { .. } => 6,
+            FaultKind::LoadDrop { .. } => 7,
+            FaultKind::LoadShift { .. } => 8,
+            FaultKind::LoadLeak { .. } => 9,
+            FaultKind::WindConstant { .. } => 10,
+            FaultKind::WindGust { .. } => 11,
+            FaultKind::WindTurbulence { .. } => 12,
+            FaultKind::WindShear { .. } => 13,
+            FaultKind::AirspeedNoise { .. } => 14,
+            FaultKind::AccelNoise { .. } => 15,
+            FaultKind::AccelBias { .. } => 16,
+            FaultKind::GyroNoise { .. } => 17,
+            FaultKind::GyroBias { .. } => 18,
+            FaultKind::MagNoise { .. } => 19,
+            FaultKind::BaroNoise { .. } => 20,
+            FaultKind::GpsNoise { .. } => 21,
+            FaultKind::GpsDegraded { .. } => 22,
+            FaultKind::SensorDropout { .. } => 23,
+            FaultKind::SensorStuck { .. } => 24,
+            FaultKind::LinkLoss { .. } => 25,
+        }
+    }
+
+    /// How long the kind lasts by its own parameter (`duration_s` of a dropout or link loss),
+    /// from its onset; `None` = until the fault is cleared. The simulator and the flight loop
+    /// both end the fault from this one rule.
+    pub fn own_duration_s(&self) -> Option<f64> {
+        match self {
+            FaultKind::SensorDropout {
+                duration_s: Some(d),
+                ..
+            }
+            | FaultKind::LinkLoss {
+                duration_s: Some(d),
+            } if d.is_finite() => Some(d.max(0.0)),
+            _ => None,
+        }
+    }
+
     /// The sensor this kind acts on, if it is a sensor fault.
     pub fn sensor(&self) -> Option<Sensor> {
         match self {
@@ -277,5 +329,134 @@ mod tests {
         );
         let back: FaultKind = serde_json::from_str(&j).unwrap();
         assert_eq!(back, k);
+    }
+
+    /// One value of every kind (parameters arbitrary).
+    fn sample_of_every_kind() -> Vec<FaultKind> {
+        let g = NoiseModel::Gain { gain: 1.0 };
+        vec![
+            FaultKind::MotorEfficiency {
+                efficiency: vec![0.5],
+            },
+            FaultKind::MotorStuck {
+                motor: 1,
+                command: 0.3,
+            },
+            FaultKind::PropDamage {
+                factor: vec![0.9],
+                vibration: false,
+            },
+            FaultKind::BatteryPowerOff,
+            FaultKind::BatteryLowVoltage { ratio: 0.5 },
+            FaultKind::BatteryLowCapacity { ratio: 0.5 },
+            FaultKind::BatteryCustomHoverTime { minutes: 3.0 },
+            FaultKind::LoadDrop { fraction: 0.1 },
+            FaultKind::LoadShift {
+                fraction: 0.1,
+                offset_arm: [0.1, 0.0, 0.0],
+            },
+            FaultKind::LoadLeak {
+                fraction: 0.1,
+                rate_per_s: 0.1,
+            },
+            FaultKind::WindConstant {
+                wind_ned_mps: [1.0, 0.0, 0.0],
+            },
+            FaultKind::WindGust {
+                peak_mps: 5.0,
+                gusts_per_min: 2.0,
+            },
+            FaultKind::WindTurbulence { scale: 1.0 },
+            FaultKind::WindShear {
+                w6_mps: 3.0,
+                direction_deg: 90.0,
+                scale: 1.0,
+            },
+            FaultKind::AirspeedNoise { gain: 1.0 },
+            FaultKind::AccelNoise { noise: g.clone() },
+            FaultKind::AccelBias {
+                bias_mps2: [0.1, 0.0, 0.0],
+            },
+            FaultKind::GyroNoise { noise: g },
+            FaultKind::GyroBias {
+                bias_radps: [0.01, 0.0, 0.0],
+            },
+            FaultKind::MagNoise { gain: 1.0 },
+            FaultKind::BaroNoise {
+                fault: BaroFault::Noise { amplitude_m: 1.0 },
+            },
+            FaultKind::GpsNoise { gain: 1.0 },
+            FaultKind::GpsDegraded {
+                fix_type: 1,
+                satellites: 3,
+            },
+            FaultKind::SensorDropout {
+                sensor: Sensor::Mag,
+                duration_s: None,
+            },
+            FaultKind::SensorStuck {
+                sensor: Sensor::Baro,
+            },
+            FaultKind::LinkLoss { duration_s: None },
+        ]
+    }
+
+    #[test]
+    fn stream_ids_are_fixed_per_kind_and_distinct() {
+        // Pinned: changing a number reseeds that kind's noise in every stored result.
+        let pinned: [(&str, u64); 26] = [
+            ("motor_efficiency", 0),
+            ("motor_stuck", 1),
+            ("prop_damage", 2),
+            ("battery_power_off", 3),
+            ("battery_low_voltage", 4),
+            ("battery_low_capacity", 5),
+            ("battery_custom_hover_time", 6),
+            ("load_drop", 7),
+            ("load_shift", 8),
+            ("load_leak", 9),
+            ("wind_constant", 10),
+            ("wind_gust", 11),
+            ("wind_turbulence", 12),
+            ("wind_shear", 13),
+            ("airspeed_noise", 14),
+            ("accel_noise", 15),
+            ("accel_bias", 16),
+            ("gyro_noise", 17),
+            ("gyro_bias", 18),
+            ("mag_noise", 19),
+            ("baro_noise", 20),
+            ("gps_noise", 21),
+            ("gps_degraded", 22),
+            ("sensor_dropout", 23),
+            ("sensor_stuck", 24),
+            ("link_loss", 25),
+        ];
+        let mut seen = std::collections::BTreeSet::new();
+        for k in sample_of_every_kind() {
+            let id = k.stream_id();
+            assert!(seen.insert(id), "{} shares stream id {id}", k.name());
+            let want = pinned.iter().find(|(n, _)| *n == k.name()).map(|(_, i)| *i);
+            assert_eq!(Some(id), want, "stream id of {}", k.name());
+        }
+        assert_eq!(seen.len(), KIND_NAMES.len(), "a sample of every kind");
+    }
+
+    #[test]
+    fn a_kind_lasts_its_own_duration_only_when_it_has_one() {
+        let d = FaultKind::SensorDropout {
+            sensor: Sensor::Gps,
+            duration_s: Some(2.5),
+        };
+        assert_eq!(d.own_duration_s(), Some(2.5));
+        let l = FaultKind::LinkLoss {
+            duration_s: Some(-1.0),
+        };
+        assert_eq!(l.own_duration_s(), Some(0.0));
+        assert_eq!(
+            FaultKind::LinkLoss { duration_s: None }.own_duration_s(),
+            None
+        );
+        assert_eq!(FaultKind::BatteryPowerOff.own_duration_s(), None);
     }
 }

@@ -3,7 +3,7 @@
 //! noise, and a handful of fault kinds. Semi-implicit Euler at 1 kHz.
 
 use super::Plant;
-use crate::assess::outcome::FaultEffect;
+use crate::fault::EffectCheck;
 use crate::fault::{FaultKind, NoiseModel};
 use crate::frame::{DragModel, Frame, MotorModel, Spin};
 use crate::signals::*;
@@ -334,10 +334,10 @@ impl Plant for TestPlant {
         self.gps_fix = (3, 10);
     }
 
-    fn effect_checks(&self) -> Vec<FaultEffect> {
+    fn effect_checks(&self) -> Vec<EffectCheck> {
         self.injected
             .iter()
-            .map(|&(slot, kind)| FaultEffect {
+            .map(|&(slot, kind)| EffectCheck {
                 slot,
                 kind: kind.to_string(),
                 effective: true,

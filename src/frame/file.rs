@@ -4,8 +4,8 @@
 //! then `./frames`, then the frames shipped inside the binary, so the binary works from anywhere.
 
 use super::{Frame, Layout, MotorModel};
-use crate::campaign::yaml;
-use crate::diag::Diagnostic;
+use crate::basics::diag::Diagnostic;
+use crate::basics::yaml;
 use std::path::{Path, PathBuf};
 
 /// Most motors a frame may have (RflySim and PX4 mixers handle up to 8).

@@ -51,8 +51,8 @@ impl LinkError {
     /// Exit code for the command line: invalid input 2, infrastructure 3.
     pub fn exit_code(&self) -> u8 {
         match self {
-            LinkError::InvalidSpec { .. } => crate::diag::EXIT_INVALID_INPUT,
-            _ => crate::diag::EXIT_INFRA,
+            LinkError::InvalidSpec { .. } => crate::basics::diag::EXIT_INVALID_INPUT,
+            _ => crate::basics::diag::EXIT_INFRA,
         }
     }
 
@@ -580,7 +580,11 @@ mod tests {
             "sitl:x",
         ] {
             let e = bad.parse::<LinkSpec>().unwrap_err();
-            assert_eq!(e.exit_code(), crate::diag::EXIT_INVALID_INPUT, "{bad}");
+            assert_eq!(
+                e.exit_code(),
+                crate::basics::diag::EXIT_INVALID_INPUT,
+                "{bad}"
+            );
         }
     }
 

@@ -45,11 +45,13 @@ pub mod link;
 pub mod messages;
 pub mod plant;
 pub mod px4;
+pub mod remote;
+pub mod rig;
 pub mod sim_plant;
 pub mod sim_side;
 
 pub use commander::{CommandOutcome, CommandReport, Commander, CommanderConfig, Px4Mode};
 pub use connection::{CommandPort, PeerStatus, SimPort};
 pub use link::{LinkError, LinkOptions, LinkSpec};
-pub use plant::{Plant, PointMass};
+pub use plant::PointMass;
 pub use sim_side::{DriverConfig, DriverStats, HilDriver, JitterStats, Pacing};

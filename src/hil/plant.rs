@@ -1,27 +1,14 @@
-//! What the HIL driver flies: anything that integrates actuator commands into motion and
-//! reports sensors and truth. The full simulator plugs in here; [`PointMass`] is a small
-//! stand-in for tests and benchmarks.
+//! [`PointMass`]: a small [`Plant`] for HIL driver tests and benchmarks, where the full
+//! simulator would only cost time. It has no fault model.
 
 use super::messages::GeoOrigin;
+use crate::fault::{EffectCheck, FaultKind};
 use crate::signals::{
     ActuatorCommand, BaroSample, GpsSample, ImuSample, MAX_MOTORS, MagSample, SensorFrame,
     TruthState,
 };
+use crate::sim::Plant;
 use nalgebra::{UnitQuaternion, Vector3};
-
-/// The simulated vehicle as seen by the HIL driver.
-pub trait Plant {
-    /// Physics step, s. The driver integrates as many steps as fit in one sensor period.
-    fn dt_s(&self) -> f64;
-    /// Current simulation time, µs since the start of the flight.
-    fn time_us(&self) -> u64;
-    /// Integrate one physics step under `cmd`.
-    fn step(&mut self, cmd: &ActuatorCommand);
-    /// The sensor samples at the current time.
-    fn sensors(&mut self) -> SensorFrame;
-    /// Ground truth at the current time.
-    fn truth(&self) -> TruthState;
-}
 
 const G_MPS2: f64 = 9.80665;
 
@@ -40,6 +27,8 @@ pub struct PointMass {
     vel_ned_mps: Vector3<f64>,
     specific_force_mps2: Vector3<f64>,
     last_cmd: [f64; MAX_MOTORS],
+    /// Faults injected so far (slot, kind): recorded, never applied.
+    injected: Vec<(usize, &'static str)>,
 }
 
 impl PointMass {
@@ -56,6 +45,7 @@ impl PointMass {
             vel_ned_mps: Vector3::zeros(),
             specific_force_mps2: Vector3::new(0.0, 0.0, -G_MPS2),
             last_cmd: [0.0; MAX_MOTORS],
+            injected: Vec::new(),
         }
     }
 
@@ -147,6 +137,27 @@ impl Plant for PointMass {
             wind_ned_mps: Vector3::zeros(),
             on_ground: self.pos_ned_m.z >= 0.0,
         }
+    }
+
+    /// Recorded only: the point mass has no fault model.
+    fn inject(&mut self, slot: usize, kind: &FaultKind) {
+        self.injected.push((slot, kind.name()));
+    }
+
+    fn clear(&mut self, _slot: usize) {}
+
+    /// Every injected fault, as not effective (nothing models it).
+    fn effect_checks(&self) -> Vec<EffectCheck> {
+        self.injected
+            .iter()
+            .map(|&(slot, kind)| EffectCheck {
+                slot,
+                kind: kind.to_string(),
+                effective: false,
+                metric: 0.0,
+                evidence: "the point mass has no fault model".into(),
+            })
+            .collect()
     }
 }
 

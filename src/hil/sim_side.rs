@@ -8,8 +8,8 @@
 use super::connection::{PeerStatus, SimPort};
 use super::link::LinkError;
 use super::messages::{self, GeoOrigin, RigKind};
-use super::plant::Plant;
 use crate::signals::ActuatorCommand;
+use crate::sim::Plant;
 use std::time::{Duration, Instant};
 
 /// How simulated time is paced against the autopilot.

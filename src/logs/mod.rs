@@ -22,7 +22,7 @@ pub mod ulog;
 
 pub use compare::{OutcomeComparison, compare_outcome};
 
-use crate::diag::Diagnostic;
+use crate::basics::diag::Diagnostic;
 use std::fmt;
 use std::path::{Path, PathBuf};
 

@@ -8,7 +8,7 @@
 //! folders carry `truedata_gps.csv` instead and have no row times.
 
 use super::LogError;
-use crate::diag::Diagnostic;
+use crate::basics::diag::Diagnostic;
 use std::path::{Path, PathBuf};
 
 /// z_D of the vehicle at rest on the pad in every data-set case (m, NED, map origin).

@@ -15,8 +15,8 @@ use super::text::{fixed, percent};
 use crate::assess::gates::level_name;
 use crate::campaign::FallRuleKind;
 use crate::case::Mode;
+use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
-use crate::runner::Verdict;
 use serde::Serialize;
 
 /// SHA-256 of one artifact.

@@ -25,7 +25,7 @@
 
 use crate::assess::fmea::{self, ActionPriority, FailureMode, Scale, action_priority_aiag_vda};
 use crate::results::Results;
-use crate::runner::Verdict;
+use crate::results::Verdict;
 use serde::Serialize;
 
 use super::text::{csv_field, md_cell};

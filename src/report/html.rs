@@ -551,8 +551,8 @@ pub fn render_compared(
             faults: fault_list(c),
             outcome: super::certification::outcome_text(c),
             detail: match c.verdict {
-                crate::runner::Verdict::Pass => "all gates hold".into(),
-                crate::runner::Verdict::Fail => c
+                crate::results::Verdict::Pass => "all gates hold".into(),
+                crate::results::Verdict::Fail => c
                     .gate_failures
                     .iter()
                     .map(|g| format!("{}: {}", g.gate, g.message))
@@ -636,7 +636,7 @@ mod tests {
             traces: vec![],
             faults: vec![],
             legacy_sequence: None,
-            verdict: crate::runner::Verdict::Error,
+            verdict: crate::results::Verdict::Error,
             gate_failures: vec![],
             error: Some("boom".into()),
             rig: None,

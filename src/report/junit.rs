@@ -12,8 +12,8 @@
 //! No timestamps or durations: the results carry no wall clock, and simulated time is not a
 //! test's run time.
 
+use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
-use crate::runner::Verdict;
 use quick_junit::{NonSuccessKind, Property, Report, TestCase, TestCaseStatus, TestSuite};
 
 use super::summary::frames;

@@ -20,8 +20,8 @@ mod templates;
 mod text;
 
 use crate::assess::fmea::Scale;
+use crate::basics::fs::write_atomic;
 use crate::results::Results;
-use crate::runner::journal::write_atomic;
 use sha2::{Digest, Sha256};
 use std::io;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! Campaign summary: verdict counts, frames, and the cases ordered worst first.
 
+use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
-use crate::runner::Verdict;
 use serde::Serialize;
 use std::cmp::Ordering;
 

@@ -2,32 +2,8 @@
 //!
 //! As in cargo-nextest, the runner only emits events; every output is a consumer of them.
 
+use crate::results::Verdict;
 use std::time::Duration;
-
-/// The verdict of one case against the campaign's gates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Verdict {
-    /// Every gate held.
-    Pass,
-    /// At least one gate failed.
-    Fail,
-    /// The case could not be flown or assessed (bad case, simulator error): no evidence.
-    Error,
-    /// The rig failed (link lost, no answer): infrastructure, never pass or fail.
-    RigError,
-}
-
-impl Verdict {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Verdict::Pass => "pass",
-            Verdict::Fail => "fail",
-            Verdict::Error => "error",
-            Verdict::RigError => "rig-error",
-        }
-    }
-}
 
 /// One event of a run.
 #[derive(Debug, Clone)]

@@ -12,10 +12,11 @@ pub mod journal;
 pub mod progress;
 pub mod sil;
 
-pub use event::{Counts, EventSink, RunEvent, Tee, Verdict};
+pub use event::{Counts, EventSink, RunEvent, Tee};
 pub use filter::{Filter, FilterError};
 
 use crate::case::Case;
+use crate::results::Verdict;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::Path;

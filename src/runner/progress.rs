@@ -1,7 +1,8 @@
 //! The progress display: a bar with cases done/failed and ETA on a terminal, plain lines
 //! otherwise (CI logs). A consumer of [`RunEvent`]s, writing to standard error.
 
-use super::event::{EventSink, RunEvent, Verdict};
+use super::event::{EventSink, RunEvent};
+use crate::results::Verdict;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
 

@@ -1,6 +1,6 @@
 //! The SIL executor: fly a case in-process, assess it, check the gates.
 
-use super::{CaseExecutor, Verdict};
+use super::CaseExecutor;
 use crate::assess::case::{AssessContext, assess};
 use crate::assess::gates;
 use crate::assess::plots::{PlotPolicy, ReportSink};
@@ -8,6 +8,7 @@ use crate::campaign::Campaign;
 use crate::case::Case;
 use crate::flight::{self, FlightOptions};
 use crate::logs::compare::{self, TrackSink};
+use crate::results::Verdict;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
 use crate::trace::Tee;
 use std::collections::HashMap;

@@ -12,23 +12,9 @@ use super::sensors::{
     ACCEL_NOISE_MPS2, BARO_NOISE_M, GPS_FIX, GPS_POS_NOISE_M, GPS_SATS, GYRO_NOISE_RADPS,
     MAG_NOISE_GAUSS, SampleErrors, sensor_index,
 };
-use crate::fault::{FaultKind, Sensor};
+use crate::fault::{EffectCheck, FaultKind, Sensor};
 use crate::signals::MAX_MOTORS;
 use nalgebra::Vector3;
-
-/// The verdict of one fault's effect check (serialisable for traces and reports).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct EffectCheck {
-    /// The case's fault index the kind was injected under.
-    pub slot: usize,
-    /// The fault kind's name.
-    pub kind: &'static str,
-    /// The fault visibly acted.
-    pub effective: bool,
-    /// The deciding number (unit and meaning in `evidence`).
-    pub metric: f64,
-    pub evidence: String,
-}
 
 /// Running mean and variance of a three-axis error.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -563,7 +549,7 @@ impl FaultEntry {
         };
         Some(EffectCheck {
             slot: self.slot,
-            kind: self.kind.name(),
+            kind: self.kind.name().to_string(),
             effective,
             metric,
             evidence,

@@ -90,14 +90,6 @@ fn v3(a: &[f64; 3]) -> Vector3<f64> {
     Vector3::new(fin(a[0], 0.0), fin(a[1], 0.0), fin(a[2], 0.0))
 }
 
-/// Stable small number per kind, to derive the kind's random stream.
-fn kind_stream(kind: &FaultKind) -> u64 {
-    crate::fault::KIND_NAMES
-        .iter()
-        .position(|n| *n == kind.name())
-        .unwrap_or(0) as u64
-}
-
 impl Simulator {
     fn now_s(&self) -> f64 {
         self.time_us as f64 * 1e-6
@@ -118,7 +110,7 @@ impl Simulator {
         if replaced {
             self.recompute();
         }
-        let mut rng = Rng::new(self.seed, 1000 + slot as u64 * 64 + kind_stream(kind));
+        let mut rng = Rng::new(self.seed, 1000 + slot as u64 * 64 + kind.stream_id());
         let wind = match kind {
             FaultKind::WindConstant { wind_ned_mps } => {
                 Some(WindSource::Constant(v3(wind_ned_mps)))
@@ -148,16 +140,7 @@ impl Simulator {
             }
             _ => None,
         };
-        let expires_s = match kind {
-            FaultKind::SensorDropout {
-                duration_s: Some(d),
-                ..
-            }
-            | FaultKind::LinkLoss {
-                duration_s: Some(d),
-            } if d.is_finite() => Some(now + d.max(0.0)),
-            _ => None,
-        };
+        let expires_s = kind.own_duration_s().map(|d| now + d);
         match kind {
             FaultKind::BatteryLowCapacity { ratio } => {
                 self.battery.start_low_capacity(clamp01(*ratio))

@@ -41,19 +41,20 @@ mod effects;
 mod env;
 mod faults;
 mod motor;
+mod plant;
 pub mod reference_frames;
 mod rng;
 mod sensors;
 mod wind;
 
 pub use battery::{ocv_cell_v, rflysim_cell_v};
-pub use effects::EffectCheck;
 pub use env::{Atmosphere, SiteEnv, geomagnetic_field_ned_gauss, isa, isa_pressure_altitude_m};
+pub use plant::Plant;
 pub use rng::Rng;
 pub use sensors::{SensorRates, gain_scale};
 
 use crate::case::{Rates, Site};
-use crate::fault::FaultKind;
+use crate::fault::{EffectCheck, FaultKind};
 use crate::frame::Frame;
 use crate::signals::{ActuatorCommand, MAX_MOTORS, SensorFrame, TruthState};
 use battery::Battery;
@@ -79,7 +80,7 @@ pub enum SimError {
 impl SimError {
     /// Process exit code for this error (always invalid input).
     pub fn exit_code(&self) -> u8 {
-        crate::diag::EXIT_INVALID_INPUT
+        crate::basics::diag::EXIT_INVALID_INPUT
     }
 }
 

@@ -10,13 +10,14 @@
 
 use rflysat::campaign::{Assessment, Density, Elos, Gates, Level, TraceItem};
 use rflysat::case::Mode;
+use rflysat::fault::EffectCheck;
 use rflysat::fault::FaultKind;
 use rflysat::fault::NoiseModel;
+use rflysat::results::Verdict;
 use rflysat::results::{
-    CampaignMeta, CaseAssessment, CaseResult, EffectCheck, EventRecord, FaultSummary, FmeaRecord,
-    GateFailure, MtbfRow, PlotSeries, RESULTS_FORMAT, Results,
+    CampaignMeta, CaseAssessment, CaseResult, EventRecord, FaultSummary, FmeaRecord, GateFailure,
+    MtbfRow, PlotSeries, RESULTS_FORMAT, Results,
 };
-use rflysat::runner::Verdict;
 
 fn item(id: &str, text: &str) -> TraceItem {
     TraceItem {
@@ -267,7 +268,7 @@ fn assessment(
         hold: None,
         fault_effective: Some(true),
         effect_checks: vec![EffectCheck {
-            fault: 0,
+            slot: 0,
             kind: "accel_noise".into(),
             effective: true,
             metric: 4.2,
@@ -445,7 +446,7 @@ pub fn results() -> Results {
     a3.status_after_fault = Some("stable".into());
     a3.fault_effective = Some(false);
     a3.effect_checks = vec![EffectCheck {
-        fault: 0,
+        slot: 0,
         kind: "gyro_bias".into(),
         effective: false,
         metric: 0.0004,

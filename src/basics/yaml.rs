@@ -1,7 +1,7 @@
 //! YAML plumbing shared by campaign, catalog and frame files: parsing with serde-saphyr,
 //! turning its errors into `FILE:LINE:COL` diagnostics, and source locations kept on values.
 
-use crate::diag::Diagnostic;
+use super::diag::Diagnostic;
 use schemars::JsonSchema;
 use serde::{Deserialize, Deserializer};
 use std::borrow::Cow;
@@ -279,30 +279,4 @@ impl JsonSchema for Scalar {
             "type": ["integer", "string"]
         })
     }
-}
-
-/// The fault ID written at `at`, read from the source text when it is available, so that an
-/// unquoted `1E298` (a float to YAML) still means hex 1E298.
-pub fn fault_id(at: &At<Scalar>, text: &str) -> Result<crate::fault::FaultId, String> {
-    if let Some(src) = at.source(text) {
-        let t = src.trim().trim_matches(|c| c == '"' || c == '\'');
-        return t
-            .parse()
-            .map_err(|e: crate::fault::FaultIdError| e.to_string());
-    }
-    let spelled = match &at.value {
-        Scalar::Int(i) => i.to_string(),
-        Scalar::Str(s) => s.clone(),
-        Scalar::Float(f) if f.fract() == 0.0 && *f >= 0.0 && *f < 4.3e9 => format!("{f:.0}"),
-        Scalar::Float(f) => {
-            return Err(format!(
-                "`{f}` is not a fault ID: expected decimal digits (123544) or hex (1E298, 0x1E298); quote hex IDs"
-            ));
-        }
-        Scalar::Bool(b) => b.to_string(),
-        Scalar::Null => String::new(),
-    };
-    spelled
-        .parse()
-        .map_err(|e: crate::fault::FaultIdError| e.to_string())
 }

@@ -13,23 +13,24 @@
 //! HIL_ACTUATOR_CONTROLS, mode from HEARTBEAT, estimate from LOCAL_POSITION_NED/ATTITUDE,
 //! landed state from EXTENDED_SYS_STATE.
 
-use super::{Pilot, PilotNote, Plant};
-use crate::assess::outcome::FaultEffect;
+use super::commander::{FORCE_ARM_MAGIC, Setpoint};
+use super::connection::{self, CommandPort, PeerStatus, SimPort};
+use super::link::{LinkError, LinkOptions, LinkSpec};
+use super::messages::GeoOrigin;
+use super::sim_side::{DriverConfig, HilDriver, Pacing};
 use crate::autopilot::estimator::{Estimate, SensorFlags};
 use crate::autopilot::{ApCommand, ApMode, ApReject, ApStatus};
 use crate::case::CaseFault;
-use crate::hil::commander::{FORCE_ARM_MAGIC, Setpoint};
-use crate::hil::connection::{self, CommandPort, PeerStatus, SimPort};
-use crate::hil::link::{LinkError, LinkOptions, LinkSpec};
-use crate::hil::messages::GeoOrigin;
-use crate::hil::sim_side::{DriverConfig, HilDriver, Pacing};
+use crate::fault::EffectCheck;
+use crate::flight::{Pilot, PilotNote};
 use crate::mission::CommandTarget;
-use crate::signals::{ActuatorCommand, SensorFrame, TruthState};
+use crate::signals::ActuatorCommand;
+use crate::sim::Plant;
 use mavlink::dialects::common::{COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::time::{Duration, Instant};
 
-use crate::hil::messages::{
+use super::messages::{
     PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD, PX4_MAIN_POSCTL, PX4_SUB_LAND, PX4_SUB_LOITER,
     PX4_SUB_TAKEOFF,
 };
@@ -217,28 +218,7 @@ pub struct CommandCounters {
     pub retransmitted: u64,
 }
 
-/// The full simulator (any flight [`Plant`]) as the HIL driver's plant.
-struct AsHil<'a, P: Plant>(&'a mut P);
-
-impl<P: Plant> crate::hil::Plant for AsHil<'_, P> {
-    fn dt_s(&self) -> f64 {
-        self.0.dt_s()
-    }
-    fn time_us(&self) -> u64 {
-        self.0.time_us()
-    }
-    fn step(&mut self, cmd: &ActuatorCommand) {
-        self.0.step(cmd)
-    }
-    fn sensors(&mut self) -> SensorFrame {
-        self.0.sensors()
-    }
-    fn truth(&self) -> TruthState {
-        self.0.truth()
-    }
-}
-
-use crate::hil::commander::{command_long_data, gcs_heartbeat};
+use super::commander::{command_long_data, gcs_heartbeat};
 
 fn link_lost(e: &LinkError) -> String {
     match e {
@@ -288,8 +268,8 @@ impl RemotePilot {
             .local_addr()
             .map(|a| a.to_string())
             .unwrap_or_else(|_| "?".into());
-        let connected = crate::hil::link::accept_within(listener, link.connect_timeout)
-            .and_then(|stream| crate::hil::link::from_tcp(stream, link))
+        let connected = super::link::accept_within(listener, link.connect_timeout)
+            .and_then(|stream| super::link::from_tcp(stream, link))
             .map_err(|e| format!("connect tcp-listen:{addr}: {e}"))?;
         let (r, w, c) = connected;
         let (sim, port) = connection::start(r, w, c);
@@ -383,7 +363,7 @@ impl RemotePilot {
     }
 
     /// Lockstep/real-time counters of the HIL driver.
-    pub fn driver_stats(&self) -> crate::hil::DriverStats {
+    pub fn driver_stats(&self) -> super::DriverStats {
         self.driver.stats()
     }
 
@@ -759,7 +739,7 @@ impl Pilot for RemotePilot {
     fn actuate<P: Plant>(&mut self, plant: &mut P, _cmd: &ActuatorCommand) -> Result<(), String> {
         self.check_watchdog()?;
         let first = self.steps == 0;
-        self.driver.step(&mut AsHil(plant)).map_err(|e| {
+        self.driver.step(plant).map_err(|e| {
             if first {
                 format!(
                     "health check: no HIL_ACTUATOR_CONTROLS in reply to the first HIL_SENSOR: {}",
@@ -863,7 +843,7 @@ impl Pilot for RemotePilot {
         true
     }
 
-    fn internal_effects(&self) -> Vec<FaultEffect> {
+    fn internal_effects(&self) -> Vec<EffectCheck> {
         self.internal
             .iter()
             .filter(|x| x.accepted != Some(false))
@@ -894,7 +874,7 @@ impl Pilot for RemotePilot {
                         ),
                     ),
                 };
-                FaultEffect {
+                EffectCheck {
                     slot: x.slot,
                     kind: x.kind.to_string(),
                     effective,
@@ -919,7 +899,7 @@ impl RemotePilot {
         while let Some(m) = self.port.try_recv_other()? {
             match m.msg {
                 MavMessage::STATUSTEXT(st) => {
-                    let text = crate::hil::messages::char_text(&st.text[..]);
+                    let text = super::messages::char_text(&st.text[..]);
                     if text.is_empty() {
                         continue;
                     }
@@ -947,8 +927,8 @@ impl RemotePilot {
                 }
                 MavMessage::AUTOPILOT_VERSION(v) => {
                     self.words.version = Some((
-                        crate::hil::messages::firmware_version_text(v.flight_sw_version),
-                        crate::hil::messages::firmware_git_hash(&v.flight_custom_version),
+                        super::messages::firmware_version_text(v.flight_sw_version),
+                        super::messages::firmware_git_hash(&v.flight_custom_version),
                     ));
                 }
                 _ => {}
@@ -959,7 +939,7 @@ impl RemotePilot {
             if self.words.last_mode != Some(peer.custom_mode) {
                 if self.words.last_mode.is_some() || peer.custom_mode != 0 {
                     notes.push(PilotNote::Event(EventKind::ModeChanged {
-                        mode: crate::hil::messages::px4_mode_name(peer.custom_mode),
+                        mode: super::messages::px4_mode_name(peer.custom_mode),
                     }));
                 }
                 self.words.last_mode = Some(peer.custom_mode);

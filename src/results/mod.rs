@@ -5,12 +5,39 @@
 //! and a run resumed after a crash equals an uninterrupted one. Field names are stable; each
 //! is documented where it is defined. Units are SI and carried in the names.
 
-use crate::assess::elos::MtbfCell;
+pub mod hold;
+pub mod montecarlo;
+pub mod search;
+
 use crate::campaign::{Assessment, Density, Elos, Gates, TraceItem};
 use crate::case::Mode;
-use crate::fault::FaultKind;
-use crate::runner::Verdict;
+use crate::fault::{EffectCheck, FaultKind};
 use serde::{Deserialize, Serialize};
+
+/// The verdict of one case against the campaign's gates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// Every gate held.
+    Pass,
+    /// At least one gate failed.
+    Fail,
+    /// The case could not be flown or assessed (bad case, simulator error): no evidence.
+    Error,
+    /// The rig failed (link lost, no answer): infrastructure, never pass or fail.
+    RigError,
+}
+
+impl Verdict {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Pass => "pass",
+            Verdict::Fail => "fail",
+            Verdict::Error => "error",
+            Verdict::RigError => "rig-error",
+        }
+    }
+}
 
 /// Version of the results format.
 pub const RESULTS_FORMAT: u32 = 1;
@@ -23,10 +50,10 @@ pub struct Results {
     pub cases: Vec<CaseResult>,
     /// Safety-margin searches (`search:` blocks), one per search × frame.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub searches: Vec<crate::search::SearchResult>,
+    pub searches: Vec<search::SearchResult>,
     /// Monte Carlo aggregates, one per case family of several seeds.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub monte_carlo: Vec<crate::montecarlo::FamilyResult>,
+    pub monte_carlo: Vec<montecarlo::FamilyResult>,
 }
 
 /// What was run: enough to identify, trace and reproduce it.
@@ -90,16 +117,6 @@ pub struct GateFailure {
     pub message: String,
 }
 
-/// The effect check of one fault.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EffectCheck {
-    pub fault: usize,
-    pub kind: String,
-    pub effective: bool,
-    pub metric: f64,
-    pub evidence: String,
-}
-
 /// The estimator flagging a sensor.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DetectionRecord {
@@ -124,19 +141,6 @@ pub struct MtbfRow {
     pub p_elos: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub passed: Option<bool>,
-}
-
-impl MtbfRow {
-    pub fn from_cell(district: &str, c: &MtbfCell) -> MtbfRow {
-        MtbfRow {
-            district: district.to_string(),
-            density_per_m2: c.density,
-            mitigation: c.mitigation,
-            hours: c.hours,
-            p_elos: c.p_elos,
-            passed: c.passed,
-        }
-    }
 }
 
 /// The FMEA row of the case's failure mode (paper Tables II–IV).
@@ -217,7 +221,7 @@ pub struct CaseAssessment {
     /// Station and heading keeping after the injection, per second (absent without an
     /// injection); what the search criterion `hover` reads.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub hold: Option<crate::assess::outcome::HoldProfile>,
+    pub hold: Option<hold::HoldProfile>,
     /// Whether every injected fault visibly acted (None when no fault was injected).
     pub fault_effective: Option<bool>,
     pub effect_checks: Vec<EffectCheck>,
@@ -370,7 +374,7 @@ impl Results {
     /// the whole text in memory).
     pub fn write_to_dir(&self, dir: &std::path::Path) -> std::io::Result<()> {
         use std::io::Write;
-        crate::runner::journal::write_atomic_with(&dir.join("results.json"), |w| {
+        crate::basics::fs::write_atomic_with(&dir.join("results.json"), |w| {
             serde_json::to_writer_pretty(&mut *w, self).map_err(std::io::Error::other)?;
             w.write_all(b"\n")
         })
