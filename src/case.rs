@@ -198,3 +198,91 @@ pub struct Case {
     /// Hard limit on simulated time (s); the flight ends when the sequence ends or at this limit.
     pub max_time_s: f64,
 }
+
+impl CaseFault {
+    /// A fault given by its kind alone, injected by an `inject` step and never cleared, with
+    /// the kind's default penalty and FMEA ratings (what a campaign's `kind:` fault starts as).
+    pub fn of_kind(kind: FaultKind) -> CaseFault {
+        CaseFault {
+            id: None,
+            name: kind.name().to_string(),
+            penalty_k: kind.default_penalty_k(),
+            fmea: kind.default_fmea(),
+            effects: vec![kind],
+            raw_params: vec![],
+            onset: Trigger::AtStep,
+            clear: Trigger::Never,
+            px4_failure: None,
+        }
+    }
+}
+
+impl Case {
+    /// A case built in code (tests, benchmarks, `rflysat bench`) rather than expanded from a
+    /// campaign: SIL, seed 1, default rates and site, no faults, an empty sequence, 60 s.
+    /// The content hash is the campaign layer's (`campaign::case_hash`); it starts empty.
+    pub fn builder(id: impl Into<String>, frame: Frame) -> CaseBuilder {
+        CaseBuilder {
+            case: Case {
+                id: id.into(),
+                hash: String::new(),
+                mode: Mode::Sil,
+                frame,
+                faults: vec![],
+                sequence: vec![],
+                legacy_sequence: None,
+                seed: 1,
+                rates: Rates::default(),
+                site: Site::default(),
+                traces: vec![],
+                rig: None,
+                max_time_s: 60.0,
+            },
+        }
+    }
+}
+
+/// Builds a [`Case`] field by field; see [`Case::builder`].
+#[derive(Debug, Clone)]
+pub struct CaseBuilder {
+    case: Case,
+}
+
+impl CaseBuilder {
+    pub fn mode(mut self, mode: Mode) -> Self {
+        self.case.mode = mode;
+        self
+    }
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.case.seed = seed;
+        self
+    }
+    pub fn hash(mut self, hash: impl Into<String>) -> Self {
+        self.case.hash = hash.into();
+        self
+    }
+    pub fn sequence(mut self, steps: Vec<Step>) -> Self {
+        self.case.sequence = steps;
+        self
+    }
+    /// Adds a fault (its index is the next `Step::Inject { fault }` number).
+    pub fn fault(mut self, fault: CaseFault) -> Self {
+        self.case.faults.push(fault);
+        self
+    }
+    pub fn rates(mut self, rates: Rates) -> Self {
+        self.case.rates = rates;
+        self
+    }
+    pub fn site(mut self, site: Site) -> Self {
+        self.case.site = site;
+        self
+    }
+    pub fn max_time_s(mut self, max_time_s: f64) -> Self {
+        self.case.max_time_s = max_time_s;
+        self
+    }
+    pub fn build(self) -> Case {
+        self.case
+    }
+}

@@ -7,7 +7,7 @@
 //! Cases only in one file are reported as added/removed; a changed content hash is noted
 //! (the case itself changed, not only the software under test).
 
-use crate::assess::profust::SafetyLevel;
+use crate::campaign::SafetyLevel;
 use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
 use serde::Serialize;
@@ -36,8 +36,8 @@ pub struct CaseChange {
     pub change: &'static str,
     pub baseline_verdict: Option<Verdict>,
     pub new_verdict: Option<Verdict>,
-    pub baseline_level: Option<String>,
-    pub new_level: Option<String>,
+    pub baseline_level: Option<SafetyLevel>,
+    pub new_level: Option<SafetyLevel>,
     pub baseline_score: Option<f64>,
     pub new_score: Option<f64>,
     pub baseline_fall: Option<bool>,
@@ -61,9 +61,7 @@ pub struct Comparison {
 }
 
 fn level_of(c: &CaseResult) -> Option<SafetyLevel> {
-    c.assessment
-        .as_ref()
-        .and_then(|a| a.safety_level.parse().ok())
+    c.assessment.as_ref().map(|a| a.safety_level)
 }
 
 fn verdict_rank(v: Verdict) -> u8 {
@@ -101,8 +99,8 @@ pub fn compare(baseline: &Results, new: &Results, opts: CompareOptions) -> Compa
             change: "changed",
             baseline_verdict: b.map(|c| c.verdict),
             new_verdict: n.map(|c| c.verdict),
-            baseline_level: b.and_then(|c| c.assessment.as_ref().map(|a| a.safety_level.clone())),
-            new_level: n.and_then(|c| c.assessment.as_ref().map(|a| a.safety_level.clone())),
+            baseline_level: b.and_then(level_of),
+            new_level: n.and_then(level_of),
             baseline_score: b.and_then(|c| c.assessment.as_ref().map(|a| a.safety_score)),
             new_score: n.and_then(|c| c.assessment.as_ref().map(|a| a.safety_score)),
             baseline_fall: b.and_then(|c| c.assessment.as_ref().map(|a| a.is_fall)),
@@ -196,19 +194,19 @@ mod tests {
                 0,
                 "A",
                 Verdict::Pass,
-                Some(sample::assessment(false, 0.95, "unaffected")),
+                Some(sample::assessment(false, 0.95, SafetyLevel::Unaffected)),
             ),
             sample::case(
                 1,
                 "B",
                 Verdict::Pass,
-                Some(sample::assessment(false, 0.90, "unaffected")),
+                Some(sample::assessment(false, 0.90, SafetyLevel::Unaffected)),
             ),
             sample::case(
                 2,
                 "C",
                 Verdict::Fail,
-                Some(sample::assessment(true, 0.02, "disaster")),
+                Some(sample::assessment(true, 0.02, SafetyLevel::Disaster)),
             ),
         ]);
         let new = results(vec![
@@ -216,25 +214,25 @@ mod tests {
                 0,
                 "A",
                 Verdict::Pass,
-                Some(sample::assessment(false, 0.93, "unaffected")),
+                Some(sample::assessment(false, 0.93, SafetyLevel::Unaffected)),
             ),
             sample::case(
                 1,
                 "B",
                 Verdict::Fail,
-                Some(sample::assessment(true, 0.01, "disaster")),
+                Some(sample::assessment(true, 0.01, SafetyLevel::Disaster)),
             ),
             sample::case(
                 2,
                 "C",
                 Verdict::Pass,
-                Some(sample::assessment(false, 0.80, "slight")),
+                Some(sample::assessment(false, 0.80, SafetyLevel::Slight)),
             ),
             sample::case(
                 3,
                 "D",
                 Verdict::Pass,
-                Some(sample::assessment(false, 0.99, "unaffected")),
+                Some(sample::assessment(false, 0.99, SafetyLevel::Unaffected)),
             ),
         ]);
         let c = compare(&base, &new, CompareOptions::default());

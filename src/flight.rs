@@ -163,6 +163,15 @@ pub struct FlightOptions {
     pub outcome: OutcomeParams,
 }
 
+impl FlightOptions {
+    /// The options of the campaign's flights: its fall rule (`assessment.fall`) decides falls.
+    pub fn for_campaign(campaign: &crate::campaign::Campaign) -> FlightOptions {
+        FlightOptions {
+            outcome: OutcomeParams::with_fall(&campaign.assessment.fall),
+        }
+    }
+}
+
 /// Gravity at the site: the override, else the normal gravity formula (GRS80 with the
 /// free-air correction).
 pub fn site_gravity(site: &crate::case::Site) -> f64 {
@@ -613,41 +622,23 @@ mod tests {
     use super::testplant::TestPlant;
     use super::*;
     use crate::autopilot::mixer::test_frames;
-    use crate::case::{CaseFault, Mode, Rates, Site, Step};
-    use crate::fault::FmeaInfo;
+    use crate::case::{CaseFault, Step};
     use crate::fault::NoiseModel;
     use crate::trace::MemorySink;
 
     fn case(frame: crate::frame::Frame, seq: Vec<Step>, faults: Vec<CaseFault>, t: f64) -> Case {
-        Case {
-            id: "T".into(),
-            hash: String::new(),
-            mode: Mode::Sil,
-            frame,
-            faults,
-            sequence: seq,
-            legacy_sequence: None,
-            seed: 7,
-            rates: Rates::default(),
-            site: Site::default(),
-            traces: vec![],
-            rig: None,
-            max_time_s: t,
+        let mut b = Case::builder("T", frame)
+            .sequence(seq)
+            .seed(7)
+            .max_time_s(t);
+        for f in faults {
+            b = b.fault(f);
         }
+        b.build()
     }
 
     fn fault(kind: FaultKind) -> CaseFault {
-        CaseFault {
-            id: None,
-            name: kind.name().into(),
-            effects: vec![kind],
-            raw_params: vec![],
-            onset: Trigger::AtStep,
-            clear: Trigger::Never,
-            penalty_k: 0.6,
-            fmea: FmeaInfo::default(),
-            px4_failure: None,
-        }
+        CaseFault::of_kind(kind)
     }
 
     fn paper(inject_s: f64, end_s: f64, k: FaultKind, frame: crate::frame::Frame) -> Case {

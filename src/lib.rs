@@ -14,7 +14,7 @@
 //! # Layers
 //!
 //! The top-level modules, bottom up. A module may import only modules of lower layers (never
-//! one of its own layer or above); `tests/layering.rs` reads `src/` and fails on any other
+//! one of its own layer or above); `tests/core/layering.rs` reads `src/` and fails on any other
 //! import. `docs/architecture.md` says what each layer owns and where new things go.
 //!
 //! ```text

@@ -1,6 +1,6 @@
 # The campaign as an Indexed Job: pod i (JOB_COMPLETION_INDEX = 0 .. N-1) flies shard i+1 of N
 # and writes /results/shard-i on the shared volume. N is `completions`, and SHARDS below must
-# equal it (tests/scaleout_deploy.rs checks that they agree).
+# equal it (tests/report/scaleout_deploy.rs checks that they agree).
 #
 # Exit codes of `rflysat run` and what the Job does with them (podFailurePolicy):
 #   0  every gate held                 -> index succeeded

@@ -138,7 +138,7 @@ pub fn assess_faults(
             .collect(),
         failsafes: outcome.failsafes.clone(),
         safety_score: pf.score,
-        safety_level: pf.level.as_str().to_string(),
+        safety_level: pf.level,
         indicator_scores: pf.indicator_scores.clone(),
         crash_score: pf.crash_score,
         p_crash: report.p_crash,

@@ -1,18 +1,7 @@
 //! Gates: the campaign's pass criteria, checked per case. A case passes when no gate breaks.
 
-use crate::campaign::{Gates, Level};
+use crate::campaign::Gates;
 use crate::results::{CaseAssessment, GateFailure};
-
-/// Snake-case name of a level, as profust reports it.
-pub fn level_name(l: Level) -> &'static str {
-    match l {
-        Level::Unaffected => "unaffected",
-        Level::Slight => "slight",
-        Level::Serious => "serious",
-        Level::Dangerous => "dangerous",
-        Level::Disaster => "disaster",
-    }
-}
 
 /// Every gate the assessed case breaks, with the numbers.
 pub fn check(g: &Gates, a: &CaseAssessment) -> Vec<GateFailure> {
@@ -36,10 +25,7 @@ pub fn check(g: &Gates, a: &CaseAssessment) -> Vec<GateFailure> {
     {
         fail("max_p_crash", format!("P_crash {:.4} > {max}", a.p_crash));
     }
-    if g.forbidden_levels
-        .iter()
-        .any(|l| level_name(*l) == a.safety_level)
-    {
+    if g.forbidden_levels.contains(&a.safety_level) {
         fail(
             "forbidden_levels",
             format!("safety level {} is forbidden", a.safety_level),

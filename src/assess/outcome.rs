@@ -45,6 +45,7 @@
 //!   the fall was detected (0 = none). Recording stops at the fall, as on the platform.
 
 use crate::basics::num::round_np;
+use crate::campaign::{FallRule, FallRuleKind};
 use crate::fault::EffectCheck;
 pub use crate::results::hold::{HOLD_BIN_S, HoldProfile};
 use crate::signals::TruthState;
@@ -79,6 +80,9 @@ pub struct OutcomeParams {
     pub airborne_alt_m: f64,
     pub fall_alt_m: f64,
     pub fall_descent_mps: f64,
+    /// The campaign's `fall_at_end` rule: a flight that ends airborne and descending faster
+    /// than `fall_descent_mps` is a fall (rule `fall_at_end`) even if no other rule fired.
+    pub fall_at_end: bool,
     pub loss_tilt_rad: f64,
     pub unplanned_contact_mps: f64,
     pub shake_rms_radps: f64,
@@ -93,11 +97,26 @@ impl Default for OutcomeParams {
             airborne_alt_m: 0.5,
             fall_alt_m: 1.2,
             fall_descent_mps: 3.5,
+            fall_at_end: false,
             loss_tilt_rad: 60f64.to_radians(),
             unplanned_contact_mps: 1.0,
             shake_rms_radps: 0.15,
             shake_ratio: 2.0,
             drift_m: 2.0,
+        }
+    }
+}
+
+impl OutcomeParams {
+    /// The default thresholds with the campaign's fall rule (`assessment.fall`): its height and
+    /// descent speed drive the descent and impact rules, `rule: fall_at_end` adds the rule at
+    /// the end of the flight.
+    pub fn with_fall(fall: &FallRule) -> OutcomeParams {
+        OutcomeParams {
+            fall_alt_m: fall.max_alt_m,
+            fall_descent_mps: fall.min_descent_mps,
+            fall_at_end: fall.rule == FallRuleKind::FallAtEnd,
+            ..OutcomeParams::default()
         }
     }
 }
@@ -461,6 +480,18 @@ impl OutcomeAccumulator {
         end_reason: &str,
         effects: Vec<EffectCheck>,
     ) -> FlightOutcome {
+        if self.prm.fall_at_end
+            && self.fall.is_none()
+            && self.airborne
+            && !self.prev_on_ground
+            && self.prev_vel.z > self.prm.fall_descent_mps
+        {
+            self.fall = Some(("fall_at_end", self.prev_t));
+            if self.recording {
+                self.series.fall_index = self.series.vel.len() - 1;
+                self.recording = false;
+            }
+        }
         let s = &mut self.series;
         s.exit_index = s.vel.len() - 1;
         let fall_vel = if s.fall_index > 0 {
@@ -685,6 +716,76 @@ mod tests {
             o.status_after_fault,
             Some(StatusAfterFault::LostControlCrashed)
         );
+    }
+
+    /// Arm, hover at `from_m`, then descend at a steady `vz` (m/s) from t = 1 s until the ground
+    /// or `end_s`; `landing` says whether the descent is a commanded landing.
+    fn steady_descent(
+        prm: OutcomeParams,
+        from_m: f64,
+        vz: f64,
+        end_s: f64,
+        landing: bool,
+    ) -> FlightOutcome {
+        let mut acc = OutcomeAccumulator::new(1.515, prm, vec![]);
+        acc.event(&ev(0.0, EventKind::Armed));
+        let dt = 0.001;
+        let mut z = -from_m;
+        for i in 1..=(end_s / dt) as usize {
+            let t = i as f64 * dt;
+            let v = if t > 1.0 && z < 0.0 { vz } else { 0.0 };
+            z = (z + v * dt).min(0.0);
+            let ground = z >= 0.0;
+            acc.tick(
+                &truth(t, z, if ground { 0.0 } else { v }, ground),
+                None,
+                landing,
+            );
+        }
+        acc.finish("D", 1, "sequence_end", vec![])
+    }
+
+    #[test]
+    fn the_campaign_fall_thresholds_decide_the_descent_rule() {
+        // A commanded landing at 3 m/s: slower than the reference's 3.5 m/s, so no fall …
+        let reference = FallRule::default();
+        let o = steady_descent(OutcomeParams::with_fall(&reference), 5.0, 3.0, 4.0, true);
+        assert!(!o.is_fall);
+        // … but a fall for a campaign that counts 2.5 m/s below 1.2 m as one.
+        let stricter = FallRule {
+            min_descent_mps: 2.5,
+            ..FallRule::default()
+        };
+        let o = steady_descent(OutcomeParams::with_fall(&stricter), 5.0, 3.0, 4.0, true);
+        assert_eq!(o.fall_rule.as_deref(), Some("descent"));
+        // Only below `max_alt_m`: at 4 m/s the descent rule fires once under 1.2 m by default,
+        // and never with a 0.01 m ceiling (the contact at 4 m/s is then the impact rule).
+        let o = steady_descent(OutcomeParams::with_fall(&reference), 5.0, 4.0, 4.0, true);
+        assert_eq!(o.fall_rule.as_deref(), Some("descent"));
+        let low = FallRule {
+            max_alt_m: 0.01,
+            ..FallRule::default()
+        };
+        let o = steady_descent(OutcomeParams::with_fall(&low), 5.0, 4.0, 4.0, true);
+        assert_eq!(o.fall_rule.as_deref(), Some("impact"));
+    }
+
+    #[test]
+    fn fall_at_end_calls_a_flight_that_ends_falling_a_fall() {
+        // Descending at 6 m/s from 20 m, the flight ends at 2 s, still 14 m up.
+        let strict = FallRule::default();
+        let o = steady_descent(OutcomeParams::with_fall(&strict), 20.0, 6.0, 2.0, false);
+        assert!(!o.is_fall, "strict: no rule fired in flight");
+        let at_end = FallRule {
+            rule: FallRuleKind::FallAtEnd,
+            ..FallRule::default()
+        };
+        let o = steady_descent(OutcomeParams::with_fall(&at_end), 20.0, 6.0, 2.0, false);
+        assert_eq!(o.fall_rule.as_deref(), Some("fall_at_end"));
+        assert_eq!(o.profust.fall_index, o.profust.exit_index);
+        // A flight that ends hovering is no fall under either rule.
+        let o = steady_descent(OutcomeParams::with_fall(&at_end), 20.0, 0.0, 2.0, false);
+        assert!(!o.is_fall);
     }
 
     #[test]

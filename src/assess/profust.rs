@@ -12,8 +12,8 @@
 //! `sqrt`, see [`c_pow`]), `exp` and `log`, as provided by glibc ≥ 2.28 on x86-64.
 
 pub use crate::basics::num::round_np;
+pub use crate::campaign::SafetyLevel;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 use std::hint::black_box;
 use std::ops::Range;
 
@@ -51,91 +51,6 @@ impl Quantity {
             Quantity::Vel => [[0.0, 0.015], [0.015, 0.04], [0.04, 0.16], [0.16, 0.5]],
             Quantity::Pos => [[0.0, 0.0009], [0.0009, 0.09], [0.09, 0.36], [0.36, 1.0]],
         }
-    }
-}
-
-/// Safety level of a flight (and of one health value), ordered by severity.
-///
-/// `Dangerous` is the reference's `Hazard` state; `Disaster` is the paper's "Catastrophic".
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SafetyLevel {
-    Unaffected,
-    Slight,
-    Serious,
-    Dangerous,
-    Disaster,
-}
-
-impl SafetyLevel {
-    /// All levels, least severe first (the order of `level_distribution` columns).
-    pub const ALL: [SafetyLevel; 5] = [
-        SafetyLevel::Unaffected,
-        SafetyLevel::Slight,
-        SafetyLevel::Serious,
-        SafetyLevel::Dangerous,
-        SafetyLevel::Disaster,
-    ];
-
-    /// Lower-case name used in every rflysat output.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SafetyLevel::Unaffected => "unaffected",
-            SafetyLevel::Slight => "slight",
-            SafetyLevel::Serious => "serious",
-            SafetyLevel::Dangerous => "dangerous",
-            SafetyLevel::Disaster => "disaster",
-        }
-    }
-
-    /// Severity weight of the level (§2.3): 1, 3, 6, 9, 12.
-    pub fn weight(self) -> u32 {
-        match self {
-            SafetyLevel::Unaffected => 1,
-            SafetyLevel::Slight => 3,
-            SafetyLevel::Serious => 6,
-            SafetyLevel::Dangerous => 9,
-            SafetyLevel::Disaster => 12,
-        }
-    }
-
-    /// Position in [`SafetyLevel::ALL`].
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    /// Level of one transferred health value h (§3.7). Interval tops are inclusive; h ≤ 0.1,
-    /// h > 1 and NaN are `Disaster`.
-    pub fn of_health(h: f64) -> SafetyLevel {
-        if 0.9 < h && h <= 1.0 {
-            SafetyLevel::Unaffected
-        } else if 0.7 < h && h <= 0.9 {
-            SafetyLevel::Slight
-        } else if 0.4 < h && h <= 0.7 {
-            SafetyLevel::Serious
-        } else if 0.1 < h && h <= 0.4 {
-            SafetyLevel::Dangerous
-        } else {
-            SafetyLevel::Disaster
-        }
-    }
-}
-
-impl fmt::Display for SafetyLevel {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl std::str::FromStr for SafetyLevel {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        SafetyLevel::ALL
-            .into_iter()
-            .find(|l| l.as_str() == s)
-            .ok_or_else(|| {
-                format!("unknown safety level `{s}`: expected unaffected, slight, serious, dangerous or disaster")
-            })
     }
 }
 

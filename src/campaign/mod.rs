@@ -16,8 +16,8 @@ pub use file::CampaignFile;
 pub use hash::{HASH_HEX_LEN, canonical_flight_json, case_hash};
 pub use model::{
     Assessment, Autopilot, CampaignCredibility, CredibilityMetric, CredibilitySettings, Criterion,
-    Density, Elos, FallRule, FallRuleKind, Gates, HoverLimits, Indicator, Level, MonteCarlo,
-    Quantity, Rig, SearchSpec, TraceItem, Transport,
+    Density, Elos, FallRule, FallRuleKind, Gates, HoverLimits, Indicator, MonteCarlo, Quantity,
+    Rig, SafetyLevel, SearchSpec, TraceItem, Transport,
 };
 
 use crate::basics::diag::Diagnostic;

@@ -42,6 +42,32 @@ impl Default for Elos {
     }
 }
 
+impl Elos {
+    /// What is out of range, one message each (empty: every value is in range).
+    pub fn range_problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !(self.exposed_area_m2.is_finite() && self.exposed_area_m2 > 0.0) {
+            out.push(format!(
+                "elos.exposed_area_m2 {} must be a positive area in m^2",
+                self.exposed_area_m2
+            ));
+        }
+        if !(self.penetration.is_finite() && (0.0..=1.0).contains(&self.penetration)) {
+            out.push(format!(
+                "elos.penetration {} out of range: expected a probability 0 to 1",
+                self.penetration
+            ));
+        }
+        if !(self.target_fatality_rate_per_h.is_finite() && self.target_fatality_rate_per_h > 0.0) {
+            out.push(format!(
+                "elos.target_fatality_rate_per_h {} must be positive",
+                self.target_fatality_rate_per_h
+            ));
+        }
+        out
+    }
+}
+
 /// The measured quantity of an assessment indicator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -72,13 +98,17 @@ fn one() -> f64 {
 }
 
 /// How a fall (crash) is detected in a trace.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default, clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum FallRuleKind {
     /// The reference: the first sample below `max_alt_m` descending faster than `min_descent_mps`.
     #[default]
     Strict,
-    /// Also a fall when the run ended by falling even if no stored sample met the strict rule.
+    /// Also a fall when the run ended by falling even if no stored sample met the strict rule
+    /// (a log whose truth says it fell; a flight that ends airborne, descending faster than
+    /// `min_descent_mps`).
     FallAtEnd,
 }
 
@@ -129,10 +159,49 @@ impl Default for Assessment {
     }
 }
 
-/// Failure-safety levels (profust), for gates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum Level {
+impl Assessment {
+    /// What is out of range, one message each (empty: every value is in range).
+    pub fn range_problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.indicators.is_empty() {
+            out.push("assessment.indicators is empty: expected at least one {quantity, axis, weight, target}".into());
+        }
+        for (i, ind) in self.indicators.iter().enumerate() {
+            if ind.axis > 2 {
+                out.push(format!(
+                    "assessment.indicators[{i}].axis {} out of range: expected 0, 1 or 2",
+                    ind.axis
+                ));
+            }
+            if !(ind.weight.is_finite() && ind.weight >= 0.0 && ind.target.is_finite()) {
+                out.push(format!(
+                    "assessment.indicators[{i}]: weight must be zero or positive and target finite"
+                ));
+            }
+        }
+        if !(self.eta.is_finite() && self.eta >= 0.0) {
+            out.push(format!(
+                "assessment.eta {} must be zero or positive",
+                self.eta
+            ));
+        }
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if !(pos(self.fall.max_alt_m) && pos(self.fall.min_descent_mps)) {
+            out.push("assessment.fall: max_alt_m and min_descent_mps must be positive".into());
+        }
+        out
+    }
+}
+
+/// Profust safety level of a flight (and of one health value), ordered by severity: what
+/// the assessment computes, results carry and gates forbid.
+///
+/// `Dangerous` is the reference's `Hazard` state; `Disaster` is the paper's "Catastrophic".
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum SafetyLevel {
     Unaffected,
     Slight,
     Serious,
@@ -140,6 +209,78 @@ pub enum Level {
     /// The paper's Table VII calls it "catastrophic".
     #[serde(alias = "catastrophic")]
     Disaster,
+}
+
+impl SafetyLevel {
+    /// All levels, least severe first (the order of `level_distribution` columns).
+    pub const ALL: [SafetyLevel; 5] = [
+        SafetyLevel::Unaffected,
+        SafetyLevel::Slight,
+        SafetyLevel::Serious,
+        SafetyLevel::Dangerous,
+        SafetyLevel::Disaster,
+    ];
+
+    /// Lower-case name used in every rflysat output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SafetyLevel::Unaffected => "unaffected",
+            SafetyLevel::Slight => "slight",
+            SafetyLevel::Serious => "serious",
+            SafetyLevel::Dangerous => "dangerous",
+            SafetyLevel::Disaster => "disaster",
+        }
+    }
+
+    /// Severity weight of the level (§2.3): 1, 3, 6, 9, 12.
+    pub fn weight(self) -> u32 {
+        match self {
+            SafetyLevel::Unaffected => 1,
+            SafetyLevel::Slight => 3,
+            SafetyLevel::Serious => 6,
+            SafetyLevel::Dangerous => 9,
+            SafetyLevel::Disaster => 12,
+        }
+    }
+
+    /// Position in [`SafetyLevel::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Level of one transferred health value h (§3.7). Interval tops are inclusive; h ≤ 0.1,
+    /// h > 1 and NaN are `Disaster`.
+    pub fn of_health(h: f64) -> SafetyLevel {
+        if 0.9 < h && h <= 1.0 {
+            SafetyLevel::Unaffected
+        } else if 0.7 < h && h <= 0.9 {
+            SafetyLevel::Slight
+        } else if 0.4 < h && h <= 0.7 {
+            SafetyLevel::Serious
+        } else if 0.1 < h && h <= 0.4 {
+            SafetyLevel::Dangerous
+        } else {
+            SafetyLevel::Disaster
+        }
+    }
+}
+
+impl std::fmt::Display for SafetyLevel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for SafetyLevel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        SafetyLevel::ALL
+            .into_iter()
+            .find(|l| l.as_str() == s)
+            .ok_or_else(|| {
+                format!("unknown safety level `{s}`: expected unaffected, slight, serious, dangerous or disaster")
+            })
+    }
 }
 
 /// Pass/fail gates over the campaign's results (all optional; absent = not checked).
@@ -154,7 +295,7 @@ pub struct Gates {
     pub max_p_crash: Option<f64>,
     /// No case may end in one of these levels.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub forbidden_levels: Vec<Level>,
+    pub forbidden_levels: Vec<SafetyLevel>,
     /// No case may fall.
     pub no_fall: bool,
     /// The MTBF required by Eq. 6 must not exceed the claimed `mtbf_h` of a fault.
@@ -166,6 +307,25 @@ pub struct Gates {
     /// Monte Carlo: every case family's crash-rate Wilson 95 % upper bound at most this (0–1).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_crash_rate_upper: Option<f64>,
+}
+
+impl Gates {
+    /// What is out of range, one message each (empty: every value is in range).
+    pub fn range_problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (x, what) in [
+            (self.min_safety_score, "min_safety_score"),
+            (self.max_p_crash, "max_p_crash"),
+            (self.max_crash_rate_upper, "max_crash_rate_upper"),
+        ] {
+            if let Some(x) = x
+                && !(x.is_finite() && (0.0..=1.0).contains(&x))
+            {
+                out.push(format!("gates.{what} {x} out of range: expected 0 to 1"));
+            }
+        }
+        out
+    }
 }
 
 /// Link transport of a HIL rig.

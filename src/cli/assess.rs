@@ -3,7 +3,8 @@
 use crate::assess::profust::{self, ProfustInput};
 use crate::basics::diag::{Diagnostic, EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::campaign;
-use crate::logs::dataset::{self, FallRule};
+use crate::campaign::{FallRule, FallRuleKind};
+use crate::logs::dataset;
 use crate::logs::offline::{self, InjectionTime, OfflineOptions};
 use clap::{Args, Subcommand};
 use std::io::{Read, Write};
@@ -73,8 +74,8 @@ pub struct DatasetArgs {
     pub dir: PathBuf,
     /// `strict`: the platform's rule on the stored rows; `fall-at-end`: also a run that ended
     /// by a fall whose last stored row no longer meets the rule.
-    #[arg(long, value_enum, default_value_t = FallRule::Strict)]
-    pub fall_rule: FallRule,
+    #[arg(long, value_enum, default_value_t = FallRuleKind::Strict)]
+    pub fall_rule: FallRuleKind,
     /// Print JSON lines instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -111,7 +112,13 @@ fn print_json<T: serde::Serialize>(value: &T) -> Result<(), ExitCode> {
 }
 
 fn run_dataset(args: &DatasetArgs) -> ExitCode {
-    let rows = match dataset::replay_dataset(&args.dir, args.fall_rule) {
+    let rows = match dataset::replay_dataset(
+        &args.dir,
+        &FallRule {
+            rule: args.fall_rule,
+            ..FallRule::default()
+        },
+    ) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("{e}");

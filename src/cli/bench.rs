@@ -1,11 +1,10 @@
 //! `rflysat bench`: closed-loop SIL speed (simulator + autopilot + mission + outcome), one
 //! thread, median of repeated runs. Build with `--release` for meaningful figures.
 
-use crate::case::{Case, CaseFault, Mode, Rates, Site, Step, Trigger};
+use crate::case::{Case, CaseFault, Step};
 
 use crate::basics::diag::EXIT_INFRA;
 use crate::fault::FaultKind;
-use crate::fault::FmeaInfo;
 use crate::trace::NullSink;
 use clap::Args;
 use serde::Serialize;
@@ -52,40 +51,23 @@ pub fn bench_case(motor_fault: bool) -> Option<Case> {
     if motor_fault {
         sequence.push(Step::Inject { fault: 0 });
         faults.push(CaseFault {
-            id: None,
             name: "motor 2 at 80 %".into(),
-            effects: vec![FaultKind::MotorEfficiency {
+            ..CaseFault::of_kind(FaultKind::MotorEfficiency {
                 efficiency: vec![1.0, 0.8, 1.0, 1.0],
-            }],
-            raw_params: vec![],
-            onset: Trigger::AtStep,
-            clear: Trigger::Never,
-            penalty_k: 0.9,
-            fmea: FmeaInfo::default(),
-            px4_failure: None,
+            })
         });
     }
     sequence.push(Step::Wait { s: 20.0 });
-    Some(Case {
-        id: if motor_fault {
-            "bench-motor-fault"
-        } else {
-            "bench-hover"
-        }
-        .into(),
-        hash: String::new(),
-        mode: Mode::Sil,
-        frame,
-        faults,
-        sequence,
-        legacy_sequence: None,
-        seed: 1,
-        rates: Rates::default(),
-        site: Site::default(),
-        traces: vec![],
-        rig: None,
-        max_time_s: 30.0,
-    })
+    let id = if motor_fault {
+        "bench-motor-fault"
+    } else {
+        "bench-hover"
+    };
+    let mut b = Case::builder(id, frame).sequence(sequence).max_time_s(30.0);
+    for f in faults {
+        b = b.fault(f);
+    }
+    Some(b.build())
 }
 
 /// Flies `case` `runs` times and returns the median figures.

@@ -7,22 +7,13 @@ use super::LogError;
 use super::truedata::{TruthLog, read_truedata};
 use super::ulog::read_ulog;
 use crate::assess::profust::{self, Indicator, ProfustInput, Quantity, SafetyLevel};
+use crate::campaign::{FallRule, FallRuleKind};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// Pooled SITL row rate of the completed runs, Σ(N_i − 1)/ΣT_sched,i (profust.md §7), used for
 /// SITL runs that ended by a fall when the sibling runs are not at hand to pool.
 pub const SITL_POOLED_RATE_HZ: f64 = 128.41931034482758;
-
-/// How the fall index is found (profust.md §7 step 7).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum FallRule {
-    /// The platform's rule on the stored rows only: |z| < 1.2 m and |v_D| > 3.5 m/s.
-    Strict,
-    /// As strict; if it finds nothing but the run ended by a fall, the fall is the last row.
-    FallAtEnd,
-}
 
 /// One command of a control sequence: the numbers of `class,function,params…`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -247,7 +238,7 @@ pub struct ReplayRow {
     pub fall_vel_mps: f64,
     pub fall_energy_j: f64,
     pub ended_by_fall: bool,
-    pub fall_rule: FallRule,
+    pub fall_rule: FallRuleKind,
     pub score: f64,
     pub level: SafetyLevel,
 }
@@ -263,7 +254,7 @@ pub fn ended_by_fall(truth: &TruthLog) -> bool {
 pub fn replay_case(
     case_dir: &Path,
     readme: &ReadmeCase,
-    rule: FallRule,
+    rule: &FallRule,
     sitl_fall_rate_hz: f64,
 ) -> Result<ReplayRow, LogError> {
     let truth = read_truedata(case_dir)?;
@@ -308,11 +299,14 @@ pub fn replay_case(
 
     // Step 7: the fall.
     let strict = (0..n)
-        .find(|&r| truth.pos_ned_m[r][2].abs() < 1.2 && truth.vel_ned_mps[r][2].abs() > 3.5)
+        .find(|&r| {
+            truth.pos_ned_m[r][2].abs() < rule.max_alt_m
+                && truth.vel_ned_mps[r][2].abs() > rule.min_descent_mps
+        })
         .map(|r| r + 1);
-    let fall_index = match (strict, rule) {
+    let fall_index = match (strict, rule.rule) {
         (Some(i), _) => i,
-        (None, FallRule::FallAtEnd) if fell => n,
+        (None, FallRuleKind::FallAtEnd) if fell => n,
         _ => 0,
     };
     let mut v = Vec::with_capacity(n + 1);
@@ -374,7 +368,7 @@ pub fn replay_case(
         fall_vel_mps,
         fall_energy_j,
         ended_by_fall: fell,
-        fall_rule: rule,
+        fall_rule: rule.rule,
         score: out.score,
         level: out.level,
     })
@@ -442,7 +436,7 @@ pub fn pooled_sitl_rate_hz(set_dir: &Path, cases: &[ReadmeCase]) -> Result<Optio
 }
 
 /// Replays every case of the data set (or one of its halves) in set, then case order.
-pub fn replay_dataset(dir: &Path, rule: FallRule) -> Result<Vec<ReplayRow>, LogError> {
+pub fn replay_dataset(dir: &Path, rule: &FallRule) -> Result<Vec<ReplayRow>, LogError> {
     let mut rows = Vec::new();
     for set in set_dirs(dir)? {
         let cases = read_readme(&set)?;

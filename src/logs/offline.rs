@@ -214,14 +214,13 @@ pub struct OfflineOptions {
     pub mass_kg: f64,
     /// Penalty k of Eq. 5.
     pub penalty: f64,
-    /// Profust indicators, η and fall rule (the campaign's `assessment:`).
+    /// Profust indicators, η and the fall rule that decides the log's fall (the campaign's
+    /// `assessment:`).
     pub assessment: Assessment,
     /// Population densities and mitigations for the MTBF table, and the ELOS parameters.
     pub densities: Vec<Density>,
     pub mitigations: Vec<f64>,
     pub elos: Elos,
-    /// Thresholds of the outcome rules (the SIL defaults).
-    pub outcome: OutcomeParams,
 }
 
 impl Default for OfflineOptions {
@@ -234,7 +233,6 @@ impl Default for OfflineOptions {
             densities: Vec::new(),
             mitigations: Vec::new(),
             elos: Elos::default(),
-            outcome: OutcomeParams::default(),
         }
     }
 }
@@ -306,8 +304,12 @@ pub fn assess_flight(
         return Err("the log's sample times are not finite and non-decreasing".into());
     }
     let nominal_hz = (s.len() - 1) as f64 / (t_end - t0).max(1e-9);
-    let mut acc = OutcomeAccumulator::new(opt.mass_kg, opt.outcome.clone(), Vec::new())
-        .recording_every_tick(nominal_hz);
+    let mut acc = OutcomeAccumulator::new(
+        opt.mass_kg,
+        OutcomeParams::with_fall(&opt.assessment.fall),
+        Vec::new(),
+    )
+    .recording_every_tick(nominal_hz);
     acc.event(&TraceEvent {
         t_s: t0,
         kind: EventKind::Armed,

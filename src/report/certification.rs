@@ -12,7 +12,6 @@
 use super::fmea::FmeaTable;
 use super::summary::{VerdictCounts, frames};
 use super::text::{fixed, percent};
-use crate::assess::gates::level_name;
 use crate::campaign::FallRuleKind;
 use crate::case::Mode;
 use crate::results::Verdict;
@@ -268,7 +267,7 @@ impl Certification {
             gates.push(format!("max_p_crash: P_crash ≤ {v}"));
         }
         if !g.forbidden_levels.is_empty() {
-            let l: Vec<&str> = g.forbidden_levels.iter().map(|l| level_name(*l)).collect();
+            let l: Vec<&str> = g.forbidden_levels.iter().map(|l| l.as_str()).collect();
             gates.push(format!("forbidden_levels: level not in {}", l.join(", ")));
         }
         if g.no_fall {
@@ -310,7 +309,7 @@ impl Certification {
                             "no".into()
                         },
                         fixed(a.safety_score, 3),
-                        a.safety_level.clone(),
+                        a.safety_level.to_string(),
                         percent(a.p_crash),
                         a.status_after_fault.clone().unwrap_or_else(|| "–".into()),
                     ),

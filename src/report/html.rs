@@ -188,7 +188,7 @@ fn case_cells(c: &CaseResult) -> Vec<String> {
                 .collect::<Vec<_>>()
                 .join(", "),
             fixed(a.safety_score, 3),
-            a.safety_level.clone(),
+            a.safety_level.to_string(),
             join_f(&a.indicator_scores, 3),
             fixed(a.crash_score, 3),
             percent(a.p_crash),
@@ -449,7 +449,7 @@ fn regression_rows(c: &crate::compare::Comparison) -> Vec<RegressionRow> {
             verdict: before_after(ch.baseline_verdict, ch.new_verdict, |v| {
                 v.as_str().to_string()
             }),
-            level: before_after(ch.baseline_level.clone(), ch.new_level.clone(), |l| l),
+            level: before_after(ch.baseline_level, ch.new_level, |l| l.to_string()),
             score: before_after(ch.baseline_score, ch.new_score, |x| fixed(x, 3)),
             fall: before_after(ch.baseline_fall, ch.new_fall, |b| {
                 yes_no(Some(b)).to_string()

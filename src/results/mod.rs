@@ -9,7 +9,7 @@ pub mod hold;
 pub mod montecarlo;
 pub mod search;
 
-use crate::campaign::{Assessment, Density, Elos, Gates, TraceItem};
+use crate::campaign::{Assessment, Density, Elos, Gates, SafetyLevel, TraceItem};
 use crate::case::Mode;
 use crate::fault::{EffectCheck, FaultKind};
 use serde::{Deserialize, Serialize};
@@ -234,7 +234,7 @@ pub struct CaseAssessment {
     /// Profust failure-safety score and level (reference-exact over the campaign's indicators).
     pub safety_score: f64,
     /// `unaffected` / `slight` / `serious` / `dangerous` / `disaster`.
-    pub safety_level: String,
+    pub safety_level: SafetyLevel,
     pub indicator_scores: Vec<f64>,
     pub crash_score: f64,
     /// Crash probability (Eq. 5) with the fault's penalty `penalty_k` and the campaign's η.
@@ -386,7 +386,11 @@ pub mod sample {
     use super::*;
 
     /// An assessment with the given fall flag, score and level; other fields neutral.
-    pub fn assessment(is_fall: bool, safety_score: f64, safety_level: &str) -> CaseAssessment {
+    pub fn assessment(
+        is_fall: bool,
+        safety_score: f64,
+        safety_level: SafetyLevel,
+    ) -> CaseAssessment {
         CaseAssessment {
             injection_time_s: Some(10.0),
             end_time_s: 20.0,
@@ -415,7 +419,7 @@ pub mod sample {
             detections: vec![],
             failsafes: vec![],
             safety_score,
-            safety_level: safety_level.to_string(),
+            safety_level,
             indicator_scores: vec![safety_score],
             crash_score: 0.1,
             p_crash: 0.5,

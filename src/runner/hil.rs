@@ -53,7 +53,7 @@ impl<'a> HilExecutor<'a> {
             index_of: case_indices(campaign),
             pool: RigPool::new(campaign.rigs.clone()),
             plots: PlotPolicy::auto(selected_cases),
-            options: FlightOptions::default(),
+            options: FlightOptions::for_campaign(campaign),
             max_attempts: DEFAULT_MAX_ATTEMPTS,
             px4: vec![None; campaign.rigs.len()],
             out_dir: None,

@@ -10,10 +10,12 @@ pub mod filter;
 pub mod hil;
 pub mod journal;
 pub mod progress;
+pub mod shard;
 pub mod sil;
 
 pub use event::{Counts, EventSink, RunEvent, Tee};
 pub use filter::{Filter, FilterError};
+pub use shard::{Shard, shard_of};
 
 use crate::case::Case;
 use crate::results::Verdict;
@@ -216,7 +218,6 @@ pub fn run<E: CaseExecutor>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::case::{Rates, Site};
     use crate::frame::{Aero, Drag, DragModel, Frame, Layout, MotorModel, RotationalDrag};
     use std::sync::atomic::AtomicUsize;
 
@@ -258,20 +259,12 @@ mod tests {
 
     fn cases(n: usize) -> Vec<Case> {
         (0..n)
-            .map(|i| Case {
-                id: format!("C{i:03}"),
-                hash: format!("h{i}"),
-                mode: Default::default(),
-                frame: test_frame(),
-                faults: vec![],
-                sequence: vec![],
-                legacy_sequence: None,
-                seed: i as u64,
-                rates: Rates::default(),
-                site: Site::default(),
-                traces: vec![],
-                rig: None,
-                max_time_s: 1.0,
+            .map(|i| {
+                Case::builder(format!("C{i:03}"), test_frame())
+                    .hash(format!("h{i}"))
+                    .seed(i as u64)
+                    .max_time_s(1.0)
+                    .build()
             })
             .collect()
     }

@@ -28,7 +28,7 @@ impl<'a> SilExecutor<'a> {
             campaign,
             index_of: case_indices(campaign),
             plots: PlotPolicy::auto(selected_cases),
-            options: FlightOptions::default(),
+            options: FlightOptions::for_campaign(campaign),
         }
     }
 

@@ -2,7 +2,7 @@
 //!
 //! Both laws of [`MotorModel`] are implemented. The body sees the rotor state at the start of
 //! each physics step, held over the step (RflySim's generated model behaves this way: its
-//! specific force in a step is constant, see `tests/sim_reference.rs`).
+//! specific force in a step is constant, see `tests/sim/sim_reference.rs`).
 
 use crate::frame::{Frame, MotorModel, Spin};
 use crate::signals::MAX_MOTORS;

@@ -2,7 +2,7 @@
 //! containing ':' (built as a serial config, not a URL), and through `TTYPort::pair()` with a
 //! pyserial peer.
 
-mod hil_common;
+use crate::hil_common;
 
 use hil_common::{Peer, python_peer_available, test_options, u64s};
 use rflysat::hil::connection;

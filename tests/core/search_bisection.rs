@@ -1,6 +1,7 @@
 //! Safety-margin search: campaign syntax, parameter setting and the bisection itself, flown by
 //! a synthetic flyer with a known threshold (real SIL flights need `flight::fly`).
 
+use rflysat::campaign::SafetyLevel;
 use rflysat::campaign::{self, Criterion};
 use rflysat::case::Case;
 use rflysat::fault::FaultKind;
@@ -35,7 +36,7 @@ fn flyer(threshold: f64) -> impl Fn(&Case) -> CaseResult + Sync {
             0,
             &c.id,
             Verdict::Pass,
-            Some(sample::assessment(fall, score, "slight")),
+            Some(sample::assessment(fall, score, SafetyLevel::Slight)),
         )
     }
 }
@@ -194,7 +195,7 @@ fn hover_limits_are_checked_after_the_settling_time_only() {
         yaw_rate_radps: yaw,
         heading_error_deg: heading,
     };
-    let mut a = sample::assessment(false, 0.8, "slight");
+    let mut a = sample::assessment(false, 0.8, SafetyLevel::Slight);
     a.hold = Some(hold.clone());
     let r = sample::case(0, "c", Verdict::Pass, Some(a.clone()));
     let c = search::hover_check(&limits, &r).unwrap().unwrap();

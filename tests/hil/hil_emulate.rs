@@ -1,7 +1,7 @@
 //! The emulated rig (`rflysat rig emulate`): rflysat's built-in autopilot behind the HIL link
 //! flies the full simulator in lockstep, commanded over the same link like PX4.
 
-mod hil_common;
+use crate::hil_common;
 
 use rflysat::case::{Rates, Site};
 use rflysat::hil::emulator::EmulatorConfig;

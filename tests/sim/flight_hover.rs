@@ -1,27 +1,20 @@
 //! Closed-loop SIL flights without faults: hover accuracy, step response, every shipped frame,
 //! determinism. Cases are built in code on the built-in frames.
 
-use rflysat::case::{Case, Mode, Rates, Site, Step};
+use rflysat::case::{Case, Step};
 use rflysat::flight::fly;
 use rflysat::frame::{builtin_frame, builtin_frame_names};
 use rflysat::trace::{CsvSink, MemorySink, TraceRow};
 
 fn case(frame: &str, sequence: Vec<Step>, max_time_s: f64, seed: u64) -> Case {
-    Case {
-        id: format!("{frame}-test"),
-        hash: String::new(),
-        mode: Mode::Sil,
-        frame: builtin_frame(frame).expect("built-in frame"),
-        faults: vec![],
-        sequence,
-        legacy_sequence: None,
-        seed,
-        rates: Rates::default(),
-        site: Site::default(),
-        traces: vec![],
-        rig: None,
-        max_time_s,
-    }
+    Case::builder(
+        format!("{frame}-test"),
+        builtin_frame(frame).expect("built-in frame"),
+    )
+    .sequence(sequence)
+    .seed(seed)
+    .max_time_s(max_time_s)
+    .build()
 }
 
 fn hover_case(frame: &str, alt_m: f64, hold_s: f64) -> Case {

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-mod logs_common;
+use crate::logs_common;
 
 use logs_common::{DATASET, dataset, rflysat};
 

@@ -1,6 +1,7 @@
 //! Monte Carlo: seeds expand to cases, families aggregate them, the gate reads the upper bound.
 
 use rflysat::campaign;
+use rflysat::campaign::SafetyLevel;
 use rflysat::montecarlo;
 use rflysat::results::Verdict;
 use rflysat::results::sample;
@@ -61,7 +62,7 @@ fn families_aggregate_crash_rate_with_wilson_interval_and_gate_on_the_upper_boun
                 i,
                 &case.id,
                 Verdict::Pass,
-                Some(sample::assessment(fall, score, "slight")),
+                Some(sample::assessment(fall, score, SafetyLevel::Slight)),
             )
         })
         .collect();
@@ -106,7 +107,7 @@ fn errored_flights_are_counted_apart_from_the_rate() {
                 i,
                 &case.id,
                 Verdict::Pass,
-                Some(sample::assessment(false, 0.9, "slight")),
+                Some(sample::assessment(false, 0.9, SafetyLevel::Slight)),
             )
         })
         .collect();

@@ -68,7 +68,7 @@ fn a_campaign_sibling_frames_directory_overrides_the_built_in_frame() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("frames")).unwrap();
     let text =
-        include_str!("../frames/feisi-fs-x200.yaml").replace("mass_kg: 1.0192", "mass_kg: 1.2");
+        include_str!("../../frames/feisi-fs-x200.yaml").replace("mass_kg: 1.0192", "mass_kg: 1.2");
     std::fs::write(dir.path().join("frames/feisi-fs-x200.yaml"), text).unwrap();
     let f = frame::find_frame("feisi-fs-x200", Some(dir.path()))
         .unwrap()
@@ -87,10 +87,10 @@ fn a_campaign_sibling_frames_directory_overrides_the_built_in_frame() {
 }
 
 fn bad(edit: (&str, &str)) -> String {
-    let text = include_str!("../frames/rflysim-quadx-default.yaml").replace(edit.0, edit.1);
+    let text = include_str!("../../frames/rflysim-quadx-default.yaml").replace(edit.0, edit.1);
     assert_ne!(
         text,
-        include_str!("../frames/rflysim-quadx-default.yaml"),
+        include_str!("../../frames/rflysim-quadx-default.yaml"),
         "edit {edit:?} did not apply"
     );
     let e = frame::parse_frame_str(&text, Path::new("f.yaml")).unwrap_err();
@@ -128,7 +128,7 @@ fn invalid_frames_are_rejected_with_the_field_named() {
 
 #[test]
 fn layouts_generate_their_rotor_tables_and_custom_needs_rotors() {
-    let text = include_str!("../frames/rflysim-quadx-default.yaml");
+    let text = include_str!("../../frames/rflysim-quadx-default.yaml");
     let start = text.find("rotors:").unwrap();
     let end = text.find("motor:").unwrap();
     let no_rotors = format!("{}{}", &text[..start], &text[end..]);

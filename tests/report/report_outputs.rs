@@ -1,7 +1,7 @@
 //! The reporters on a synthetic `Results`: snapshots of every text output, determinism, the
 //! JUnit round trip, FMEA rows against the paper's rating rules, HTML escaping, the CLI.
 
-mod report_fixture;
+use crate::report_fixture;
 
 use quick_junit::{NonSuccessKind, Report, TestCaseStatus};
 use rflysat::assess::fmea::Scale;

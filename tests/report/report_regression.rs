@@ -1,7 +1,7 @@
 //! The "Regression against baseline" section of report.html, on the synthetic results of the
 //! report fixture against a baseline with deliberate differences.
 
-mod report_fixture;
+use crate::report_fixture;
 
 use rflysat::compare::{CompareOptions, compare};
 use rflysat::report::{self, ReportOptions, html::Baseline};
@@ -18,7 +18,7 @@ fn baseline_and_new() -> (rflysat::results::Results, rflysat::results::Results) 
     if let Some(a) = first.assessment.as_mut() {
         a.is_fall = false;
         a.safety_score = 0.99;
-        a.safety_level = "unaffected".into();
+        a.safety_level = rflysat::campaign::SafetyLevel::Unaffected;
     }
     base.cases.pop();
     let mut gone = base.cases[1].clone();

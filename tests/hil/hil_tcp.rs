@@ -1,7 +1,7 @@
 //! The simulator side against a pymavlink autopilot over TCP loopback: rates, units,
 //! fields_updated, time monotonicity, lockstep, and link faults injected mid-run.
 
-mod hil_common;
+use crate::hil_common;
 
 use hil_common::{Peer, f, python_peer_available, tcp_rig, u64s};
 use rflysat::hil::link::LinkError;

@@ -1,7 +1,7 @@
 //! The built-in autopilot's fault detection and failsafes, flown in SIL: faults act on the
 //! simulated sensors and the autopilot only learns of them through its estimator.
 
-use rflysat::case::{Case, CaseFault, Mode, Rates, Site, Step, Trigger};
+use rflysat::case::{Case, CaseFault, Step, Trigger};
 
 use rflysat::fault::FmeaInfo;
 use rflysat::fault::{FaultKind, NoiseModel};
@@ -25,28 +25,20 @@ fn fault(kind: FaultKind, onset: Trigger) -> CaseFault {
 
 /// Hover at 5 m, inject at 10 s, hold 10 s more.
 fn hover_with(kind: FaultKind) -> Case {
-    Case {
-        id: format!("ap-{}", kind.name()),
-        hash: String::new(),
-        mode: Mode::Sil,
-        frame: builtin_frame("rflysim-quadx-default").expect("frame"),
-        faults: vec![fault(kind, Trigger::AtStep)],
-        sequence: vec![
+    let frame = builtin_frame("rflysim-quadx-default").expect("frame");
+    Case::builder(format!("ap-{}", kind.name()), frame)
+        .fault(fault(kind, Trigger::AtStep))
+        .sequence(vec![
             Step::Arm,
             Step::Wait { s: 1.0 },
             Step::Takeoff { alt_m: 5.0 },
             Step::Wait { s: 9.0 },
             Step::Inject { fault: 0 },
             Step::Wait { s: 10.0 },
-        ],
-        legacy_sequence: None,
-        seed: 3,
-        rates: Rates::default(),
-        site: Site::default(),
-        traces: vec![],
-        rig: None,
-        max_time_s: 30.0,
-    }
+        ])
+        .seed(3)
+        .max_time_s(30.0)
+        .build()
 }
 
 #[test]

@@ -8,7 +8,7 @@
 //! a failsafe landing and a claimed MTBF.
 #![allow(dead_code)]
 
-use rflysat::campaign::{Assessment, Density, Elos, Gates, Level, TraceItem};
+use rflysat::campaign::{Assessment, Density, Elos, Gates, SafetyLevel, TraceItem};
 use rflysat::case::Mode;
 use rflysat::fault::EffectCheck;
 use rflysat::fault::FaultKind;
@@ -61,7 +61,7 @@ pub fn meta() -> CampaignMeta {
         gates: Gates {
             min_safety_score: Some(0.2),
             max_p_crash: Some(0.95),
-            forbidden_levels: vec![Level::Disaster],
+            forbidden_levels: vec![SafetyLevel::Disaster],
             no_fall: true,
             mtbf_required_le_claimed: true,
             no_action_priority_h: false,
@@ -279,7 +279,7 @@ fn assessment(
         detections: vec![],
         failsafes: vec![],
         safety_score: score,
-        safety_level: level.into(),
+        safety_level: level.parse().expect("a level name"),
         indicator_scores: vec![score],
         crash_score: 0.0,
         p_crash,

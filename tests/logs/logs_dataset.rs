@@ -2,9 +2,10 @@
 //! (profust.md §7) reproduces every score and level of the data set's README §5 table, for
 //! both fall rules, and its fall detection agrees with the "ended by fall" column.
 
-use rflysat::logs::dataset::{FallRule, ReplayRow, replay_dataset};
+use rflysat::campaign::{FallRule, FallRuleKind};
+use rflysat::logs::dataset::{ReplayRow, replay_dataset};
 
-mod logs_common;
+use crate::logs_common;
 
 use logs_common::dataset;
 
@@ -82,8 +83,12 @@ fn find<'a>(rows: &'a [ReplayRow], set: &str, case: &str) -> &'a ReplayRow {
 #[test]
 fn every_case_reproduces_the_reference_scores_and_levels_under_both_fall_rules() {
     let Some(dir) = dataset() else { return };
-    for rule in [FallRule::Strict, FallRule::FallAtEnd] {
-        let rows = replay_dataset(dir, rule).unwrap();
+    for rule in [FallRuleKind::Strict, FallRuleKind::FallAtEnd] {
+        let fall = FallRule {
+            rule,
+            ..FallRule::default()
+        };
+        let rows = replay_dataset(dir, &fall).unwrap();
         assert_eq!(rows.len(), 58, "{rule:?}: all 58 cases are replayed");
         let mut mismatches = Vec::new();
         for &(set, case, n, fell, strict_idx, e_strict, e_end, s_strict, l_strict, s_end, l_end) in
@@ -91,13 +96,13 @@ fn every_case_reproduces_the_reference_scores_and_levels_under_both_fall_rules()
         {
             let r = find(&rows, set, case);
             let (score, level, energy) = match rule {
-                FallRule::Strict => (s_strict, l_strict, e_strict),
-                FallRule::FallAtEnd => (s_end, l_end, e_end),
+                FallRuleKind::Strict => (s_strict, l_strict, e_strict),
+                FallRuleKind::FallAtEnd => (s_end, l_end, e_end),
             };
             let fall_index = match rule {
-                FallRule::Strict => strict_idx,
-                FallRule::FallAtEnd if strict_idx == 0 && fell => n,
-                FallRule::FallAtEnd => strict_idx,
+                FallRuleKind::Strict => strict_idx,
+                FallRuleKind::FallAtEnd if strict_idx == 0 && fell => n,
+                FallRuleKind::FallAtEnd => strict_idx,
             };
             if r.rows != n
                 || r.ended_by_fall != fell
@@ -122,9 +127,26 @@ fn every_case_reproduces_the_reference_scores_and_levels_under_both_fall_rules()
 }
 
 #[test]
+fn the_fall_thresholds_decide_which_stored_row_is_the_fall() {
+    let Some(dir) = dataset() else { return };
+    let reference = replay_dataset(&dir.join("HITL"), &FallRule::default()).unwrap();
+    // No stored row descends faster than 1000 m/s: under that rule nothing falls.
+    let never = FallRule {
+        min_descent_mps: 1000.0,
+        ..FallRule::default()
+    };
+    let none = replay_dataset(&dir.join("HITL"), &never).unwrap();
+    assert!(
+        reference.iter().any(|r| r.fall_index > 0),
+        "the data set has falls"
+    );
+    assert!(none.iter().all(|r| r.fall_index == 0));
+}
+
+#[test]
 fn hitl_inject_indices_sit_just_before_the_ulog_fault_marker() {
     let Some(dir) = dataset() else { return };
-    let rows = replay_dataset(&dir.join("HITL"), FallRule::Strict).unwrap();
+    let rows = replay_dataset(&dir.join("HITL"), &FallRule::default()).unwrap();
     assert_eq!(rows.len(), 29);
     for r in &rows {
         let x = r
@@ -151,7 +173,7 @@ fn hitl_inject_indices_sit_just_before_the_ulog_fault_marker() {
 #[test]
 fn sitl_rates_follow_the_uniform_rate_model() {
     let Some(dir) = dataset() else { return };
-    let rows = replay_dataset(&dir.join("SITL"), FallRule::Strict).unwrap();
+    let rows = replay_dataset(&dir.join("SITL"), &FallRule::default()).unwrap();
     for r in &rows {
         if !r.ended_by_fall {
             assert!((r.span_s - r.scheduled_s).abs() < 1e-9, "{}", r.case);

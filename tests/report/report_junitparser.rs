@@ -2,7 +2,7 @@
 //! independent parser must see the same suites, statuses and messages. Skips (with a
 //! message) when python3 or junitparser is missing; `.ci/run` installs junitparser.
 
-mod report_fixture;
+use crate::report_fixture;
 
 use rflysat::report;
 use std::process::Command;

@@ -2,7 +2,7 @@
 //! DOM holds every table, and a screenshot is taken for review. Skips with a message when
 //! Chromium is not installed (`.ci/run` installs it).
 
-mod report_fixture;
+use crate::report_fixture;
 
 use rflysat::report;
 use std::path::Path;

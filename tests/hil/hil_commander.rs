@@ -1,7 +1,7 @@
 //! The upper controller against a pymavlink autopilot: every command's COMMAND_ACK checked
 //! and timed out, GCS heartbeat, offboard streaming, and sharing one link with the sim side.
 
-mod hil_common;
+use crate::hil_common;
 
 use hil_common::{f, python_peer_available, tcp_rig};
 use nalgebra::Vector3;

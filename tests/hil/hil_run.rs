@@ -5,7 +5,7 @@
 //!
 //! Every wait is bounded: processes are killed and the test fails past a generous watchdog.
 
-mod hil_common;
+use crate::hil_common;
 
 use rflysat::assess::outcome::FlightOutcome;
 use rflysat::campaign::{self, Campaign};

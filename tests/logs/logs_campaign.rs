@@ -2,13 +2,14 @@
 //! `real_log:`), `rflysat assess LOG` against a SIL case (same fields), and the fall rules on
 //! the shared data set's real runs.
 
-use rflysat::logs::dataset::{FallRule, replay_dataset};
+use rflysat::campaign::{FallRule, FallRuleKind};
+use rflysat::logs::dataset::replay_dataset;
 use rflysat::logs::offline::{OfflineOptions, assess_log};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-mod logs_common;
+use crate::logs_common;
 
 use logs_common::{dataset, rflysat};
 
@@ -271,7 +272,14 @@ const HITL_FELL: [&str; 9] = [
 #[test]
 fn the_sil_fall_rules_on_every_real_truth_folder_agree_with_the_crashed_runs() {
     let Some(d) = dataset() else { return };
-    let replay = replay_dataset(d, FallRule::FallAtEnd).unwrap();
+    let replay = replay_dataset(
+        d,
+        &FallRule {
+            rule: FallRuleKind::FallAtEnd,
+            ..FallRule::default()
+        },
+    )
+    .unwrap();
     assert_eq!(replay.len(), 58);
     for row in &replay {
         let dir = d.join(&row.set).join(&row.case);

@@ -3,7 +3,7 @@
 
 use rflysat::campaign;
 use rflysat::case::Case;
-use rflysat::cli::run::{Shard, shard_of};
+use rflysat::runner::{Shard, shard_of};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -1,0 +1,521 @@
+//! Cases: explicit cases and the matrix (frames × faults × sequences × seeds) built from the
+//! resolved parts, with rates, site, seeds and traces checked.
+
+use super::*;
+
+pub(super) fn resolve_rates(
+    cx: &mut Ctx,
+    r: Option<&At<crate::campaign::file::RatesDef>>,
+) -> Rates {
+    let mut rates = Rates::default();
+    let Some(r) = r else { return rates };
+    let v = &r.value;
+    for (slot, given, name) in [
+        (&mut rates.physics_hz, v.physics_hz, "physics_hz"),
+        (&mut rates.rate_loop_hz, v.rate_loop_hz, "rate_loop_hz"),
+        (
+            &mut rates.attitude_loop_hz,
+            v.attitude_loop_hz,
+            "attitude_loop_hz",
+        ),
+        (
+            &mut rates.position_loop_hz,
+            v.position_loop_hz,
+            "position_loop_hz",
+        ),
+        (&mut rates.trace_hz, v.trace_hz, "trace_hz"),
+    ] {
+        if let Some(g) = given {
+            *slot = g;
+            if !(g.is_finite() && g > 0.0 && g <= 100_000.0) {
+                cx.err(
+                    r,
+                    format!("rates.{name} must be a positive rate in Hz (at most 100000), got {g}"),
+                );
+            }
+        }
+    }
+    if rates.rate_loop_hz > rates.physics_hz
+        || rates.attitude_loop_hz > rates.physics_hz
+        || rates.position_loop_hz > rates.physics_hz
+        || rates.trace_hz > rates.physics_hz
+    {
+        cx.err(r, "rates: no loop or trace may run faster than physics_hz");
+    }
+    rates
+}
+
+pub(super) fn resolve_site(cx: &mut Ctx, s: Option<&At<crate::campaign::file::SiteDef>>) -> Site {
+    let mut site = Site::default();
+    let Some(s) = s else { return site };
+    let v = &s.value;
+    if let Some(x) = v.lat_deg {
+        site.lat_deg = x;
+    }
+    if let Some(x) = v.lon_deg {
+        site.lon_deg = x;
+    }
+    if let Some(x) = v.alt_m {
+        site.alt_m = x;
+    }
+    site.gravity_mps2 = v.gravity_mps2;
+    if !(site.lat_deg.is_finite() && (-90.0..=90.0).contains(&site.lat_deg)) {
+        cx.err(
+            s,
+            format!(
+                "site.lat_deg {} out of range: expected -90 to 90",
+                site.lat_deg
+            ),
+        );
+    }
+    if !(site.lon_deg.is_finite() && (-180.0..=180.0).contains(&site.lon_deg)) {
+        cx.err(
+            s,
+            format!(
+                "site.lon_deg {} out of range: expected -180 to 180",
+                site.lon_deg
+            ),
+        );
+    }
+    if !(site.alt_m.is_finite() && (-500.0..=10_000.0).contains(&site.alt_m)) {
+        cx.err(
+            s,
+            format!(
+                "site.alt_m {} out of range: expected -500 to 10000 m",
+                site.alt_m
+            ),
+        );
+    }
+    if let Some(g) = site.gravity_mps2
+        && !(g.is_finite() && (9.0..=10.5).contains(&g))
+    {
+        cx.err(
+            s,
+            format!("site.gravity_mps2 {g} out of range: expected 9 to 10.5 m/s^2"),
+        );
+    }
+    site
+}
+
+pub(super) struct Shared<'a> {
+    pub(super) frames: &'a BTreeMap<String, Frame>,
+    /// Frames listed in `frames` that did not load (already reported).
+    pub(super) failed_frames: &'a BTreeSet<String>,
+    pub(super) faults: &'a BTreeMap<String, FaultTemplate>,
+    pub(super) sequences: &'a BTreeMap<String, SequenceTemplate>,
+    pub(super) declared_sequences: Vec<String>,
+    pub(super) declared_faults: Vec<String>,
+    pub(super) rates: &'a Rates,
+    pub(super) site: &'a Site,
+    pub(super) rigs: &'a [Rig],
+    pub(super) trace_ids: &'a BTreeSet<String>,
+    pub(super) dir: Option<&'a Path>,
+}
+
+/// What one case is made of, before it is built.
+pub(super) struct CaseSpec<'a> {
+    pub(super) id: String,
+    pub(super) frame: &'a At<String>,
+    pub(super) faults: Vec<&'a At<String>>,
+    pub(super) sequence: &'a At<String>,
+    pub(super) seed: u64,
+    pub(super) mode: Mode,
+    pub(super) max_time_s: f64,
+    pub(super) rig: Option<&'a At<String>>,
+    pub(super) traces: Vec<String>,
+}
+
+pub(super) fn lookup_frame(cx: &mut Ctx, sh: &Shared, name: &At<String>) -> Option<Frame> {
+    if let Some(f) = sh.frames.get(&name.value) {
+        return Some(f.clone());
+    }
+    if sh.failed_frames.contains(&name.value) {
+        return None;
+    }
+    match frame::find_frame(&name.value, sh.dir) {
+        Ok(Some(f)) => Some(f),
+        Ok(None) => {
+            let mut known: Vec<String> = sh.frames.keys().cloned().collect();
+            for b in frame::builtin_frame_names() {
+                if !known.iter().any(|k| k == b) {
+                    known.push(b.to_string());
+                }
+            }
+            cx.err(
+                name,
+                format!(
+                    "unknown frame `{}`{}",
+                    name.value,
+                    suggest(&name.value, known.iter().map(String::as_str))
+                ),
+            );
+            None
+        }
+        Err(e) => {
+            cx.errors.push(e);
+            None
+        }
+    }
+}
+
+pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Case> {
+    let start = cx.errors.len();
+    let frame = lookup_frame(cx, sh, spec.frame);
+    let mut templates: Vec<(&str, &FaultTemplate)> = Vec::new();
+    for f in &spec.faults {
+        match sh.faults.get(&f.value) {
+            Some(t) => templates.push((f.value.as_str(), t)),
+            // Declared but invalid: already reported; build nothing rather than cascade.
+            None if sh.declared_faults.contains(&f.value) => return None,
+            None => cx.err(
+                f,
+                format!(
+                    "unknown fault `{}`{}",
+                    f.value,
+                    suggest(&f.value, sh.declared_faults.iter().map(String::as_str))
+                ),
+            ),
+        }
+    }
+    let seq = match sh.sequences.get(&spec.sequence.value) {
+        Some(s) => Some(s),
+        None if sh.declared_sequences.contains(&spec.sequence.value) => None,
+        None => {
+            cx.err(
+                spec.sequence,
+                format!(
+                    "unknown sequence `{}`{}",
+                    spec.sequence.value,
+                    suggest(
+                        &spec.sequence.value,
+                        sh.declared_sequences.iter().map(String::as_str)
+                    )
+                ),
+            );
+            None
+        }
+    };
+    if let Some(r) = spec.rig
+        && !sh.rigs.iter().any(|x| x.name == r.value)
+    {
+        cx.err(
+            r,
+            format!(
+                "unknown rig `{}`{}",
+                r.value,
+                suggest(&r.value, sh.rigs.iter().map(|x| x.name.as_str()))
+            ),
+        );
+    }
+    if spec.mode == Mode::Hil && sh.rigs.is_empty() {
+        cx.err(
+            spec.frame,
+            format!(
+                "case `{}` runs in mode hil but the campaign defines no `rigs`",
+                spec.id
+            ),
+        );
+    }
+    let (Some(frame), Some(seq)) = (frame, seq) else {
+        return None;
+    };
+    if cx.errors.len() > start {
+        return None;
+    }
+
+    // Faults: the named ones in order, then those a legacy sequence injects.
+    let named: Vec<&str> = templates.iter().map(|(n, _)| *n).collect();
+    let mut faults: Vec<CaseFault> = templates.iter().map(|(_, t)| t.fault.clone()).collect();
+    let n_named = faults.len();
+    faults.extend(seq.implicit.iter().cloned());
+    let mut sequence = Vec::new();
+    let mut injected = vec![false; n_named];
+    let mut cleared = vec![false; n_named];
+    for s in &seq.steps {
+        match s {
+            SeqStep::Plain(p) => sequence.push(p.clone()),
+            SeqStep::InjectImplicit(k) => sequence.push(Step::Inject { fault: n_named + k }),
+            SeqStep::InjectNamed(n, l, c) | SeqStep::ClearNamed(n, l, c) => {
+                let is_inject = matches!(s, SeqStep::InjectNamed(..));
+                match named.iter().position(|x| x == n) {
+                    Some(i) => {
+                        if is_inject {
+                            injected[i] = true;
+                            sequence.push(Step::Inject { fault: i });
+                        } else {
+                            cleared[i] = true;
+                            sequence.push(Step::Clear { fault: i });
+                        }
+                    }
+                    None => cx.err_at(
+                        *l,
+                        *c,
+                        format!(
+                            "sequence `{}` {} fault `{n}`, which case `{}` does not have (its faults: {})",
+                            spec.sequence.value,
+                            if is_inject { "injects" } else { "clears" },
+                            spec.id,
+                            if named.is_empty() { "none".to_string() } else { named.join(", ") }
+                        ),
+                    ),
+                }
+            }
+        }
+    }
+    for (i, (n, t)) in templates.iter().enumerate() {
+        let f = &mut faults[i];
+        f.onset = match t.onset.as_ref().map(|o| &o.value) {
+            None | Some(OnsetDef::Step) if injected[i] => Trigger::AtStep,
+            None | Some(OnsetDef::Step) => {
+                cx.err_at(t.line, t.col, format!(
+                    "fault `{n}` starts at its inject step, but sequence `{}` of case `{}` never injects it: add `- inject: {{fault: {n}}}` or give `onset: {{at_s: T}}`",
+                    spec.sequence.value, spec.id
+                ));
+                Trigger::AtStep
+            }
+            Some(OnsetDef::AtS(t_s)) => {
+                if injected[i] {
+                    cx.err_at(t.line, t.col, format!("fault `{n}` has `onset: {{at_s: {t_s}}}` and is also injected by sequence `{}`: use one", spec.sequence.value));
+                }
+                if *t_s > spec.max_time_s {
+                    cx.err_at(
+                        t.line,
+                        t.col,
+                        format!(
+                            "fault `{n}` starts at {t_s} s, after case `{}` ends ({} s)",
+                            spec.id, spec.max_time_s
+                        ),
+                    );
+                }
+                Trigger::AtTime { t_s: *t_s }
+            }
+        };
+        f.clear = match &t.clear {
+            None if cleared[i] => Trigger::AtStep,
+            None | Some(ClearDef::Never) => Trigger::Never,
+            Some(ClearDef::Step) if cleared[i] => Trigger::AtStep,
+            Some(ClearDef::Step) => {
+                cx.err_at(
+                    t.line,
+                    t.col,
+                    format!(
+                        "fault `{n}` clears at its clear step, but sequence `{}` never clears it",
+                        spec.sequence.value
+                    ),
+                );
+                Trigger::Never
+            }
+            Some(ClearDef::AtS(t_s)) => Trigger::AtTime { t_s: *t_s },
+            Some(ClearDef::AfterS(d)) => Trigger::AfterDuration { duration_s: *d },
+        };
+    }
+    if seq.wait_s > spec.max_time_s {
+        cx.err(
+            spec.sequence,
+            format!(
+                "sequence `{}` waits {} s in total, longer than max_time_s {} of case `{}`",
+                spec.sequence.value, seq.wait_s, spec.max_time_s, spec.id
+            ),
+        );
+    }
+    let mut traces = spec.traces;
+    for (_, t) in &templates {
+        traces.extend(t.traces.iter().cloned());
+    }
+    let mut seen = BTreeSet::new();
+    traces.retain(|t| seen.insert(t.clone()));
+    if cx.errors.len() > start {
+        return None;
+    }
+    let mut case = Case {
+        id: spec.id,
+        hash: String::new(),
+        mode: spec.mode,
+        frame,
+        faults,
+        sequence,
+        legacy_sequence: seq.legacy.clone(),
+        seed: spec.seed,
+        rates: sh.rates.clone(),
+        site: sh.site.clone(),
+        traces,
+        rig: spec.rig.map(|r| r.value.clone()),
+        max_time_s: spec.max_time_s,
+    };
+    case.hash = hash::case_hash(&case);
+    Some(case)
+}
+
+pub(super) fn check_traces(cx: &mut Ctx, sh: &Shared, traces: &[At<String>]) -> Vec<String> {
+    for t in traces {
+        if !sh.trace_ids.contains(&t.value) {
+            cx.err(
+                t,
+                format!(
+                    "unknown requirement/hazard `{}`{}",
+                    t.value,
+                    suggest(&t.value, sh.trace_ids.iter().map(String::as_str))
+                ),
+            );
+        }
+    }
+    traces.iter().map(|t| t.value.clone()).collect()
+}
+
+pub(super) fn build_explicit(
+    cx: &mut Ctx,
+    sh: &Shared,
+    c: &At<CaseDef>,
+    id_seed: Option<(String, u64)>,
+    mode: Mode,
+    seed: u64,
+    max_time_s: f64,
+) -> Option<Case> {
+    let v = &c.value;
+    let (id, seed) = id_seed.unwrap_or_else(|| (v.id.value.clone(), v.seed.unwrap_or(seed)));
+    let traces = check_traces(cx, sh, &v.traces);
+    let max_time_s = match &v.max_time_s {
+        Some(t) => positive(cx, t, "max_time_s"),
+        None => max_time_s,
+    };
+    build_case(
+        cx,
+        sh,
+        CaseSpec {
+            id,
+            frame: &v.frame,
+            faults: v.faults.iter().collect(),
+            sequence: &v.sequence,
+            seed,
+            mode: v.mode.unwrap_or(mode),
+            max_time_s,
+            rig: v.rig.as_ref(),
+            traces,
+        },
+    )
+}
+
+/// The seeds a `seeds` entry lists (`default` when absent).
+pub(super) fn resolve_seeds(
+    cx: &mut Ctx,
+    seeds: Option<&At<SeedsDef>>,
+    default: u64,
+    what: &str,
+) -> Vec<u64> {
+    let range = |cx: &mut Ctx, at: &At<SeedsDef>, count: u64, start: u64| {
+        if count == 0 || count as usize > MAX_CASES {
+            cx.err(
+                at,
+                format!("{what}.count {count} out of range: expected 1 to {MAX_CASES}"),
+            );
+            vec![]
+        } else {
+            (0..count).map(|i| start.wrapping_add(i)).collect()
+        }
+    };
+    match seeds.map(|s| (&s.value, s)) {
+        None => vec![default],
+        Some((SeedsDef::List(l), at)) => {
+            if l.is_empty() {
+                cx.err(at, format!("empty matrix: `{what}` lists no seed"));
+            }
+            l.clone()
+        }
+        Some((SeedsDef::Range { count, start }, at)) => range(cx, at, *count, *start),
+        Some((SeedsDef::Count(count), at)) => range(cx, at, *count, 0),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn expand_matrix(
+    cx: &mut Ctx,
+    sh: &Shared,
+    m: &At<crate::campaign::file::MatrixDef>,
+    mode: Mode,
+    seed: u64,
+    max_time_s: f64,
+    ids: &mut BTreeSet<String>,
+    cases: &mut Vec<Case>,
+) {
+    let v = &m.value;
+    for (len, what) in [
+        (v.frames.len(), "frames"),
+        (v.faults.len(), "faults"),
+        (v.sequences.len(), "sequences"),
+    ] {
+        if len == 0 {
+            cx.err(m, format!("empty matrix: `matrix.{what}` lists nothing, so the matrix has no cases (use `faults: [[]]` for a no-fault baseline)"));
+        }
+    }
+    let seeds = resolve_seeds(cx, v.seeds.as_ref(), seed, "matrix.seeds");
+    let total = v.frames.len() * v.faults.len() * v.sequences.len() * seeds.len();
+    if total > MAX_CASES {
+        cx.err(
+            m,
+            format!("the matrix expands to {total} cases: at most {MAX_CASES} are allowed"),
+        );
+        return;
+    }
+    let traces = check_traces(cx, sh, &v.traces);
+    // Fault-name lists as At<String> so errors point at the matrix entry.
+    let fault_sets: Vec<Vec<At<String>>> = v
+        .faults
+        .iter()
+        .map(|fs| {
+            fs.value
+                .0
+                .iter()
+                .map(|n| At {
+                    value: n.clone(),
+                    line: fs.line,
+                    col: fs.col,
+                    bytes: None,
+                })
+                .collect()
+        })
+        .collect();
+    for fr in &v.frames {
+        for fs in &fault_sets {
+            for sq in &v.sequences {
+                for &s in &seeds {
+                    let fault_part = if fs.is_empty() {
+                        "nofault".to_string()
+                    } else {
+                        fs.iter()
+                            .map(|f| sanitize(&f.value))
+                            .collect::<Vec<_>>()
+                            .join("+")
+                    };
+                    let id = format!(
+                        "{}-{}-{}-s{}",
+                        sanitize(&fr.value),
+                        fault_part,
+                        sanitize(&sq.value),
+                        s
+                    );
+                    if !ids.insert(id.clone()) {
+                        cx.err(m, format!("duplicate case id `{id}` generated by the matrix: another case already has it (ids keep only [A-Za-z0-9._-] of the names)"));
+                        continue;
+                    }
+                    if let Some(c) = build_case(
+                        cx,
+                        sh,
+                        CaseSpec {
+                            id,
+                            frame: fr,
+                            faults: fs.iter().collect(),
+                            sequence: sq,
+                            seed: s,
+                            mode,
+                            max_time_s,
+                            rig: None,
+                            traces: traces.clone(),
+                        },
+                    ) {
+                        cases.push(c);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! Integration tests: reports (JUnit, FMEA, certification, HTML), regression, scale-out (shards, merge, deploy, scripts) and the CLI beyond a single run.
+//!
+//! One test binary per area (each file below was a binary of its own): linking a handful of
+//! binaries instead of dozens is most of a clean test build on two cores.
+
+mod beyond_cli;
+mod report_chromium;
+mod report_fixture;
+mod report_junitparser;
+mod report_outputs;
+mod report_regression;
+mod scaleout_deploy;
+mod scaleout_end_to_end;
+mod scaleout_merge;
+mod scaleout_scripts;
+mod scaleout_shard;
