@@ -759,14 +759,16 @@ mod tests {
         let o = steady_descent(OutcomeParams::with_fall(&stricter), 5.0, 3.0, 4.0, true);
         assert_eq!(o.fall_rule.as_deref(), Some("descent"));
         // Only below `max_alt_m`: at 4 m/s the descent rule fires once under 1.2 m by default,
-        // and never with a 0.01 m ceiling (the contact at 4 m/s is then the impact rule).
-        let o = steady_descent(OutcomeParams::with_fall(&reference), 5.0, 4.0, 4.0, true);
+        // and never with a 1 µm ceiling (from 5.002 m in 4 mm steps the last airborne step is
+        // 2 mm up; the contact at 4 m/s is then the impact rule, whose speed is
+        // `min_descent_mps` too).
+        let o = steady_descent(OutcomeParams::with_fall(&reference), 5.002, 4.0, 4.0, true);
         assert_eq!(o.fall_rule.as_deref(), Some("descent"));
         let low = FallRule {
-            max_alt_m: 0.01,
+            max_alt_m: 1e-6,
             ..FallRule::default()
         };
-        let o = steady_descent(OutcomeParams::with_fall(&low), 5.0, 4.0, 4.0, true);
+        let o = steady_descent(OutcomeParams::with_fall(&low), 5.002, 4.0, 4.0, true);
         assert_eq!(o.fall_rule.as_deref(), Some("impact"));
     }
 
