@@ -21,6 +21,7 @@ pub mod diag;
 pub mod fault;
 pub mod flight;
 pub mod frame;
+pub mod gate;
 pub mod hil;
 pub mod logs;
 pub mod merge;

@@ -153,6 +153,22 @@ pub struct FamilyResult {
     pub max_crash_rate_upper: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gate_passed: Option<bool>,
+    /// Set in a shard's results: the shard holds only some of the family's seeds, so the gate
+    /// is recorded but not decided (`gate_passed` absent); `merge` decides it over every seed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub gate_deferred: bool,
+}
+
+/// Defer every family gate of a shard's results to `merge`: a shard that flew 2 of 20 seeds
+/// without a crash must neither pass nor fail the family's crash-rate bound.
+pub fn defer_gates(families: &mut [FamilyResult]) {
+    for f in families
+        .iter_mut()
+        .filter(|f| f.max_crash_rate_upper.is_some())
+    {
+        f.gate_passed = None;
+        f.gate_deferred = true;
+    }
 }
 
 /// The family key of a case: its content hash with the seed set to 0.
@@ -285,6 +301,7 @@ fn family(
         mtbf_required_h_eq5: p_eq5.map(|p| mtbf_rows(campaign, p)).unwrap_or_default(),
         max_crash_rate_upper: gate,
         gate_passed: gate.map(|g| flights > 0 && interval.hi <= g),
+        gate_deferred: false,
     }
 }
 

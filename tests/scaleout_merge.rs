@@ -312,9 +312,17 @@ fn a_missing_shard_is_refused_rather_than_merged_into_a_passing_gate() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("FAIL merge: shard 2/3 missing"), "{stderr}");
+    assert!(stderr.contains("FAIL run: shard 2/3 missing"), "{stderr}");
     let m = merged(&out);
-    assert_eq!(m.campaign.shard.as_deref(), Some("1,3/3"));
+    assert_eq!(m.campaign.shard.as_deref(), Some("1,3/3 merged"));
+    // The partial merge fails `gate` too: it is the results file that says shards are missing.
+    let o = Command::new(BIN).arg("gate").arg(&out).output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert_eq!(m.cases.len(), shards[0].cases.len() + shards[2].cases.len());
 }
 

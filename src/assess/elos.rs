@@ -273,3 +273,37 @@ mod tests {
         assert!(elos_per_h(0.9, 1e-3, 0.8, 0.0, &risk).is_err());
     }
 }
+
+/// Hours for a report: whole hours from 1000 h up, three significant digits below, and
+/// scientific notation under 0.001 h — a small required MTBF is never printed as `0`.
+pub fn hours_text(h: f64) -> String {
+    if !h.is_finite() {
+        return "–".into();
+    }
+    let a = h.abs();
+    if a >= 1000.0 || a == 0.0 {
+        format!("{h:.0}")
+    } else if a >= 0.001 {
+        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{h:.decimals$}")
+    } else {
+        format!("{h:.2e}")
+    }
+}
+
+#[cfg(test)]
+mod hours_text_tests {
+    use super::hours_text;
+
+    #[test]
+    fn small_hours_keep_three_significant_digits_and_are_never_zero() {
+        assert_eq!(hours_text(1_234_567.4), "1234567");
+        assert_eq!(hours_text(1234.4), "1234");
+        assert_eq!(hours_text(123.45), "123");
+        assert_eq!(hours_text(12.345), "12.3");
+        assert_eq!(hours_text(0.4567), "0.457");
+        assert_eq!(hours_text(0.004567), "0.00457");
+        assert_eq!(hours_text(0.0000456), "4.56e-5");
+        assert_eq!(hours_text(0.0), "0");
+    }
+}

@@ -45,9 +45,15 @@ pub fn read_results(path: &Path) -> Result<Results, String> {
 
 /// Recompute the merged results' Monte Carlo families from the campaign: the one given with
 /// `--campaign` (an error if it cannot be used), else the results' source file when it still
-/// hashes the same (a warning if not, and the families are left out rather than reported
-/// from partial shards).
-fn monte_carlo(args: &MergeArgs, had_families: bool, merged: &mut Results) -> Result<(), u8> {
+/// hashes the same. Without it the families are left out (a warning) rather than reported from
+/// partial shards — unless the shards deferred family gates to this merge: those must be
+/// decided, so that is invalid input (exit 2).
+fn monte_carlo(
+    args: &MergeArgs,
+    had_families: bool,
+    deferred: usize,
+    merged: &mut Results,
+) -> Result<(), u8> {
     let (path, explicit) = match &args.campaign {
         Some(p) => (p.clone(), true),
         None => (PathBuf::from(&merged.campaign.source), false),
@@ -71,9 +77,38 @@ fn monte_carlo(args: &MergeArgs, had_families: bool, merged: &mut Results) -> Re
         crate::merge::recompute_monte_carlo(&campaign, &sha, merged)
     };
     match load() {
-        Ok(()) => Ok(()),
+        Ok(()) => {
+            if deferred > 0 {
+                for f in merged
+                    .monte_carlo
+                    .iter()
+                    .filter(|f| f.gate_passed.is_some())
+                {
+                    eprintln!(
+                        "merge decided monte carlo {}: gate max_crash_rate_upper {} over {} seeds: {}: {}",
+                        f.family,
+                        f.max_crash_rate_upper.unwrap_or(f64::NAN),
+                        f.seeds.len(),
+                        crate::gate::crash_rate_text(f),
+                        if f.gate_passed == Some(true) {
+                            "pass"
+                        } else {
+                            "FAIL"
+                        }
+                    );
+                }
+            }
+            Ok(())
+        }
         Err(e) if explicit => {
             eprintln!("--campaign {e}");
+            Err(EXIT_INVALID_INPUT)
+        }
+        Err(e) if deferred > 0 => {
+            eprintln!(
+                "merge: the shards deferred {deferred} Monte Carlo family gate(s) to the merge, \
+                 which needs the campaign to decide them over every seed: {e}; pass --campaign FILE"
+            );
             Err(EXIT_INVALID_INPUT)
         }
         Err(e) => {
@@ -122,6 +157,11 @@ pub fn run(args: MergeArgs) -> ExitCode {
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
     let had_families = inputs.iter().any(|r| !r.monte_carlo.is_empty());
+    let deferred = inputs
+        .iter()
+        .flat_map(|r| &r.monte_carlo)
+        .filter(|f| f.gate_deferred)
+        .count();
     let mut merged = match merge(inputs) {
         Ok(mut m) => {
             if !coverage.is_complete() {
@@ -131,7 +171,11 @@ pub fn run(args: MergeArgs) -> ExitCode {
                     .filter(|k| !coverage.missing.contains(k))
                     .map(|k| k.to_string())
                     .collect();
-                m.campaign.shard = Some(format!("{}/{n}", present.join(",")));
+                m.campaign.shard = Some(format!(
+                    "{}/{n}{}",
+                    present.join(","),
+                    crate::gate::PARTIAL_MERGE
+                ));
             }
             m
         }
@@ -140,7 +184,7 @@ pub fn run(args: MergeArgs) -> ExitCode {
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
     };
-    if let Err(code) = monte_carlo(&args, had_families, &mut merged) {
+    if let Err(code) = monte_carlo(&args, had_families, deferred, &mut merged) {
         return ExitCode::from(code);
     }
     if let Err(e) = std::fs::create_dir_all(&args.out).and_then(|_| merged.write_to_dir(&args.out))
@@ -153,36 +197,6 @@ pub fn run(args: MergeArgs) -> ExitCode {
         merged.cases.len(),
         args.out.join("results.json").display()
     );
-    super::gate::print_summary(&merged);
-    let mut not_run = merged
-        .campaign
-        .cases_in_campaign
-        .saturating_sub(merged.cases.len());
-    if !coverage.is_complete() {
-        eprintln!(
-            "FAIL merge: shard {} missing: its cases were not run",
-            missing_list(&coverage)
-        );
-        not_run = not_run.max(1);
-    } else if not_run > 0 && merged.campaign.filter.is_some() {
-        // A filtered run selects fewer cases than the campaign has: that is not a gap.
-        not_run = 0;
-    }
-    if not_run > 0 {
-        eprintln!(
-            "FAIL merge: {not_run} of the campaign's {} cases are in none of the inputs",
-            merged.campaign.cases_in_campaign
-        );
-    }
-    let beyond = super::gate::beyond_failures(&merged);
-    for line in &beyond {
-        eprintln!("{line}");
-    }
-    // Missing evidence fails the gate, as cases a run did not fly do.
-    let code = super::gate::exit_code(&merged, not_run);
-    ExitCode::from(if code == crate::diag::EXIT_OK && !beyond.is_empty() {
-        crate::diag::EXIT_GATE_FAILED
-    } else {
-        code
-    })
+    // Missing shards or cases fail the gate, as cases a run did not fly do.
+    ExitCode::from(super::gate::print_outcome(&merged))
 }

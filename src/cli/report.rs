@@ -1,5 +1,7 @@
 //! `rflysat report RESULTS.json [--out DIR]`: regenerate every report (JUnit, FMEA, the
-//! certification report, HTML) from a results file alone.
+//! certification report, HTML) from a results file alone, and exit with the gate's code
+//! (as `rflysat gate`): 0 passed, 1 failed, 3 rig errors remain; 1 also for a regression
+//! with `--fail-on-regression`.
 
 use crate::assess::fmea::Scale;
 use crate::cli::fmea::ScaleArg;
@@ -105,20 +107,18 @@ pub fn run(args: ReportArgs) -> ExitCode {
             for p in paths {
                 println!("{}", p.display());
             }
-            match &comparison {
-                Some(c) => {
-                    eprintln!(
-                        "{} regressions, {} improvements against {label}",
-                        c.regressions, c.improvements
-                    );
-                    if args.fail_on_regression && c.regressions > 0 {
-                        ExitCode::from(crate::diag::EXIT_GATE_FAILED)
-                    } else {
-                        ExitCode::SUCCESS
-                    }
+            // The reports show the gate's outcome; so does the exit code (as `rflysat gate`).
+            let mut code = super::gate::print_outcome(&results);
+            if let Some(c) = &comparison {
+                eprintln!(
+                    "{} regressions, {} improvements against {label}",
+                    c.regressions, c.improvements
+                );
+                if args.fail_on_regression && c.regressions > 0 && code == crate::diag::EXIT_OK {
+                    code = crate::diag::EXIT_GATE_FAILED;
                 }
-                None => ExitCode::SUCCESS,
             }
+            ExitCode::from(code)
         }
         Err(e) => {
             eprintln!("writing reports to {}: {e}", out.display());

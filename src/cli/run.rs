@@ -2,7 +2,7 @@
 //! and gate (exit 0 all gates hold, 1 a gate failed, 2 invalid input, 3 infrastructure error).
 
 use crate::assess::plots::PlotPolicy;
-use crate::campaign::{self, Campaign};
+use crate::campaign::Campaign;
 use crate::case::{Case, Mode};
 use crate::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
@@ -151,7 +151,7 @@ pub fn run(args: RunArgs) -> ExitCode {
 
 fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     let invalid = |m: String| (EXIT_INVALID_INPUT, m);
-    let campaign = campaign::load(&args.campaign).map_err(|diags| {
+    let checked = crate::gate::load_campaign(&args.campaign).map_err(|diags| {
         (
             EXIT_INVALID_INPUT,
             diags
@@ -161,6 +161,10 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
                 .join("\n"),
         )
     })?;
+    for w in &checked.warnings {
+        eprintln!("{w}");
+    }
+    let campaign = checked.campaign;
     let filter = match &args.filter {
         Some(f) => Filter::parse(f).map_err(|e| invalid(e.to_string()))?,
         None => Filter::All,
@@ -243,7 +247,11 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
         .iter()
         .zip(output.records.iter().map(Option::as_ref))
         .collect();
-    let monte_carlo = crate::montecarlo::aggregate(&campaign, &pairs);
+    let mut monte_carlo = crate::montecarlo::aggregate(&campaign, &pairs);
+    if shard.is_some() {
+        // A shard holds only some seeds of a family: the merge decides the family gates.
+        crate::montecarlo::defer_gates(&mut monte_carlo);
+    }
     // Searches run once: in an unsharded run, or in shard 1.
     let searches = if shard.is_none_or(|s| s.k == 1) {
         run_searches(&campaign, &exec.sil, jobs, args.quiet)?
@@ -290,18 +298,11 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
             ));
         }
     }
-    super::gate::print_summary(&results);
     if let Some(c) = crate::logs::compare::CredibilitySummary::of(&results.cases) {
         eprintln!("{}", c.line());
     }
-    let beyond_failed = print_beyond_summary(&results);
     eprintln!("results: {}", out.join("results.json").display());
-    let code = super::gate::exit_code(&results, output.counts.not_run);
-    Ok(if code == crate::diag::EXIT_OK && beyond_failed {
-        crate::diag::EXIT_GATE_FAILED
-    } else {
-        code
-    })
+    Ok(super::gate::print_outcome(&results))
 }
 
 /// Plan-time checks of HIL cases against the rigs (exit 2 before anything flies): a pinned
@@ -393,16 +394,6 @@ fn run_searches(
         }
     }
     Ok(results)
-}
-
-/// Report searches that found no threshold and Monte Carlo families that broke
-/// `max_crash_rate_upper`; true if any did.
-fn print_beyond_summary(results: &Results) -> bool {
-    let lines = super::gate::beyond_failures(results);
-    for line in &lines {
-        eprintln!("{line}");
-    }
-    !lines.is_empty()
 }
 
 fn write_run_json(

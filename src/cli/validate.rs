@@ -1,14 +1,18 @@
 //! `rflysat validate FILE`: check a campaign without running anything; nothing is written.
 
-use crate::campaign;
 use crate::diag::{EXIT_INVALID_INPUT, EXIT_OK};
 use std::path::Path;
 use std::process::ExitCode;
 
 /// Print a one-line summary (exit 0) or every error as `FILE:LINE:COL: message` (exit 2).
+/// Gates that cannot fail on the campaign are errors ([`crate::gate::check_campaign`]).
 pub fn run(file: &Path) -> ExitCode {
-    match campaign::load(file) {
-        Ok(c) => {
+    match crate::gate::load_campaign(file) {
+        Ok(checked) => {
+            for w in &checked.warnings {
+                eprintln!("{w}");
+            }
+            let c = checked.campaign;
             let faults: usize = c.cases.iter().map(|k| k.faults.len()).sum();
             println!(
                 "{}: valid campaign `{}` ({}): {} case{}, {} fault injection{}, catalog {}",

@@ -12,7 +12,6 @@
 use super::fmea::FmeaTable;
 use super::summary::{VerdictCounts, frames};
 use super::text::{fixed, percent};
-use crate::assess::gates::level_name;
 use crate::campaign::FallRuleKind;
 use crate::case::Mode;
 use crate::results::{CaseResult, Results};
@@ -87,6 +86,37 @@ pub struct ResultRow {
     pub detail: String,
 }
 
+/// One Monte Carlo family: its crash rate with the Wilson interval, and its gate.
+#[derive(Debug, Clone, Serialize)]
+pub struct FamilyRow {
+    pub family: String,
+    pub frame: String,
+    pub faults: String,
+    pub flights: u64,
+    pub errors: u64,
+    pub crashes: u64,
+    pub crash_rate: String,
+    /// `[lo, hi]` at `confidence`.
+    pub interval: String,
+    pub confidence: String,
+    /// `max_crash_rate_upper` bound, `–` when not gated.
+    pub bound: String,
+    /// `pass`, `fail`, `deferred to merge`, `not gated`.
+    pub gate: String,
+}
+
+/// One safety-margin search.
+#[derive(Debug, Clone, Serialize)]
+pub struct SearchRow {
+    pub name: String,
+    pub frame: String,
+    pub parameter: String,
+    pub criterion: String,
+    pub status: String,
+    pub threshold: String,
+    pub message: String,
+}
+
 /// Something that did not go as planned.
 #[derive(Debug, Clone, Serialize)]
 pub struct Deviation {
@@ -123,6 +153,13 @@ pub struct Certification {
     pub fall_rule: String,
     pub counts: VerdictCounts,
     pub results: Vec<ResultRow>,
+    pub families: Vec<FamilyRow>,
+    pub searches: Vec<SearchRow>,
+    /// Did the gate pass ([`crate::gate::Outcome`])? And every failure, one line each.
+    pub passed: bool,
+    pub failures: Vec<String>,
+    /// Family gates a shard deferred to the merge.
+    pub deferred: Vec<String>,
     pub deviations: Vec<Deviation>,
     pub fmea_scale_note: String,
     pub fmea_table_md: String,
@@ -182,7 +219,8 @@ impl Certification {
     ) -> Certification {
         let meta = &results.campaign;
         let sha = super::sha256_hex(results_json);
-        let counts = VerdictCounts::of(results);
+        let outcome = crate::gate::Outcome::of(results);
+        let counts = outcome.counts;
 
         let mut modes = Vec::new();
         for c in &results.cases {
@@ -259,30 +297,7 @@ impl Certification {
             });
         }
 
-        let g = &meta.gates;
-        let mut gates = Vec::new();
-        if let Some(v) = g.min_safety_score {
-            gates.push(format!("min_safety_score: safety score ≥ {v}"));
-        }
-        if let Some(v) = g.max_p_crash {
-            gates.push(format!("max_p_crash: P_crash ≤ {v}"));
-        }
-        if !g.forbidden_levels.is_empty() {
-            let l: Vec<&str> = g.forbidden_levels.iter().map(|l| level_name(*l)).collect();
-            gates.push(format!("forbidden_levels: level not in {}", l.join(", ")));
-        }
-        if g.no_fall {
-            gates.push("no_fall: the vehicle must not fall".into());
-        }
-        if g.mtbf_required_le_claimed {
-            gates.push("mtbf_required_le_claimed: required MTBF (Eq. 6) ≤ claimed MTBF".into());
-        }
-        if g.no_action_priority_h {
-            gates.push("no_action_priority_h: no FMEA action priority H".into());
-        }
-        if g.require_fault_effective {
-            gates.push("require_fault_effective: every fault visibly acted".into());
-        }
+        let gates = crate::assess::gates::criteria(&meta.gates);
         let fr = &meta.assessment.fall;
         let fall_rule = format!(
             "A fall is the first sample below {} m above ground descending faster than {} m/s{}.",
@@ -341,9 +356,11 @@ impl Certification {
             })
             .collect();
 
+        let families = family_rows(results);
+        let searches = search_rows(results);
         let deviations = deviations(results);
         let credibility = credibility(results);
-        let open_items = open_items(results, fmea, &traceability);
+        let open_items = open_items(results, &outcome, fmea, &traceability);
 
         let seeds = results
             .cases
@@ -355,21 +372,13 @@ impl Certification {
             format!("results format {}", meta.results_format),
             format!("fault catalog {}", meta.catalog),
         ];
-        let conclusion = if counts.total == 0 {
-            "No case was run: no evidence.".to_string()
-        } else if counts.pass == counts.total && counts.not_run == 0 {
-            format!("All {} cases passed every gate.", counts.total)
-        } else {
-            format!(
-                "Not passed: {} of {} cases passed; {} failed, {} errored, {} rig error(s), {} not run.",
-                counts.pass,
-                counts.total + counts.not_run,
-                counts.fail,
-                counts.error,
-                counts.rig_error,
-                counts.not_run
-            )
-        };
+        let conclusion = conclusion(&outcome, results);
+        let failures = outcome.failures.iter().map(|f| f.line()).collect();
+        let deferred = outcome
+            .deferred
+            .iter()
+            .map(|d| format!("{}: {} {}", d.family, d.gate, d.message))
+            .collect();
 
         Certification {
             report_id: format!("{}-{}", meta.id, &sha[..12]),
@@ -434,6 +443,11 @@ impl Certification {
             fall_rule,
             counts,
             results: results_rows,
+            families,
+            searches,
+            passed: outcome.passed(),
+            failures,
+            deferred,
             deviations,
             fmea_scale_note: fmea.scale_note().to_string(),
             fmea_table_md: fmea.markdown_table(),
@@ -447,6 +461,117 @@ impl Certification {
             conclusion,
         }
     }
+}
+
+/// The overall conclusion, from the gate's outcome: what passed, and everything that did not.
+fn conclusion(outcome: &crate::gate::Outcome, results: &Results) -> String {
+    let c = &outcome.counts;
+    if c.total == 0 && results.monte_carlo.is_empty() && results.searches.is_empty() {
+        return "No case was run: no evidence.".to_string();
+    }
+    if outcome.passed() {
+        let mut s = format!("All {} cases passed every gate", c.total);
+        if outcome.families_gated > 0 {
+            s.push_str(&format!(
+                "; all {} Monte Carlo families kept the crash-rate bound",
+                outcome.families_gated
+            ));
+        }
+        if outcome.searches > 0 {
+            s.push_str(&format!(
+                "; all {} searches found a threshold",
+                outcome.searches
+            ));
+        }
+        if !outcome.deferred.is_empty() {
+            s.push_str(&format!(
+                "; {} Monte Carlo family gate(s) deferred to the merge of the shards (not decided here)",
+                outcome.deferred.len()
+            ));
+        }
+        return s + ".";
+    }
+    let mut parts = vec![format!(
+        "{} of {} cases passed; {} failed, {} errored, {} rig error(s), {} not run",
+        c.pass,
+        c.total + c.not_run,
+        c.fail,
+        c.error,
+        c.rig_error,
+        c.not_run
+    )];
+    if outcome.families_failed > 0 {
+        parts.push(format!(
+            "{} of {} Monte Carlo families broke max_crash_rate_upper",
+            outcome.families_failed, outcome.families_gated
+        ));
+    }
+    if outcome.searches_failed > 0 {
+        parts.push(format!(
+            "{} of {} searches found no threshold",
+            outcome.searches_failed, outcome.searches
+        ));
+    }
+    for f in outcome
+        .failures
+        .iter()
+        .filter(|f| f.subject == crate::gate::Subject::Run)
+    {
+        parts.push(f.message.clone());
+    }
+    format!("Not passed: {}.", parts.join("; "))
+}
+
+fn family_rows(results: &Results) -> Vec<FamilyRow> {
+    results
+        .monte_carlo
+        .iter()
+        .map(|f| FamilyRow {
+            family: f.family.clone(),
+            frame: f.frame.clone(),
+            faults: if f.faults.is_empty() {
+                "none".into()
+            } else {
+                f.faults.join(", ")
+            },
+            flights: f.flights,
+            errors: f.errors,
+            crashes: f.crashes,
+            crash_rate: fixed(f.crash_rate, 4),
+            interval: format!(
+                "[{}, {}]",
+                fixed(f.crash_rate_interval.lo, 4),
+                fixed(f.crash_rate_interval.hi, 4)
+            ),
+            confidence: format!("{} %", (f.confidence * 100.0).round()),
+            bound: f
+                .max_crash_rate_upper
+                .map_or_else(|| "–".into(), |b| b.to_string()),
+            gate: match (f.max_crash_rate_upper, f.gate_deferred, f.gate_passed) {
+                (None, _, _) => "not gated",
+                (Some(_), true, _) => "deferred to merge",
+                (Some(_), false, Some(true)) => "pass",
+                (Some(_), false, _) => "fail",
+            }
+            .into(),
+        })
+        .collect()
+}
+
+fn search_rows(results: &Results) -> Vec<SearchRow> {
+    results
+        .searches
+        .iter()
+        .map(|s| SearchRow {
+            name: s.name.clone(),
+            frame: s.frame.clone(),
+            parameter: format!("{} of {}", s.parameter, s.fault),
+            criterion: s.criterion.clone(),
+            status: s.status.clone(),
+            threshold: s.threshold.map_or_else(|| "–".into(), |t| t.to_string()),
+            message: s.message.clone(),
+        })
+        .collect()
 }
 
 fn trace_rows(results: &Results) -> Vec<TraceRow> {
@@ -543,7 +668,12 @@ fn credibility(results: &Results) -> Vec<String> {
     out
 }
 
-fn open_items(results: &Results, fmea: &FmeaTable, trace: &[TraceRow]) -> Vec<String> {
+fn open_items(
+    results: &Results,
+    outcome: &crate::gate::Outcome,
+    fmea: &FmeaTable,
+    trace: &[TraceRow],
+) -> Vec<String> {
     let mut out = Vec::new();
     for c in &results.cases {
         match c.verdict {
@@ -559,6 +689,19 @@ fn open_items(results: &Results, fmea: &FmeaTable, trace: &[TraceRow]) -> Vec<St
             )),
             Verdict::Pass => {}
         }
+    }
+    for f in outcome
+        .failures
+        .iter()
+        .filter(|f| f.subject != crate::gate::Subject::Case)
+    {
+        out.push(f.line().trim_start_matches("FAIL ").to_string());
+    }
+    for d in &outcome.deferred {
+        out.push(format!(
+            "monte carlo {}: gate {} deferred to the merge of the shards — decide it there",
+            d.family, d.gate
+        ));
     }
     for r in fmea.high_priority() {
         out.push(format!(

@@ -9,6 +9,13 @@
 //!   safety results (score, level, P_crash, fall, fall velocity, status, fault effective);
 //! * system-out: the case's event log, one `t_s event detail` line per event.
 //!
+//! Beyond the cases, a testsuite `<campaign id>.campaign` (only when there is something to
+//! put in it) holds one testcase per gated Monte Carlo family (`monte_carlo:<family>`, failing
+//! when its crash-rate bound broke `max_crash_rate_upper`, skipped when a shard deferred it to
+//! the merge), one per search (`search:<name>[<frame>]`, failing when no threshold was found),
+//! and one `run:<gate>` per run-level failure (cases not run, shards missing): a CI that reads
+//! only JUnit goes red exactly when `rflysat gate` fails (see [`crate::gate::Outcome`]).
+//!
 //! No timestamps or durations: the results carry no wall clock, and simulated time is not a
 //! test's run time.
 
@@ -54,7 +61,99 @@ pub fn build(results: &Results) -> Report {
         }
         report.add_test_suite(suite);
     }
+    if let Some(suite) = campaign_suite(results) {
+        report.add_test_suite(suite);
+    }
     report
+}
+
+/// The testsuite of what is not one case: families, searches, run-level failures.
+fn campaign_suite(results: &Results) -> Option<TestSuite> {
+    let id = &results.campaign.id;
+    let outcome = crate::gate::Outcome::of(results);
+    let classname = format!("{id}.campaign");
+    let mut cases = Vec::new();
+    let failing = |message: &str, kind: &str, text: &str| {
+        let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
+        st.set_message(message);
+        st.set_type(kind);
+        st.set_description(text);
+        st
+    };
+    for f in results
+        .monte_carlo
+        .iter()
+        .filter(|f| f.max_crash_rate_upper.is_some())
+    {
+        let bound = f.max_crash_rate_upper.unwrap_or(f64::NAN);
+        let rate = crate::gate::crash_rate_text(f);
+        let text = format!("max_crash_rate_upper {bound}: {rate}");
+        let failure = outcome
+            .failures
+            .iter()
+            .find(|x| x.subject == crate::gate::Subject::MonteCarlo && x.id == f.family);
+        let status = match failure {
+            Some(x) => failing(&format!("{}: {}", x.gate, x.message), &x.gate, &text),
+            None if f.gate_deferred => {
+                let mut st = TestCaseStatus::skipped();
+                st.set_message("max_crash_rate_upper deferred to merge (a shard holds some seeds)");
+                st.set_description(text);
+                st
+            }
+            None => TestCaseStatus::success(),
+        };
+        let mut tc = TestCase::new(format!("monte_carlo:{}", f.family), status);
+        tc.set_classname(classname.as_str());
+        for (k, v) in [
+            ("frame", f.frame.clone()),
+            ("faults", f.faults.join(",")),
+            ("flights", f.flights.to_string()),
+            ("errors", f.errors.to_string()),
+            ("crashes", f.crashes.to_string()),
+            ("crash_rate", f.crash_rate.to_string()),
+            ("crash_rate_lo", f.crash_rate_interval.lo.to_string()),
+            ("crash_rate_hi", f.crash_rate_interval.hi.to_string()),
+            ("confidence", f.confidence.to_string()),
+            ("max_crash_rate_upper", bound.to_string()),
+        ] {
+            tc.add_property(Property::new(k, v));
+        }
+        cases.push(tc);
+    }
+    for s in &results.searches {
+        let status = if s.status == "found" {
+            TestCaseStatus::success()
+        } else {
+            failing(
+                &format!("search: {}: {}", s.status, s.message),
+                "search",
+                &s.message,
+            )
+        };
+        let mut tc = TestCase::new(format!("search:{}[{}]", s.name, s.frame), status);
+        tc.set_classname(classname.as_str());
+        tc.add_property(Property::new("status", s.status.as_str()));
+        cases.push(tc);
+    }
+    for f in outcome
+        .failures
+        .iter()
+        .filter(|f| f.subject == crate::gate::Subject::Run)
+    {
+        let mut tc = TestCase::new(
+            format!("run:{}", f.gate),
+            failing(&f.message, &f.gate, &f.message),
+        );
+        tc.set_classname(classname.as_str());
+        cases.push(tc);
+    }
+    if cases.is_empty() {
+        return None;
+    }
+    let mut suite = TestSuite::new(classname.as_str());
+    suite.add_property(Property::new("campaign", id.as_str()));
+    suite.add_test_cases(cases);
+    Some(suite)
 }
 
 /// Renders `junit.xml`.

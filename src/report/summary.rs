@@ -2,43 +2,9 @@
 
 use crate::results::{CaseResult, Results};
 use crate::runner::Verdict;
-use serde::Serialize;
 use std::cmp::Ordering;
 
-/// How many cases got each verdict, and how many were planned but not reported.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct VerdictCounts {
-    pub total: usize,
-    pub pass: usize,
-    pub fail: usize,
-    pub error: usize,
-    pub rig_error: usize,
-    /// Selected cases with no result (a `--fail-fast` stop or an interrupted run).
-    pub not_run: usize,
-    /// Cases of the campaign the filter or shard left out.
-    pub filtered_out: usize,
-}
-
-impl VerdictCounts {
-    pub fn of(results: &Results) -> VerdictCounts {
-        let mut c = VerdictCounts {
-            total: results.cases.len(),
-            ..Default::default()
-        };
-        for r in &results.cases {
-            match r.verdict {
-                Verdict::Pass => c.pass += 1,
-                Verdict::Fail => c.fail += 1,
-                Verdict::Error => c.error += 1,
-                Verdict::RigError => c.rig_error += 1,
-            }
-        }
-        let meta = &results.campaign;
-        c.not_run = meta.cases_selected.saturating_sub(results.cases.len());
-        c.filtered_out = meta.cases_in_campaign.saturating_sub(meta.cases_selected);
-        c
-    }
-}
+pub use crate::gate::VerdictCounts;
 
 /// Rank of a verdict in the worst-first order: errors first (no evidence), then failures.
 fn verdict_rank(v: Verdict) -> u8 {
