@@ -120,7 +120,8 @@ jobs:
           echo "code=$?" >> "$GITHUB_OUTPUT"
       - name: rflysat report
         if: always() && hashFiles('merged/results.json') != ''
-        run: rflysat report merged/results.json
+        # Exits with the gate (1 = failed) like merge; the Gate step below decides.
+        run: rflysat report merged/results.json || [ $? -eq 1 ]
       - name: Publish JUnit
         if: always() && hashFiles('merged/junit.xml') != ''
         uses: mikepenz/action-junit-report@v5

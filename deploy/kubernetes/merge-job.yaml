@@ -67,7 +67,7 @@ spec:
               rflysat merge "$@" --out /results/merged
               code=$?
               if [ -f /results/merged/results.json ]; then
-                rflysat report /results/merged/results.json || exit 3
+                rflysat report /results/merged/results.json || [ $? -eq 1 ] || exit 3
               fi
               case "$code" in
                 0) echo "rflysat: gate passed" ;;

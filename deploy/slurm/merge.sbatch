@@ -32,7 +32,8 @@ done
 "$rflysat" merge "${inputs[@]}" --out "$results/merged"
 code=$?
 if [ -f "$results/merged/results.json" ]; then
-    "$rflysat" report "$results/merged/results.json" || exit 3
+    # report exits with the gate (0/1) as merge does; anything else is infrastructure.
+    "$rflysat" report "$results/merged/results.json" || [ $? -eq 1 ] || exit 3
 fi
 case "$code" in
     0) echo "rflysat: gate passed" ;;
