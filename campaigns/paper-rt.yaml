@@ -104,3 +104,4 @@ gates:
   forbidden_levels: [disaster]
   no_fall: true
   require_fault_effective: true
+  mission_completed: true

@@ -42,3 +42,4 @@ rigs:
 
 gates:
   no_fall: true
+  mission_completed: true

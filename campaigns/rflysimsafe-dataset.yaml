@@ -98,3 +98,6 @@ assessment:
     - {quantity: vel, axis: 1, weight: 1.0, target: 0.0}   # the reference's East velocity
   eta: 5
   fall: {rule: strict}
+
+gates:
+  mission_completed: true     # every control sequence flown as written (a fall ends it early)

@@ -21,7 +21,10 @@ mod sim_plant;
 #[cfg(test)]
 mod testplant;
 
-use crate::assess::outcome::{FaultEffect, FlightOutcome, OutcomeAccumulator, OutcomeParams};
+use crate::assess::outcome::{
+    FaultEffect, FlightOutcome, MissionCompletion, MissionProblem, OutcomeAccumulator,
+    OutcomeParams,
+};
 use crate::autopilot::{ApMode, ApStatus, Autopilot, AutopilotParams};
 use crate::case::{Case, CaseFault, Trigger};
 use crate::fault::{FaultKind, Sensor};
@@ -512,6 +515,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
     let mut prev_speed = 0.0;
     let mut airborne = false;
     let rig_error = |t_s: f64, message: String| FlightError::Rig { t_s, message };
+    let mut timed_out: Vec<(usize, f64)> = Vec::new();
     let end_reason;
     loop {
         lp.t_s = lp.plant.time_us() as f64 * 1e-6;
@@ -556,7 +560,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
                     command: c,
                     reason: e.to_string(),
                 }),
-                MissionAction::TimedOut(_) => {}
+                MissionAction::TimedOut(i) => timed_out.push((i, lp.t_s)),
                 MissionAction::SequenceEnd => seq_end = true,
             }
         }
@@ -619,7 +623,144 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
     lp.sinks.finish()?;
     let mut effects = lp.plant.effect_checks();
     effects.extend(lp.pilot.internal_effects());
-    Ok(lp.acc.finish(&case.id, case.seed, end_reason, effects))
+    let end = lp.plant.truth();
+    let airborne_at_end =
+        (!end.on_ground && -end.pos_ned_m.z > opts.outcome.airborne_alt_m).then_some(-end.pos_ned_m.z);
+    // A link loss still active at the end was never cleared: lost for the rest of the flight.
+    let link_lost_since = case
+        .faults
+        .iter()
+        .zip(&lp.slots)
+        .filter(|(f, s)| {
+            s.active && f.effects.iter().any(|k| matches!(k, FaultKind::LinkLoss { .. }))
+        })
+        .filter_map(|(_, s)| s.onset_t)
+        .reduce(f64::min);
+    let flown = MissionFlown {
+        steps_completed: lp.mission.step_index(),
+        done: lp.mission.is_done(),
+        timed_out,
+        end_reason,
+        end_t_s: end.t_s,
+        max_time_s: case.max_time_s,
+        airborne_at_end,
+        link_lost_since,
+    };
+    let mut outcome = lp.acc.finish(&case.id, case.seed, end_reason, effects);
+    outcome.mission = Some(mission_completion(&case.sequence, &flown, &outcome.failsafes));
+    Ok(outcome)
+}
+
+/// What the flight loop saw of the mission, for [`mission_completion`].
+struct MissionFlown {
+    steps_completed: usize,
+    done: bool,
+    /// (step index, time) of every `wait_until` that timed out.
+    timed_out: Vec<(usize, f64)>,
+    end_reason: &'static str,
+    end_t_s: f64,
+    max_time_s: f64,
+    /// Altitude (m) when the flight ended airborne.
+    airborne_at_end: Option<f64>,
+    /// Onset (s) of a link loss that was still active when the flight ended.
+    link_lost_since: Option<f64>,
+}
+
+/// How the flight fell short of its sequence: a `wait_until` that timed out, a `land` never
+/// completed, a flight ended by `max_time_s` (airborne or not) or by a fall before the
+/// sequence completed, a link lost for good without the autopilot taking a failsafe.
+fn mission_completion(
+    steps: &[crate::case::Step],
+    f: &MissionFlown,
+    failsafes: &[(String, f64)],
+) -> MissionCompletion {
+    use crate::case::Step;
+    let n = steps.len();
+    let name = |i: usize| steps.get(i).map_or("end", crate::mission::step_name);
+    let mut problems = Vec::new();
+    for &(i, t) in &f.timed_out {
+        if let Some(Step::WaitUntil {
+            condition,
+            timeout_s,
+        }) = steps.get(i)
+        {
+            problems.push(MissionProblem {
+                t_s: t,
+                step: Some(i),
+                kind: "wait_until_timeout".into(),
+                detail: format!(
+                    "step {} of {n} (wait_until {}) timed out after {timeout_s} s",
+                    i + 1,
+                    crate::mission::condition_text(condition)
+                ),
+            });
+        }
+    }
+    if !f.done {
+        let i = f.steps_completed;
+        let at = format!("step {} of {n} ({})", i + 1, name(i));
+        let (kind, detail) = if f.end_reason != "max_time" {
+            (
+                "ended_by_fall",
+                format!("the flight ended by a fall ({}) at {at}", f.end_reason),
+            )
+        } else if matches!(steps.get(i), Some(Step::Land)) {
+            (
+                "land_not_completed",
+                match f.airborne_at_end {
+                    Some(alt) => format!(
+                        "{at} never completed: still airborne at {alt:.1} m when max_time_s {} s ended the flight",
+                        f.max_time_s
+                    ),
+                    None => format!(
+                        "{at} never completed: not landed and disarmed when max_time_s {} s ended the flight",
+                        f.max_time_s
+                    ),
+                },
+            )
+        } else if let Some(alt) = f.airborne_at_end {
+            (
+                "max_time_airborne",
+                format!(
+                    "max_time_s {} s ended the flight while airborne at {alt:.1} m, at {at}",
+                    f.max_time_s
+                ),
+            )
+        } else {
+            (
+                "sequence_incomplete",
+                format!(
+                    "max_time_s {} s ended the flight on the ground at {at}",
+                    f.max_time_s
+                ),
+            )
+        };
+        problems.push(MissionProblem {
+            t_s: f.end_t_s,
+            step: (i < n).then_some(i),
+            kind: kind.into(),
+            detail,
+        });
+    }
+    if let Some(t0) = f.link_lost_since
+        && f.airborne_at_end.is_some()
+        && !failsafes.iter().any(|(_, t)| *t >= t0)
+    {
+        problems.push(MissionProblem {
+            t_s: t0,
+            step: None,
+            kind: "link_lost_no_failsafe".into(),
+            detail: format!(
+                "the link was lost at {t0:.2} s for the rest of the flight and the autopilot took no failsafe: still airborne at the end"
+            ),
+        });
+    }
+    problems.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    MissionCompletion {
+        steps: n,
+        steps_completed: f.steps_completed.min(n),
+        problems,
+    }
 }
 
 #[cfg(test)]

@@ -463,6 +463,44 @@ pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<
             ));
         }
     }
+    // Requirement → gate and requirement → hazard links must name something real.
+    for r in &campaign.requirements {
+        let (line, col) = requirement_at(text, &r.id);
+        for g in &r.gates {
+            let known = crate::assess::gates::REGISTRY.iter().any(|d| d.name == g.as_str());
+            let on = crate::assess::gates::enabled(&campaign.gates).any(|d| d.name == g.as_str());
+            if !on {
+                let why = if known {
+                    "which the campaign does not switch on under `gates:`".to_string()
+                } else {
+                    let names: Vec<&str> =
+                        crate::assess::gates::REGISTRY.iter().map(|d| d.name).collect();
+                    format!("which is no gate (gates: {})", names.join(", "))
+                };
+                errors.push(Diagnostic::new(
+                    file,
+                    line,
+                    col,
+                    format!("requirement {}: traces to gate `{g}`, {why}", r.id),
+                ));
+            }
+        }
+        for h in &r.hazards {
+            if !campaign.hazards.iter().any(|x| &x.id == h) {
+                let ids: Vec<&str> = campaign.hazards.iter().map(|x| x.id.as_str()).collect();
+                errors.push(Diagnostic::new(
+                    file,
+                    line,
+                    col,
+                    format!(
+                        "requirement {}: mitigates hazard `{h}`, which is not defined under `hazards:` ({})",
+                        r.id,
+                        if ids.is_empty() { "none defined".to_string() } else { ids.join(", ") }
+                    ),
+                ));
+            }
+        }
+    }
     let mut warnings = Vec::new();
     if crate::assess::gates::enabled(&campaign.gates)
         .next()
@@ -478,6 +516,25 @@ pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<
     }
     errors.sort_by_key(|e| (e.line, e.col));
     (errors, warnings)
+}
+
+/// Where the requirement `id` is defined: the first line with `id: ID` in the
+/// `requirements:` block, else the block.
+fn requirement_at(text: &str, id: &str) -> (usize, usize) {
+    let Some((start, _)) = block(text, "requirements") else {
+        return (1, 1);
+    };
+    text.lines()
+        .enumerate()
+        .skip(start - 1)
+        .find_map(|(i, l)| {
+            let at = key_in_line(l, "id")?;
+            let rest = l[l.char_indices().nth(at - 1).map_or(0, |(b, _)| b) + 2..]
+                .trim_start_matches([' ', ':'])
+                .trim_start_matches(['"', '\''].as_slice());
+            rest.starts_with(id).then_some((i + 1, at))
+        })
+        .unwrap_or((start, 1))
 }
 
 /// Line and column of the top-level key `name:` (column 1), if the text has it.

@@ -227,6 +227,10 @@ pub struct CaseAssessment {
     pub detections: Vec<DetectionRecord>,
     /// Failsafes the autopilot took: (kind, time s).
     pub failsafes: Vec<(String, f64)>,
+    /// Whether the case's steps completed as written, and every way they did not (what the
+    /// `mission_completed` gate reads; absent for a flight assessed from a log).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mission: Option<crate::assess::outcome::MissionCompletion>,
     /// Profust failure-safety score and level (reference-exact over the campaign's indicators).
     pub safety_score: f64,
     /// `unaffected` / `slight` / `serious` / `dangerous` / `disaster`.
@@ -379,6 +383,7 @@ pub mod sample {
             detection_time_s: None,
             detections: vec![],
             failsafes: vec![],
+            mission: None,
             safety_score,
             safety_level: safety_level.to_string(),
             indicator_scores: vec![safety_score],

@@ -18,9 +18,10 @@ def check(cond, what):
     if not cond:
         problems.append(what)
 
-check(names == ["synthetic-rt.fs-x200", "synthetic-rt.fs-x450"], f"suites {names}")
-check(sum(s.tests for s in suites) == 6, "6 tests")
-check(sum(s.failures for s in suites) == 2, "2 failures")
+check(names == ["synthetic-rt.fs-x200", "synthetic-rt.fs-x450", "synthetic-rt.campaign"], f"suites {names}")
+# 6 cases, and the selected case the run did not fly: a failing `run:not_run` test case.
+check(sum(s.tests for s in suites) == 7, "7 tests")
+check(sum(s.failures for s in suites) == 3, "3 failures")
 check(sum(s.errors for s in suites) == 2, "2 errors")
 _, rt2 = cases["RT002"]
 fail = [r for r in rt2.result if isinstance(r, Failure)]
@@ -33,6 +34,8 @@ check(rt2.classname == "synthetic-rt.fs-x200", f"classname {rt2.classname!r}")
 check("fall descent" in (rt2.system_out or ""), "RT002 system-out has the fall event")
 _, rt4 = cases["RT004"]
 check(any(isinstance(r, Error) for r in rt4.result), "RT004 is an error")
+_, not_run = cases["run:not_run"]
+check(any(isinstance(r, Failure) for r in not_run.result), "run:not_run fails")
 _, rt1 = cases["RT001"]
 check(rt1.is_passed, "RT001 passed")
 

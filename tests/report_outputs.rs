@@ -46,6 +46,7 @@ fn fmea_md_snapshot() {
 fn fmea_aiag_vda_csv_snapshot() {
     let files = rendered(&ReportOptions {
         fmea_scale: Scale::AiagVda,
+        ..ReportOptions::default()
     });
     let csv = files.iter().find(|(n, _)| *n == "fmea.csv").unwrap();
     insta::assert_snapshot!("fmea-aiag-vda.csv", csv.1);
@@ -97,9 +98,17 @@ fn junit_parses_back_with_one_suite_per_frame_and_the_right_statuses() {
     let xml = file("junit.xml");
     let report = Report::deserialize_from_str(&xml).unwrap();
     let suites: Vec<&str> = report.test_suites.iter().map(|s| s.name.as_str()).collect();
-    assert_eq!(suites, ["synthetic-rt.fs-x200", "synthetic-rt.fs-x450"]);
-    assert_eq!(report.tests, 6);
-    assert_eq!(report.failures, 2);
+    assert_eq!(
+        suites,
+        [
+            "synthetic-rt.fs-x200",
+            "synthetic-rt.fs-x450",
+            "synthetic-rt.campaign"
+        ]
+    );
+    // Six cases, and the selected case that was not run: a failing `run:not_run` test case.
+    assert_eq!(report.tests, 7);
+    assert_eq!(report.failures, 3);
     assert_eq!(report.errors, 2);
     let case = |id: &str| {
         report

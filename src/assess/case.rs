@@ -149,6 +149,7 @@ pub fn assess_faults(
             })
             .collect(),
         failsafes: outcome.failsafes.clone(),
+        mission: outcome.mission.clone(),
         safety_score: pf.score,
         safety_level: pf.level.as_str().to_string(),
         indicator_scores: pf.indicator_scores.clone(),

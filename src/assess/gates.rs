@@ -223,6 +223,29 @@ pub const REGISTRY: &[GateDef] = &[
         },
     },
     GateDef {
+        name: "mission_completed",
+        meaning: "every case's steps completed as written (no wait_until time-out, no land left uncompleted, no end by max_time_s or a fall before the sequence's end, no link lost for good without a failsafe)",
+        traces_to: "mission.problems",
+        scope: Scope::Case,
+        criterion: |g| {
+            g.mission_completed
+                .then(|| "mission_completed: every step of the sequence completed as written".into())
+        },
+        cannot_fail: never,
+        check: |g, a| {
+            let m = a.mission.as_ref().filter(|_| g.mission_completed)?;
+            (!m.completed()).then(|| {
+                let p: Vec<&str> = m.problems.iter().map(|p| p.detail.as_str()).collect();
+                format!(
+                    "{} of {} steps completed: {}",
+                    m.steps_completed,
+                    m.steps,
+                    p.join("; ")
+                )
+            })
+        },
+    },
+    GateDef {
         name: "max_crash_rate_upper",
         meaning: "every Monte Carlo family's crash-rate Wilson 95 % upper bound is at most the bound",
         traces_to: "monte_carlo[].crash_rate_interval",

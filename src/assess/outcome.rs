@@ -240,6 +240,38 @@ pub struct PostFaultMetrics {
     pub hold: HoldProfile,
 }
 
+/// One way a flight's steps did not complete as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MissionProblem {
+    /// When it showed (s since the start).
+    pub t_s: f64,
+    /// The step (index into the sequence) it concerns, if one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<usize>,
+    /// `wait_until_timeout`, `land_not_completed`, `max_time_airborne`, `sequence_incomplete`,
+    /// `ended_by_fall` or `link_lost_no_failsafe`.
+    pub kind: String,
+    pub detail: String,
+}
+
+/// Did the case's steps complete as written? Recorded by the flight loop (SIL and HIL); what
+/// the `mission_completed` gate reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct MissionCompletion {
+    /// Steps in the sequence, and how many of them completed.
+    pub steps: usize,
+    pub steps_completed: usize,
+    /// Every way the flight fell short of the sequence, in time order; empty = completed.
+    pub problems: Vec<MissionProblem>,
+}
+
+impl MissionCompletion {
+    /// Every step completed as written.
+    pub fn completed(&self) -> bool {
+        self.problems.is_empty()
+    }
+}
+
 /// Everything known about one flight's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FlightOutcome {
@@ -266,6 +298,10 @@ pub struct FlightOutcome {
     pub detection_time_s: Option<f64>,
     pub detections: Vec<Detection>,
     pub failsafes: Vec<(String, f64)>,
+    /// Whether the case's steps completed as written (set by the flight loop; `None` for a
+    /// flight assessed from a log, which has no sequence to check).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mission: Option<MissionCompletion>,
     #[serde(skip)]
     pub profust: ProfustSeries,
 }
@@ -632,6 +668,7 @@ impl OutcomeAccumulator {
             detection_time_s: det,
             detections: self.detections,
             failsafes: self.failsafes,
+            mission: None,
             profust: self.series,
         }
     }

@@ -11,6 +11,13 @@ use serde::{Deserialize, Serialize};
 pub struct TraceItem {
     pub id: String,
     pub text: String,
+    /// A requirement's evidence: the gates whose verdicts show it holds (default: every gate
+    /// of the cases tracing to it). "Shall not fall" traces to `no_fall`, not to an MTBF gate.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gates: Vec<String>,
+    /// The hazards (ids) a requirement mitigates.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hazards: Vec<String>,
 }
 
 /// A population density of a named district, in people per m² (Eq. 6's ρ_peo).
@@ -163,6 +170,10 @@ pub struct Gates {
     pub no_action_priority_h: bool,
     /// Every fault must be shown to have taken effect.
     pub require_fault_effective: bool,
+    /// Every case's steps must complete as written: no `wait_until` time-out, no `land` left
+    /// uncompleted, no flight ended by `max_time_s` or a fall before the sequence's end, no link
+    /// lost for good without a failsafe.
+    pub mission_completed: bool,
     /// Monte Carlo: every case family's crash-rate Wilson 95 % upper bound at most this (0–1).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_crash_rate_upper: Option<f64>,

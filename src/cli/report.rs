@@ -66,8 +66,15 @@ pub fn run(args: ReportArgs) -> ExitCode {
             .map(PathBuf::from)
             .unwrap_or_else(|| PathBuf::from("."))
     });
+    // The run's date, binary and inputs are in the run.json next to the results, if any.
+    let run_dir = args
+        .results
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("."));
     let opts = ReportOptions {
         fmea_scale: Scale::from(args.fmea_scale),
+        provenance: report::provenance::Provenance::from_dir(&run_dir),
     };
     if args.fail_on_regression && args.baseline.is_none() {
         eprintln!("--fail-on-regression needs --baseline");

@@ -150,6 +150,7 @@ pub fn run(args: RunArgs) -> ExitCode {
 }
 
 fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
+    let started = std::time::SystemTime::now();
     let invalid = |m: String| (EXIT_INVALID_INPUT, m);
     let checked = crate::gate::load_campaign(&args.campaign).map_err(|diags| {
         (
@@ -274,6 +275,8 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     write_run_json(
         &out,
         &args.campaign,
+        &campaign,
+        started,
         jobs,
         &selected,
         &output.wall,
@@ -396,9 +399,15 @@ fn run_searches(
     Ok(results)
 }
 
+/// `run.json`: what results.json leaves out because it is no property of the results — wall
+/// times, the run's date, the binary and the input files' digests (the certification report's
+/// provenance, see [`crate::report::provenance`]).
+#[allow(clippy::too_many_arguments)]
 fn write_run_json(
     dir: &Path,
     campaign: &Path,
+    loaded: &Campaign,
+    started: std::time::SystemTime,
     jobs: usize,
     cases: &[Case],
     wall: &[Option<std::time::Duration>],
@@ -411,8 +420,15 @@ fn write_run_json(
         .zip(reused)
         .map(|((c, w), r)| serde_json::json!({"id": c.id, "wall_s": w.map(|d| d.as_secs_f64()), "reused": r}))
         .collect();
+    use crate::report::provenance;
     let v = serde_json::json!({
         "campaign": campaign.display().to_string(),
+        "started_utc": provenance::utc_iso(started),
+        "finished_utc": provenance::utc_iso(std::time::SystemTime::now()),
+        "rflysat_version": env!("CARGO_PKG_VERSION"),
+        "rflysat_commit": provenance::COMMIT,
+        "binary_sha256": provenance::binary_sha256(),
+        "inputs": provenance::input_digests(loaded, campaign),
         "jobs": jobs,
         "total_wall_s": total.as_secs_f64(),
         "cases": per_case,

@@ -125,6 +125,11 @@ impl Catalog {
         BUILTIN.iter().map(|(n, _)| *n).collect()
     }
 
+    /// The text of a shipped catalog, by name (what its digest is taken of).
+    pub fn builtin_text(name: &str) -> Option<&'static str> {
+        BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+    }
+
     /// A shipped catalog by name.
     pub fn builtin(name: &str) -> Option<Catalog> {
         let (n, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;

@@ -103,6 +103,27 @@ pub fn find_frame(name: &str, campaign_dir: Option<&Path>) -> Result<Option<Fram
     Ok(builtin_frame(name))
 }
 
+/// Where [`find_frame`] takes the frame `name` from, and the bytes there: a frame file
+/// (its path) or the copy shipped in the binary (`<builtin>/frames/NAME.yaml`).
+pub fn frame_source(name: &str, campaign_dir: Option<&Path>) -> Option<(String, Vec<u8>)> {
+    if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+        return None;
+    }
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    if let Some(d) = campaign_dir {
+        dirs.push(d.join("frames"));
+    }
+    dirs.push(PathBuf::from("frames"));
+    for d in dirs {
+        let p = d.join(format!("{name}.yaml"));
+        if p.is_file() {
+            return std::fs::read(&p).ok().map(|b| (p.display().to_string(), b));
+        }
+    }
+    let (n, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;
+    Some((format!("<builtin>/frames/{n}.yaml"), text.as_bytes().to_vec()))
+}
+
 /// Check a frame for physical sense and internal consistency; the message names the field.
 pub fn validate_frame(f: &Frame) -> Result<(), String> {
     let pos = |v: f64| v.is_finite() && v > 0.0;

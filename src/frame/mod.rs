@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 mod file;
 pub use file::{
-    MAX_MOTORS, builtin_frame, builtin_frame_names, find_frame, load_frame_file, parse_frame_str,
-    validate_frame,
+    MAX_MOTORS, builtin_frame, builtin_frame_names, find_frame, frame_source, load_frame_file,
+    parse_frame_str, validate_frame,
 };
 
 /// Rotor spin direction seen from above (looking down the body −z axis).

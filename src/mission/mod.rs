@@ -65,6 +65,18 @@ pub fn step_name(s: &Step) -> &'static str {
     }
 }
 
+/// A condition in words, with its numbers (`altitude above 10 m`).
+pub fn condition_text(c: &Condition) -> String {
+    match c {
+        Condition::AltitudeAbove { alt_m } => format!("altitude above {alt_m} m"),
+        Condition::AltitudeBelow { alt_m } => format!("altitude below {alt_m} m"),
+        Condition::AtSetpoint { tolerance_m } => format!("within {tolerance_m} m of the setpoint"),
+        Condition::SpeedBelow { speed_mps } => format!("speed below {speed_mps} m/s"),
+        Condition::Landed => "landed".into(),
+        Condition::TimeAtLeast { t_s } => format!("time at least {t_s} s"),
+    }
+}
+
 fn command_name(c: &ApCommand) -> &'static str {
     match c {
         ApCommand::Arm => "arm",

@@ -117,6 +117,44 @@ pub struct SearchRow {
     pub message: String,
 }
 
+/// A requirement, the hazards it mitigates, the gates that show it and its verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct RequirementRow {
+    pub id: String,
+    pub text: String,
+    /// `HAZ-1 (text)` of each hazard it mitigates.
+    pub hazards: Vec<String>,
+    /// The gates it traces to (`every gate` when it names none).
+    pub gates: String,
+    pub cases: usize,
+    /// `holds`, `fails`, `no evidence`, `not tested`.
+    pub verdict: String,
+    pub why: String,
+}
+
+/// The required-MTBF table (Eq. 6) by fault: one row per fault (family of cases with the same
+/// faults), showing its worst case, rows worst first; one column per district × P_mit.
+#[derive(Debug, Clone, Serialize)]
+pub struct MtbfTable {
+    /// Column headers `district ρ / P_mit m`.
+    pub columns: Vec<String>,
+    pub rows: Vec<MtbfTableRow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MtbfTableRow {
+    pub faults: String,
+    /// The case with the highest required MTBF, and how many cases the row stands for.
+    pub worst_case: String,
+    pub cases: usize,
+    pub p_crash: String,
+    pub k: String,
+    pub claimed: String,
+    /// Hours per column (`–` when missing), and `pass`/`fail`/`` against a claimed MTBF.
+    pub hours: Vec<String>,
+    pub classes: Vec<&'static str>,
+}
+
 /// Something that did not go as planned.
 #[derive(Debug, Clone, Serialize)]
 pub struct Deviation {
@@ -132,8 +170,16 @@ pub struct Certification {
     pub campaign_id: String,
     pub campaign_name: String,
     pub description: String,
-    /// The date the results carry; `results.json` has none today, so this stays `None`.
+    /// When the run ran (UTC, from run.json: results.json carries no wall clock).
     pub date: Option<String>,
+    /// Which rflysat flew it: version, commit and binary SHA-256 (from run.json).
+    pub rflysat: Vec<String>,
+    /// Digests of the inputs the run read (campaign, catalog, frames), from run.json.
+    pub inputs: Vec<super::provenance::InputDigest>,
+    /// Requirement-level verdicts (requirement → gates → cases).
+    pub requirements: Vec<RequirementRow>,
+    /// The Eq. 6 MTBF table, one row per fault (family), worst first.
+    pub mtbf: Option<MtbfTable>,
     pub results_sha256: String,
     pub frames: Vec<String>,
     pub modes: Vec<&'static str>,
@@ -216,6 +262,7 @@ impl Certification {
         results_json: &[u8],
         fmea: &FmeaTable,
         digests: Vec<Digest>,
+        provenance: &super::provenance::Provenance,
     ) -> Certification {
         let meta = &results.campaign;
         let sha = super::sha256_hex(results_json);
@@ -372,6 +419,31 @@ impl Certification {
             format!("results format {}", meta.results_format),
             format!("fault catalog {}", meta.catalog),
         ];
+        let none = || "none recorded (no run.json next to the results)".to_string();
+        let date = match (&provenance.started_utc, &provenance.finished_utc) {
+            (Some(a), Some(b)) => Some(format!("{a} to {b} (run.json)")),
+            (Some(a), None) => Some(format!("{a} (run.json)")),
+            _ => None,
+        };
+        let rflysat = vec![
+            format!(
+                "version {}",
+                provenance
+                    .rflysat_version
+                    .clone()
+                    .unwrap_or_else(|| meta.rflysat_version.clone())
+            ),
+            format!(
+                "commit {}",
+                provenance.rflysat_commit.clone().unwrap_or_else(none)
+            ),
+            format!(
+                "binary SHA-256 {}",
+                provenance.binary_sha256.clone().unwrap_or_else(none)
+            ),
+        ];
+        let requirements = requirement_rows(results, &outcome);
+        let mtbf = mtbf_table(results);
         let conclusion = conclusion(&outcome, results);
         let failures = outcome.failures.iter().map(|f| f.line()).collect();
         let deferred = outcome
@@ -385,7 +457,11 @@ impl Certification {
             campaign_id: meta.id.clone(),
             campaign_name: meta.name.clone(),
             description: meta.description.clone(),
-            date: None,
+            date,
+            rflysat,
+            inputs: provenance.inputs.clone(),
+            requirements,
+            mtbf,
             results_sha256: sha,
             frames: frames(results).into_iter().map(str::to_string).collect(),
             modes,
@@ -461,6 +537,177 @@ impl Certification {
             conclusion,
         }
     }
+}
+
+/// Requirement-level verdicts: a requirement holds when every case tracing to it was flown
+/// and none broke a gate the requirement traces to (its `gates`, or every gate when it names
+/// none), and no Monte Carlo family of its cases broke `max_crash_rate_upper` when that gate
+/// is one of them.
+fn requirement_rows(results: &Results, outcome: &crate::gate::Outcome) -> Vec<RequirementRow> {
+    use crate::gate::Subject;
+    let meta = &results.campaign;
+    meta.requirements
+        .iter()
+        .map(|r| {
+            let applies = |gate: &str| r.gates.is_empty() || r.gates.iter().any(|g| g == gate);
+            let cases: Vec<&CaseResult> = results
+                .cases
+                .iter()
+                .filter(|c| c.traces.iter().any(|t| t == &r.id))
+                .collect();
+            let mut broke = Vec::new();
+            let mut no_evidence = Vec::new();
+            for c in &cases {
+                match c.verdict {
+                    Verdict::Error | Verdict::RigError => no_evidence.push(c.id.clone()),
+                    _ => {
+                        for g in c.gate_failures.iter().filter(|g| applies(&g.gate)) {
+                            broke.push(format!("{} broke {}", c.id, g.gate));
+                        }
+                    }
+                }
+            }
+            for f in outcome
+                .failures
+                .iter()
+                .filter(|f| f.subject == Subject::MonteCarlo && applies(&f.gate))
+            {
+                let family = results.monte_carlo.iter().find(|m| m.family == f.id);
+                if family.is_some_and(|m| m.case_ids.iter().any(|id| cases.iter().any(|c| &c.id == id)))
+                {
+                    broke.push(format!("family {} broke {}", f.id, f.gate));
+                }
+            }
+            let (verdict, why) = if cases.is_empty() {
+                ("not tested", "no case traces to it".to_string())
+            } else if !broke.is_empty() {
+                ("fails", broke.join("; "))
+            } else if !no_evidence.is_empty() {
+                (
+                    "no evidence",
+                    format!("errored, no verdict: {}", no_evidence.join(", ")),
+                )
+            } else {
+                (
+                    "holds",
+                    format!("{} case(s), none broke a gate it traces to", cases.len()),
+                )
+            };
+            RequirementRow {
+                id: r.id.clone(),
+                text: r.text.clone(),
+                hazards: r
+                    .hazards
+                    .iter()
+                    .map(|h| match meta.hazards.iter().find(|x| &x.id == h) {
+                        Some(x) => format!("{h} ({})", x.text),
+                        None => h.clone(),
+                    })
+                    .collect(),
+                gates: if r.gates.is_empty() {
+                    "every gate".into()
+                } else {
+                    r.gates.join(", ")
+                },
+                cases: cases.len(),
+                verdict: verdict.into(),
+                why,
+            }
+        })
+        .collect()
+}
+
+/// The Eq. 6 table by fault: cases with the same faults are one row, shown by their worst
+/// case (the highest required MTBF in any column); rows worst first, so the table stays one
+/// line per failure mode however many cases (seeds, frames) the campaign flies.
+pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
+    use crate::assess::elos::hours_text;
+    let meta = &results.campaign;
+    if meta.densities.is_empty() || meta.mitigations.is_empty() {
+        return None;
+    }
+    let mut columns = Vec::new();
+    let mut keys = Vec::new();
+    for d in &meta.densities {
+        for m in &meta.mitigations {
+            columns.push(format!("{} ({} /m²), P_mit {m}", d.name, d.people_per_m2));
+            keys.push((d.name.as_str(), *m));
+        }
+    }
+    let worst = |c: &CaseResult| {
+        c.assessment.as_ref().map_or(f64::NEG_INFINITY, |a| {
+            a.mtbf_required_h
+                .iter()
+                .map(|r| r.hours)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+    };
+    let mut groups: Vec<(String, Vec<&CaseResult>)> = Vec::new();
+    for c in results.cases.iter().filter(|c| {
+        c.assessment
+            .as_ref()
+            .is_some_and(|a| !a.mtbf_required_h.is_empty())
+    }) {
+        let f = fault_list(c);
+        match groups.iter_mut().find(|(k, _)| *k == f) {
+            Some((_, v)) => v.push(c),
+            None => groups.push((f, vec![c])),
+        }
+    }
+    if groups.is_empty() {
+        return None;
+    }
+    let mut rows: Vec<(f64, MtbfTableRow)> = groups
+        .into_iter()
+        .filter_map(|(faults, cases)| {
+            let w = *cases
+                .iter()
+                .max_by(|a, b| worst(a).total_cmp(&worst(b)))?;
+            let a = w.assessment.as_ref()?;
+            let mut hours = Vec::new();
+            let mut classes = Vec::new();
+            for (d, m) in &keys {
+                match a
+                    .mtbf_required_h
+                    .iter()
+                    .find(|r| r.district == *d && r.mitigation == *m)
+                {
+                    Some(r) => {
+                        hours.push(hours_text(r.hours));
+                        classes.push(match r.passed {
+                            Some(true) => "pass",
+                            Some(false) => "fail",
+                            None => "",
+                        });
+                    }
+                    None => {
+                        hours.push("–".into());
+                        classes.push("");
+                    }
+                }
+            }
+            Some((
+                worst(w),
+                MtbfTableRow {
+                    faults,
+                    worst_case: w.id.clone(),
+                    cases: cases.len(),
+                    p_crash: percent(a.p_crash),
+                    k: a.penalty_k.to_string(),
+                    claimed: a
+                        .claimed_mtbf_h
+                        .map_or_else(|| "–".into(), hours_text),
+                    hours,
+                    classes,
+                },
+            ))
+        })
+        .collect();
+    rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    Some(MtbfTable {
+        columns,
+        rows: rows.into_iter().map(|(_, r)| r).collect(),
+    })
 }
 
 /// The overall conclusion, from the gate's outcome: what passed, and everything that did not.

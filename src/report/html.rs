@@ -84,35 +84,6 @@ struct PlotBlock {
     charts: Vec<Value>,
 }
 
-#[derive(Serialize)]
-struct MtbfGroup {
-    case: String,
-    fault: String,
-    p_crash: String,
-    k: String,
-    claimed: String,
-}
-
-#[derive(Serialize)]
-struct MtbfCellOut {
-    hours: String,
-    /// `pass` / `fail` when a claimed MTBF was checked, else empty.
-    class: &'static str,
-}
-
-#[derive(Serialize)]
-struct MtbfDistrict {
-    name: String,
-    density: String,
-    cells: Vec<MtbfCellOut>,
-}
-
-#[derive(Serialize)]
-struct MtbfTable {
-    mitigations: Vec<String>,
-    groups: Vec<MtbfGroup>,
-    districts: Vec<MtbfDistrict>,
-}
 
 fn join_f(v: &[f64], d: usize) -> String {
     v.iter()
@@ -333,74 +304,6 @@ fn plot_block(c: &CaseResult, p: &PlotSeries) -> Option<PlotBlock> {
     })
 }
 
-fn mtbf_table(results: &Results) -> Option<MtbfTable> {
-    let meta = &results.campaign;
-    let cases: Vec<&CaseResult> = results
-        .cases
-        .iter()
-        .filter(|c| {
-            c.assessment
-                .as_ref()
-                .is_some_and(|a| !a.mtbf_required_h.is_empty())
-        })
-        .collect();
-    if cases.is_empty() || meta.densities.is_empty() || meta.mitigations.is_empty() {
-        return None;
-    }
-    let groups = cases
-        .iter()
-        .filter_map(|c| {
-            let a = c.assessment.as_ref()?;
-            Some(MtbfGroup {
-                case: c.id.clone(),
-                fault: fault_list(c),
-                p_crash: percent(a.p_crash),
-                k: a.penalty_k.to_string(),
-                claimed: opt_fixed(a.claimed_mtbf_h, 0),
-            })
-        })
-        .collect();
-    let districts = meta
-        .densities
-        .iter()
-        .map(|d| MtbfDistrict {
-            name: d.name.clone(),
-            density: format!("{}×10⁻⁶", fixed(d.people_per_m2 * 1e6, 0)),
-            cells: cases
-                .iter()
-                .flat_map(|c| {
-                    meta.mitigations.iter().map(move |m| {
-                        let row = c.assessment.as_ref().and_then(|a| {
-                            a.mtbf_required_h
-                                .iter()
-                                .find(|r| r.district == d.name && r.mitigation == *m)
-                        });
-                        match row {
-                            Some(r) => MtbfCellOut {
-                                hours: fixed(r.hours, 0),
-                                class: match r.passed {
-                                    Some(true) => "pass",
-                                    Some(false) => "fail",
-                                    None => "",
-                                },
-                            },
-                            None => MtbfCellOut {
-                                hours: "–".into(),
-                                class: "",
-                            },
-                        }
-                    })
-                })
-                .collect(),
-        })
-        .collect();
-    Some(MtbfTable {
-        mitigations: meta.mitigations.iter().map(|m| m.to_string()).collect(),
-        groups,
-        districts,
-    })
-}
-
 /// A template value from any serialisable report structure.
 fn v<T: Serialize>(x: T) -> Value {
     Value::from(minijinja::value::Serde(x))
@@ -610,7 +513,6 @@ pub fn render_compared(
         rows => v(&rows),
         plots => v(&plots),
         no_plots => v(&no_plots),
-        mtbf => v(mtbf_table(results)),
         fmea => v(fmea),
         cert => v(cert),
         cred => v(credibility_table(results)),

@@ -14,6 +14,7 @@ pub mod certification;
 pub mod fmea;
 pub mod html;
 pub mod junit;
+pub mod provenance;
 pub mod summary;
 pub mod svg;
 mod templates;
@@ -35,16 +36,20 @@ pub const HTML_FILE: &str = "report.html";
 pub const RESULTS_FILE: &str = "results.json";
 
 /// How to report.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ReportOptions {
     /// Rating scale of the FMEA tables (the results carry 1–5 ratings; see [`fmea`]).
     pub fmea_scale: Scale,
+    /// The run's date, binary and input digests (from `run.json`), for the certification
+    /// report; empty = none recorded.
+    pub provenance: provenance::Provenance,
 }
 
 impl Default for ReportOptions {
     fn default() -> Self {
         ReportOptions {
             fmea_scale: Scale::Paper,
+            provenance: provenance::Provenance::default(),
         }
     }
 }
@@ -56,7 +61,8 @@ pub struct Rendered {
 
 /// Writes every report for `results` into `out_dir` (created if missing) and returns the
 /// paths written. The report id hashes the bytes of `out_dir/results.json` when that file
-/// holds these results, else the bytes `rflysat run` would write for them.
+/// holds these results, else the bytes `rflysat run` would write for them; the provenance
+/// comes from `out_dir/run.json`, if there is one.
 pub fn write_all(results: &Results, out_dir: &Path) -> io::Result<Vec<PathBuf>> {
     let on_disk = std::fs::read(out_dir.join(RESULTS_FILE))
         .ok()
@@ -65,7 +71,11 @@ pub fn write_all(results: &Results, out_dir: &Path) -> io::Result<Vec<PathBuf>> 
         Some(b) => b,
         None => results_bytes(results)?,
     };
-    write_all_with(results, &bytes, out_dir, &ReportOptions::default())
+    let opts = ReportOptions {
+        provenance: provenance::Provenance::from_dir(out_dir),
+        ..ReportOptions::default()
+    };
+    write_all_with(results, &bytes, out_dir, &opts)
 }
 
 /// Writes every report given the exact bytes of the results file (hashed into the report id
@@ -124,9 +134,19 @@ pub fn render_all_compared(
         certification::Digest::of(FMEA_CSV_FILE, fmea_csv.as_bytes()),
         certification::Digest::of(FMEA_MD_FILE, fmea_md.as_bytes()),
     ];
-    let cert = certification::Certification::build(results, results_json, &table, digests);
-    let cert_md = certification::render_markdown(&cert).map_err(io::Error::other)?;
+    let mut cert = certification::Certification::build(
+        results,
+        results_json,
+        &table,
+        digests,
+        &opts.provenance,
+    );
+    // report.html shows the certification report, so it cannot carry its own digest; the
+    // markdown report, rendered after it, does.
     let html = html::render_compared(results, &table, &cert, baseline).map_err(io::Error::other)?;
+    cert.digests
+        .push(certification::Digest::of(HTML_FILE, html.as_bytes()));
+    let cert_md = certification::render_markdown(&cert).map_err(io::Error::other)?;
     Ok(Rendered {
         files: vec![
             (JUNIT_FILE, junit.into_bytes()),

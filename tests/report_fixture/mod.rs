@@ -22,6 +22,8 @@ fn item(id: &str, text: &str) -> TraceItem {
     TraceItem {
         id: id.into(),
         text: text.into(),
+        gates: vec![],
+        hazards: vec![],
     }
 }
 
@@ -65,6 +67,7 @@ pub fn meta() -> CampaignMeta {
             mtbf_required_le_claimed: true,
             no_action_priority_h: false,
             require_fault_effective: true,
+            mission_completed: false,
             max_crash_rate_upper: None,
         },
         filter: Some("!id(RT9*)".into()),
@@ -276,6 +279,7 @@ fn assessment(
         detection_time_s: None,
         detections: vec![],
         failsafes: vec![],
+        mission: None,
         safety_score: score,
         safety_level: level.into(),
         indicator_scores: vec![score],
