@@ -9,8 +9,8 @@ description: >
   stop on the Feisi FS-X200, assessed with profust (Eq. 2) and the ELOS analysis of Eq. 5-6.
 
 requirements:
-  - {id: REQ-1, text: "A single sensor fault must not make the vehicle fall."}
-  - {id: REQ-2, text: "A single motor failure must not cause a fatality rate above 1e-7 per flight hour."}
+  - {id: REQ-1, text: "A single sensor fault must not make the vehicle fall.", gates: [no_fall], hazards: [HAZ-1]}
+  - {id: REQ-2, text: "A single motor failure must not cause a fatality rate above 1e-7 per flight hour.", hazards: [HAZ-2]}
 hazards:
   - {id: HAZ-1, text: "Loss of attitude control after an IMU fault leads to a ground impact."}
   - {id: HAZ-2, text: "Loss of thrust after a motor failure leads to a ground impact."}

@@ -109,6 +109,12 @@ pub struct FmeaInfo {
     /// Claimed MTBF of the component (h), if the campaign states one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mtbf_h: Option<f64>,
+    /// The campaign's `fmea:` (not the catalog) set `occurrence` / `detection`: the FMEA row
+    /// says `campaign` as their source.
+    #[serde(skip)]
+    pub occurrence_from_campaign: bool,
+    #[serde(skip)]
+    pub detection_from_campaign: bool,
 }
 
 /// A resolved fault of a case: what it does, and when.

@@ -624,15 +624,18 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
     let mut effects = lp.plant.effect_checks();
     effects.extend(lp.pilot.internal_effects());
     let end = lp.plant.truth();
-    let airborne_at_end =
-        (!end.on_ground && -end.pos_ned_m.z > opts.outcome.airborne_alt_m).then_some(-end.pos_ned_m.z);
+    let airborne_at_end = (!end.on_ground && -end.pos_ned_m.z > opts.outcome.airborne_alt_m)
+        .then_some(-end.pos_ned_m.z);
     // A link loss still active at the end was never cleared: lost for the rest of the flight.
     let link_lost_since = case
         .faults
         .iter()
         .zip(&lp.slots)
         .filter(|(f, s)| {
-            s.active && f.effects.iter().any(|k| matches!(k, FaultKind::LinkLoss { .. }))
+            s.active
+                && f.effects
+                    .iter()
+                    .any(|k| matches!(k, FaultKind::LinkLoss { .. }))
         })
         .filter_map(|(_, s)| s.onset_t)
         .reduce(f64::min);
@@ -647,7 +650,11 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         link_lost_since,
     };
     let mut outcome = lp.acc.finish(&case.id, case.seed, end_reason, effects);
-    outcome.mission = Some(mission_completion(&case.sequence, &flown, &outcome.failsafes));
+    outcome.mission = Some(mission_completion(
+        &case.sequence,
+        &flown,
+        &outcome.failsafes,
+    ));
     Ok(outcome)
 }
 

@@ -467,14 +467,18 @@ pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<
     for r in &campaign.requirements {
         let (line, col) = requirement_at(text, &r.id);
         for g in &r.gates {
-            let known = crate::assess::gates::REGISTRY.iter().any(|d| d.name == g.as_str());
+            let known = crate::assess::gates::REGISTRY
+                .iter()
+                .any(|d| d.name == g.as_str());
             let on = crate::assess::gates::enabled(&campaign.gates).any(|d| d.name == g.as_str());
             if !on {
                 let why = if known {
                     "which the campaign does not switch on under `gates:`".to_string()
                 } else {
-                    let names: Vec<&str> =
-                        crate::assess::gates::REGISTRY.iter().map(|d| d.name).collect();
+                    let names: Vec<&str> = crate::assess::gates::REGISTRY
+                        .iter()
+                        .map(|d| d.name)
+                        .collect();
                     format!("which is no gate (gates: {})", names.join(", "))
                 };
                 errors.push(Diagnostic::new(

@@ -25,7 +25,15 @@ fn cases_json_is_the_full_case_list_and_reads_back_as_cases() {
     let cases: Vec<Case> = serde_json::from_str(&stdout).expect("a JSON list of cases");
     assert_eq!(cases.len(), 4);
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/paper-rt.yaml");
-    let direct = rflysat::campaign::load(&path).expect("the shipped campaign loads");
+    let mut direct = rflysat::campaign::load(&path).expect("the shipped campaign loads");
+    // Which FMEA ratings the campaign (not the catalog) set is report provenance (the FMEA
+    // row's o_source/d_source), not part of a case's JSON.
+    for c in &mut direct.cases {
+        for f in &mut c.faults {
+            f.fmea.occurrence_from_campaign = false;
+            f.fmea.detection_from_campaign = false;
+        }
+    }
     assert_eq!(cases, direct.cases);
     let (_, again, _) = run(&["cases", "campaigns/paper-rt.yaml", "--json"]);
     assert_eq!(stdout, again, "same input, byte-identical output");

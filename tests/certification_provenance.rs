@@ -64,12 +64,14 @@ fn row<'a>(md: &'a str, first: &str) -> Vec<&'a str> {
 }
 
 #[test]
-fn the_certification_report_carries_provenance_requirement_verdicts_and_a_readable_mtbf_table()
-{
+fn the_certification_report_carries_provenance_requirement_verdicts_and_a_readable_mtbf_table() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     std::fs::write(dir.join("c.yaml"), CAMPAIGN).unwrap();
-    let o = rflysat(dir, &["run", "c.yaml", "--out", "a", "--quiet", "--jobs", "2"]);
+    let o = rflysat(
+        dir,
+        &["run", "c.yaml", "--out", "a", "--quiet", "--jobs", "2"],
+    );
     assert_eq!(
         o.status.code(),
         Some(1),
@@ -95,21 +97,28 @@ fn the_certification_report_carries_provenance_requirement_verdicts_and_a_readab
     // Which rflysat: version, commit, and the SHA-256 of the very binary that ran.
     let exe = std::fs::read(BIN).unwrap();
     let who = row(&cert, "rflysat")[1];
-    assert!(who.contains(&format!("binary SHA-256 {}", sha256(&exe))), "{who}");
-    assert!(who.contains(concat!("version ", env!("CARGO_PKG_VERSION"))), "{who}");
+    assert!(
+        who.contains(&format!("binary SHA-256 {}", sha256(&exe))),
+        "{who}"
+    );
+    assert!(
+        who.contains(concat!("version ", env!("CARGO_PKG_VERSION"))),
+        "{who}"
+    );
     assert!(who.contains("commit "), "{who}");
 
     // Every input by digest, and report.html.
     let campaign = row(&cert, "campaign");
     assert_eq!(campaign[1], "c.yaml");
     assert_eq!(campaign[3], format!("`{}`", sha256(CAMPAIGN.as_bytes())));
+    // (`<` and `>` are escaped in markdown table cells.)
     assert_eq!(
         row(&cert, "catalog")[1],
-        "<builtin>/fault-catalog/rflysim-default.yaml"
+        "&lt;builtin&gt;/fault-catalog/rflysim-default.yaml"
     );
     assert_eq!(
         row(&cert, "frame")[1],
-        "<builtin>/frames/rflysim-quadx-default.yaml"
+        "&lt;builtin&gt;/frames/rflysim-quadx-default.yaml"
     );
     let html = std::fs::read(dir.join("a/report.html")).unwrap();
     assert_eq!(
@@ -126,37 +135,52 @@ fn the_certification_report_carries_provenance_requirement_verdicts_and_a_readab
     assert_eq!(fall[4], "52");
     let mtbf = row(&cert, "REQ-MTBF");
     assert_eq!(mtbf[5], "**fails**", "{mtbf:?}");
-    assert!(mtbf[6].contains("broke mtbf_required_le_claimed"), "{mtbf:?}");
+    assert!(
+        mtbf[6].contains("broke mtbf_required_le_claimed"),
+        "{mtbf:?}"
+    );
 
-    // The MTBF table: one row per fault, worst first, 26 cases each, no hours shown as 0.
-    let rows: Vec<Vec<&str>> = ["weak", "weaker"].iter().map(|f| row(&cert, f)).collect();
+    // The MTBF table: one row per fault (both are `motor_efficiency`, told apart by their
+    // effects), worst first, 26 cases each, no hours shown as 0.
+    let rows: Vec<Vec<&str>> = cert
+        .lines()
+        .filter(|l| l.starts_with("| motor_efficiency {"))
+        .map(|l| l.trim_matches('|').split(" | ").map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{cert}");
+    assert!(
+        rows[0][0].contains("0.85") && rows[1][0].contains("0.9"),
+        "{rows:?}"
+    );
     for r in &rows {
         assert!(r[1].ends_with("(26)"), "{r:?}");
         for h in &r[5..] {
             assert!(*h != "0" && *h != "–", "{r:?}");
         }
-        assert!(r[5].starts_with("0."), "sparse district: a fraction of an hour, {r:?}");
+        assert!(
+            r[5].starts_with("0."),
+            "sparse district: a fraction of an hour, {r:?}"
+        );
     }
-    let at = |f: &str| cert.find(&format!("| {f} |")).unwrap();
     let dense = |r: &Vec<&str>| r[6].parse::<f64>().unwrap();
-    assert_eq!(
-        at("weaker") < at("weak"),
-        dense(&rows[1]) >= dense(&rows[0]),
-        "worst first"
-    );
+    assert!(dense(&rows[0]) >= dense(&rows[1]), "worst first: {rows:?}");
 }
 
 #[test]
 fn requirement_links_to_unknown_gates_or_hazards_are_refused() {
     let tmp = tempfile::tempdir().unwrap();
-    let bad = CAMPAIGN
-        .replace("gates: [no_fall], hazards: [HAZ-1]", "gates: [no_falls], hazards: [HAZ-9]");
+    let bad = CAMPAIGN.replace(
+        "gates: [no_fall], hazards: [HAZ-1]",
+        "gates: [no_falls], hazards: [HAZ-9]",
+    );
     std::fs::write(tmp.path().join("c.yaml"), bad).unwrap();
     let o = rflysat(tmp.path(), &["validate", "c.yaml"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("c.yaml:5:6: requirement REQ-FALL: traces to gate `no_falls`, which is no gate"),
+        err.contains(
+            "c.yaml:6:6: requirement REQ-FALL: traces to gate `no_falls`, which is no gate"
+        ),
         "{err}"
     );
     assert!(

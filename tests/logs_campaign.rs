@@ -229,7 +229,8 @@ fn assess_log_gives_the_fields_of_a_sil_case() {
         .unwrap()
         .keys()
         .map(String::as_str)
-        .filter(|k| !CASE_SHELL_KEYS.contains(k) && *k != "plots")
+        // `mission` checks a case's sequence, which a flight log does not have.
+        .filter(|k| !CASE_SHELL_KEYS.contains(k) && *k != "plots" && *k != "mission")
         .collect();
 
     let log = tmp.path().join("SYN").join("SY001");

@@ -22,7 +22,7 @@ sequences:
   done: [arm, {{takeoff: {{alt_m: 1}}}}, {{wait: {{s: 3}}}}]
   too_high: [arm, {{takeoff: {{alt_m: 2}}}}, {{wait_until: {{condition: {{altitude_above: {{alt_m: 50}}}}, timeout_s: 2}}}}, {{wait: {{s: 1}}}}]
   late_land: [arm, {{takeoff: {{alt_m: 5}}}}, {{wait: {{s: 3}}}}, land]
-  hang: [arm, {{takeoff: {{alt_m: 2}}}}, {{wait_until: {{condition: landed, timeout_s: 60}}}}]
+  hang: [arm, {{takeoff: {{alt_m: 2}}}}, {{wait_until: {{condition: {{altitude_above: {{alt_m: 50}}}}, timeout_s: 60}}}}]
   cut_then_land: [arm, {{takeoff: {{alt_m: 2}}}}, {{wait: {{s: 4}}}}, land]
 cases:
   - {{id: DONE, frame: rflysim-quadx-default, faults: [], sequence: done, max_time_s: 10}}

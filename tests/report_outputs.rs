@@ -290,23 +290,27 @@ fn the_report_command_regenerates_everything_from_results_alone() {
             .output()
             .unwrap()
     };
+    // `report` exits with the gate's code, as `rflysat gate` does: the fixture keeps a rig
+    // error (3), after writing every report.
     let out = run(&[]);
-    assert!(
-        out.status.success(),
+    assert_eq!(
+        out.status.code(),
+        Some(3),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
     let first = std::fs::read(dir.path().join("report.html")).unwrap();
     let out = run(&[]);
-    assert!(out.status.success());
+    assert_eq!(out.status.code(), Some(3));
     assert_eq!(
         first,
         std::fs::read(dir.path().join("report.html")).unwrap()
     );
     let alt = dir.path().join("aiag");
     let out = run(&["--out", alt.to_str().unwrap(), "--fmea-scale", "aiag-vda"]);
-    assert!(
-        out.status.success(),
+    assert_eq!(
+        out.status.code(),
+        Some(3),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

@@ -252,16 +252,15 @@ fn fmea_row(
     claimed_mtbf_h: Option<f64>,
 ) -> Result<FmeaRecord, String> {
     let info = faults.first().map(|f| f.fmea.clone()).unwrap_or_default();
-    let status = outcome.status_after_fault;
-    let s = status
-        .map(|s| s.severity())
-        .unwrap_or(if outcome.is_fall { 5 } else { 1 });
+    let s = severity(outcome);
     let (o, o_source) = match (info.occurrence, claimed_mtbf_h) {
+        (Some(o), _) if info.occurrence_from_campaign => (o, "campaign"),
         (Some(o), _) => (o, "catalog"),
         (None, Some(h)) => (occurrence_from_mtbf(h), "mtbf"),
         (None, None) => (3, "default"),
     };
     let (d, d_source) = match info.detection {
+        Some(d) if info.detection_from_campaign => (d, "campaign"),
         Some(d) => (d, "catalog"),
         None => (
             fmea::detection_from_autopilot(outcome.detected),
@@ -269,13 +268,18 @@ fn fmea_row(
         ),
     };
     let effect = effect_text(outcome);
+    // One spelling for components (Motor, IMU, GPS, …) whether the catalog, the campaign or
+    // the fault's kind names them.
     let component = if info.component.is_empty() {
         faults
             .first()
-            .map(|f| f.name.clone())
+            .map(|f| match f.effects.first() {
+                Some(k) => fmea::component_name(k.sensor().map_or(k.name(), |s| s.name())),
+                None => fmea::component_name(&f.name),
+            })
             .unwrap_or_else(|| "none".into())
     } else {
-        info.component.clone()
+        fmea::component_name(&info.component)
     };
     let failure_mode = if info.failure_mode.is_empty() {
         faults
@@ -313,6 +317,25 @@ fn fmea_row(
     })
 }
 
+/// Severity (paper Table II) from what the flight showed: the status after the fault, raised
+/// to 3 ("mission lost") when the steps did not complete as written (a permanent link loss
+/// that strands the vehicle is no "no visible effect"), and to 2 when the effect check saw the
+/// fault act although the flight kept its track — a visible effect is never S = 1.
+fn severity(outcome: &FlightOutcome) -> u8 {
+    let mut s = outcome
+        .status_after_fault
+        .map(|s| s.severity())
+        .unwrap_or(if outcome.is_fall { 5 } else { 1 });
+    let injected = outcome.injection_t_s.is_some();
+    if injected && outcome.mission.as_ref().is_some_and(|m| !m.completed()) {
+        s = s.max(3);
+    }
+    if outcome.fault_effective == Some(true) {
+        s = s.max(2);
+    }
+    s
+}
+
 /// O rating (1–5) from a component's MTBF: one decade per step, from ≥ 10⁵ h (never) down.
 pub fn occurrence_from_mtbf(mtbf_h: f64) -> u8 {
     match mtbf_h {
@@ -327,7 +350,17 @@ pub fn occurrence_from_mtbf(mtbf_h: f64) -> u8 {
 /// What the simulation showed, in words, for the FMEA "effect" column.
 pub fn effect_text(o: &FlightOutcome) -> String {
     use crate::assess::outcome::StatusAfterFault::*;
+    let incomplete = o
+        .mission
+        .as_ref()
+        .filter(|m| !m.completed() && o.injection_t_s.is_some());
     let mut t = match o.status_after_fault {
+        Some(Stable) if incomplete.is_some() => {
+            "vehicle kept its attitude but the mission did not complete as written".to_string()
+        }
+        Some(Stable) if o.fault_effective == Some(true) => {
+            "fault visibly acted; vehicle kept its track and mission".to_string()
+        }
         Some(Stable) => "no visible effect; mission continued".to_string(),
         Some(Shakes) => "vehicle shakes but keeps its mission".to_string(),
         Some(DriftsOffTrack) => "vehicle drifts off track; mission lost".to_string(),
@@ -346,6 +379,10 @@ pub fn effect_text(o: &FlightOutcome) -> String {
     }
     if o.fault_effective == Some(false) {
         t.push_str("; fault had no visible effect");
+    }
+    if let Some(m) = incomplete {
+        let kinds: Vec<&str> = m.problems.iter().map(|p| p.kind.as_str()).collect();
+        t.push_str(&format!("; mission not completed ({})", kinds.join(", ")));
     }
     t
 }

@@ -225,6 +225,39 @@ pub fn severity_from_outcome(outcome: FlightOutcome) -> u8 {
     }
 }
 
+/// The one spelling of a component in FMEA rows — `Motor`, `Propeller`, `Battery`, `Payload`,
+/// `Environment`, `IMU`, `Magnetometer`, `Barometer`, `GPS`, `Link`, as the shipped catalogs
+/// write them. A name that is one of them in another case or a sensor or fault-kind name
+/// (`motor`, `accel`, `gps_noise`, `wind_gust`) gets that spelling; any other name is kept.
+pub fn component_name(raw: &str) -> String {
+    let k = raw.trim().to_ascii_lowercase().replace([' ', '-'], "_");
+    let starts = |p: &[&str]| p.iter().any(|p| k == *p || k.starts_with(&format!("{p}_")));
+    let name = if starts(&["motor", "esc"]) {
+        "Motor"
+    } else if starts(&["propeller", "prop"]) {
+        "Propeller"
+    } else if starts(&["battery", "power"]) {
+        "Battery"
+    } else if starts(&["payload", "load"]) {
+        "Payload"
+    } else if starts(&["environment", "wind", "airspeed", "turbulence"]) {
+        "Environment"
+    } else if starts(&["imu", "accel", "accelerometer", "gyro", "gyroscope"]) {
+        "IMU"
+    } else if starts(&["mag", "magnetometer", "compass"]) {
+        "Magnetometer"
+    } else if starts(&["baro", "barometer"]) {
+        "Barometer"
+    } else if starts(&["gps", "gnss"]) {
+        "GPS"
+    } else if starts(&["link", "telemetry", "datalink"]) {
+        "Link"
+    } else {
+        return raw.trim().to_string();
+    };
+    name.to_string()
+}
+
 /// Detection (paper scale, Table II) from whether the flight controller detected the fault:
 /// detected → 1 (almost certain), not detected → 5 (remote).
 pub fn detection_from_autopilot(detected: bool) -> u8 {
@@ -555,6 +588,30 @@ pub fn read_failure_modes(text: &str, scale: Scale) -> Result<Vec<FailureMode>, 
         Ok(modes)
     } else {
         Err(errors)
+    }
+}
+
+#[cfg(test)]
+mod component_tests {
+    use super::component_name;
+
+    #[test]
+    fn components_get_one_spelling_whatever_names_them() {
+        for (raw, want) in [
+            ("motor", "Motor"),
+            ("motor_efficiency", "Motor"),
+            ("Motor", "Motor"),
+            ("accel", "IMU"),
+            ("gyro_bias", "IMU"),
+            ("imu", "IMU"),
+            ("gps_degraded", "GPS"),
+            ("wind_gust", "Environment"),
+            ("link_loss", "Link"),
+            ("battery_low_voltage", "Battery"),
+            ("Flight controller", "Flight controller"),
+        ] {
+            assert_eq!(component_name(raw), want, "{raw}");
+        }
     }
 }
 

@@ -228,8 +228,9 @@ pub const REGISTRY: &[GateDef] = &[
         traces_to: "mission.problems",
         scope: Scope::Case,
         criterion: |g| {
-            g.mission_completed
-                .then(|| "mission_completed: every step of the sequence completed as written".into())
+            g.mission_completed.then(|| {
+                "mission_completed: every step of the sequence completed as written".into()
+            })
         },
         cannot_fail: never,
         check: |g, a| {

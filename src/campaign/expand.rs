@@ -673,9 +673,11 @@ fn resolve_fault(
         }
         if v.occurrence.is_some() {
             fault.fmea.occurrence = v.occurrence;
+            fault.fmea.occurrence_from_campaign = true;
         }
         if v.detection.is_some() {
             fault.fmea.detection = v.detection;
+            fault.fmea.detection_from_campaign = true;
         }
         if let Some(m) = v.mtbf_h {
             if m.is_finite() && m > 0.0 {

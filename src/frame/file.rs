@@ -121,7 +121,10 @@ pub fn frame_source(name: &str, campaign_dir: Option<&Path>) -> Option<(String, 
         }
     }
     let (n, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;
-    Some((format!("<builtin>/frames/{n}.yaml"), text.as_bytes().to_vec()))
+    Some((
+        format!("<builtin>/frames/{n}.yaml"),
+        text.as_bytes().to_vec(),
+    ))
 }
 
 /// Check a frame for physical sense and internal consistency; the message names the field.

@@ -573,8 +573,11 @@ fn requirement_rows(results: &Results, outcome: &crate::gate::Outcome) -> Vec<Re
                 .filter(|f| f.subject == Subject::MonteCarlo && applies(&f.gate))
             {
                 let family = results.monte_carlo.iter().find(|m| m.family == f.id);
-                if family.is_some_and(|m| m.case_ids.iter().any(|id| cases.iter().any(|c| &c.id == id)))
-                {
+                if family.is_some_and(|m| {
+                    m.case_ids
+                        .iter()
+                        .any(|id| cases.iter().any(|c| &c.id == id))
+                }) {
                     broke.push(format!("family {} broke {}", f.id, f.gate));
                 }
             }
@@ -642,27 +645,53 @@ pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
                 .fold(f64::NEG_INFINITY, f64::max)
         })
     };
-    let mut groups: Vec<(String, Vec<&CaseResult>)> = Vec::new();
+    // A failure mode is the faults with their effects (two faults of one kind with other
+    // parameters are two rows); the label adds the effects only where names alone are ambiguous.
+    let mode = |c: &CaseResult| -> String {
+        let e: Vec<_> = c.faults.iter().map(|f| (&f.name, &f.effects)).collect();
+        serde_json::to_string(&e).unwrap_or_default()
+    };
+    let mut groups: Vec<(String, String, Vec<&CaseResult>)> = Vec::new();
     for c in results.cases.iter().filter(|c| {
         c.assessment
             .as_ref()
             .is_some_and(|a| !a.mtbf_required_h.is_empty())
     }) {
-        let f = fault_list(c);
-        match groups.iter_mut().find(|(k, _)| *k == f) {
-            Some((_, v)) => v.push(c),
-            None => groups.push((f, vec![c])),
+        let m = mode(c);
+        match groups.iter_mut().find(|(k, _, _)| *k == m) {
+            Some((_, _, v)) => v.push(c),
+            None => groups.push((m, fault_list(c), vec![c])),
         }
     }
+    let labels: Vec<String> = groups
+        .iter()
+        .map(|(_, label, cases)| {
+            let ambiguous = groups.iter().filter(|(_, l, _)| l == label).count() > 1;
+            if ambiguous {
+                let effects: Vec<String> = cases[0]
+                    .faults
+                    .iter()
+                    .flat_map(|f| &f.effects)
+                    .map(|k| serde_json::to_string(k).unwrap_or_default())
+                    .collect();
+                format!("{label} {}", effects.join(", "))
+            } else {
+                label.clone()
+            }
+        })
+        .collect();
+    let groups: Vec<(String, Vec<&CaseResult>)> = groups
+        .into_iter()
+        .zip(labels)
+        .map(|((_, _, cases), label)| (label, cases))
+        .collect();
     if groups.is_empty() {
         return None;
     }
     let mut rows: Vec<(f64, MtbfTableRow)> = groups
         .into_iter()
         .filter_map(|(faults, cases)| {
-            let w = *cases
-                .iter()
-                .max_by(|a, b| worst(a).total_cmp(&worst(b)))?;
+            let w = *cases.iter().max_by(|a, b| worst(a).total_cmp(&worst(b)))?;
             let a = w.assessment.as_ref()?;
             let mut hours = Vec::new();
             let mut classes = Vec::new();
@@ -694,9 +723,7 @@ pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
                     cases: cases.len(),
                     p_crash: percent(a.p_crash),
                     k: a.penalty_k.to_string(),
-                    claimed: a
-                        .claimed_mtbf_h
-                        .map_or_else(|| "–".into(), hours_text),
+                    claimed: a.claimed_mtbf_h.map_or_else(|| "–".into(), hours_text),
                     hours,
                     classes,
                 },
@@ -759,10 +786,11 @@ fn conclusion(outcome: &crate::gate::Outcome, results: &Results) -> String {
             outcome.searches_failed, outcome.searches
         ));
     }
+    // Cases not run are counted above; missing shards or cases are said as they are.
     for f in outcome
         .failures
         .iter()
-        .filter(|f| f.subject == crate::gate::Subject::Run)
+        .filter(|f| f.subject == crate::gate::Subject::Run && f.gate != "not_run")
     {
         parts.push(f.message.clone());
     }

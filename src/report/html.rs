@@ -84,7 +84,6 @@ struct PlotBlock {
     charts: Vec<Value>,
 }
 
-
 fn join_f(v: &[f64], d: usize) -> String {
     v.iter()
         .map(|x| fixed(*x, d))

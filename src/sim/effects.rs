@@ -286,16 +286,24 @@ impl Simulator {
                     last_speed,
                     ..
                 } => {
+                    // The speeds are evidence from the step where the fault acted most (the
+                    // largest thrust deviation), not from the end of the flight (a vehicle
+                    // disarmed on the ground shows every motor at 0).
+                    let mut step_dev = 0.0f64;
                     for i in 0..n {
-                        last_speed[i] = out[i].speed_radps;
                         if !faulted[i] {
                             continue;
                         }
                         let expect = self.motors.steady_thrust_n(self.commanded[i] * factor);
                         let f = self.agg.prop_factor[i];
                         let actual = self.motors.steady_thrust_n(self.applied[i]) * f * f;
-                        let dev = (expect - actual).abs() / hover_thrust_n.max(1e-9);
-                        *max_dev = max_dev.max(dev);
+                        step_dev = step_dev.max((expect - actual).abs() / hover_thrust_n.max(1e-9));
+                    }
+                    if step_dev > *max_dev {
+                        *max_dev = step_dev;
+                        for i in 0..n {
+                            last_speed[i] = out[i].speed_radps;
+                        }
                     }
                 }
                 Monitor::Battery { min_v, min_soc, .. } => {
@@ -405,7 +413,7 @@ impl FaultEntry {
                         .iter()
                         .map(|&i| {
                             format!(
-                                "motor {}: {:.1} rad/s (pre-fault {:.1})",
+                                "motor {}: {:.1} rad/s at the largest deviation (pre-fault {:.1})",
                                 i + 1,
                                 last_speed[i],
                                 pre_speed[i]
@@ -415,7 +423,7 @@ impl FaultEntry {
                     let others_txt = if others.is_empty() {
                         String::new()
                     } else {
-                        format!(", others mean {others_mean:.1} rad/s")
+                        format!(", others mean {others_mean:.1} rad/s then")
                     };
                     (
                         *max_dev > 0.02,
