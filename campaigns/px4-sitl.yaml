@@ -45,3 +45,4 @@ rigs:
 
 gates:
   no_fall: true
+  mission_completed: true

@@ -44,6 +44,7 @@ pub mod compare;
 pub mod fault;
 pub mod flight;
 pub mod frame;
+pub mod gate;
 pub mod hil;
 pub mod logs;
 pub mod merge;

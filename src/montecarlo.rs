@@ -129,6 +129,18 @@ fn mtbf_rows(campaign: &Campaign, p_crash: f64) -> Vec<MtbfRow> {
     rows
 }
 
+/// Defer every family gate of a shard's results to `merge`: a shard that flew 2 of 20 seeds
+/// without a crash must neither pass nor fail the family's crash-rate bound.
+pub fn defer_gates(families: &mut [FamilyResult]) {
+    for f in families
+        .iter_mut()
+        .filter(|f| f.max_crash_rate_upper.is_some())
+    {
+        f.gate_passed = None;
+        f.gate_deferred = true;
+    }
+}
+
 /// Aggregate the flown cases into families of at least `min_seeds` cases, in order of first
 /// appearance. `pairs` holds each case with its result (`None` if it was not run).
 pub fn aggregate(campaign: &Campaign, pairs: &[(&Case, Option<&CaseResult>)]) -> Vec<FamilyResult> {
@@ -216,6 +228,7 @@ fn family(
         mtbf_required_h_eq5: p_eq5.map(|p| mtbf_rows(campaign, p)).unwrap_or_default(),
         max_crash_rate_upper: gate,
         gate_passed: gate.map(|g| flights > 0 && interval.hi <= g),
+        gate_deferred: false,
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::assess::plots::PlotPolicy;
 use crate::basics::diag::{EXIT_INFRA, EXIT_INVALID_INPUT};
 use crate::basics::fs::write_atomic;
-use crate::campaign::{self, Campaign};
+use crate::campaign::Campaign;
 use crate::case::{Case, Mode};
 use crate::hil::rig::unsupported_kind;
 use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
@@ -119,8 +119,9 @@ pub fn run(args: RunArgs) -> ExitCode {
 }
 
 fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
+    let started = std::time::SystemTime::now();
     let invalid = |m: String| (EXIT_INVALID_INPUT, m);
-    let campaign = campaign::load(&args.campaign).map_err(|diags| {
+    let checked = crate::gate::load_campaign(&args.campaign).map_err(|diags| {
         (
             EXIT_INVALID_INPUT,
             diags
@@ -130,6 +131,10 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
                 .join("\n"),
         )
     })?;
+    for w in &checked.warnings {
+        eprintln!("{w}");
+    }
+    let campaign = checked.campaign;
     let filter = match &args.filter {
         Some(f) => Filter::parse(f).map_err(|e| invalid(e.to_string()))?,
         None => Filter::All,
@@ -218,7 +223,11 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
         .iter()
         .zip(output.records.iter().map(Option::as_ref))
         .collect();
-    let monte_carlo = crate::montecarlo::aggregate(&campaign, &pairs);
+    let mut monte_carlo = crate::montecarlo::aggregate(&campaign, &pairs);
+    if shard.is_some() {
+        // A shard holds only some seeds of a family: the merge decides the family gates.
+        crate::montecarlo::defer_gates(&mut monte_carlo);
+    }
     // Searches run once: in an unsharded run, or in shard 1.
     let searches = if shard.is_none_or(|s| s.k == 1) {
         run_searches(&campaign, &exec.sil, jobs, args.quiet)?
@@ -241,6 +250,8 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     write_run_json(
         &out,
         &args.campaign,
+        &campaign,
+        started,
         jobs,
         &selected,
         &output.wall,
@@ -265,18 +276,11 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
             ));
         }
     }
-    super::gate::print_summary(&results);
     if let Some(c) = crate::logs::compare::CredibilitySummary::of(&results.cases) {
         eprintln!("{}", c.line());
     }
-    let beyond_failed = print_beyond_summary(&results);
     eprintln!("results: {}", out.join("results.json").display());
-    let code = super::gate::exit_code(&results, output.counts.not_run);
-    Ok(if code == crate::basics::diag::EXIT_OK && beyond_failed {
-        crate::basics::diag::EXIT_GATE_FAILED
-    } else {
-        code
-    })
+    Ok(super::gate::print_outcome(&results))
 }
 
 /// Plan-time checks of HIL cases against the rigs (exit 2 before anything flies): a pinned
@@ -370,19 +374,15 @@ fn run_searches(
     Ok(results)
 }
 
-/// Report searches that found no threshold and Monte Carlo families that broke
-/// `max_crash_rate_upper`; true if any did.
-fn print_beyond_summary(results: &Results) -> bool {
-    let lines = super::gate::beyond_failures(results);
-    for line in &lines {
-        eprintln!("{line}");
-    }
-    !lines.is_empty()
-}
-
+/// `run.json`: what results.json leaves out because it is no property of the results — wall
+/// times, the run's date, the binary and the input files' digests (the certification report's
+/// provenance, see [`crate::report::provenance`]).
+#[allow(clippy::too_many_arguments)]
 fn write_run_json(
     dir: &Path,
     campaign: &Path,
+    loaded: &Campaign,
+    started: std::time::SystemTime,
     jobs: usize,
     cases: &[Case],
     wall: &[Option<std::time::Duration>],
@@ -395,8 +395,15 @@ fn write_run_json(
         .zip(reused)
         .map(|((c, w), r)| serde_json::json!({"id": c.id, "wall_s": w.map(|d| d.as_secs_f64()), "reused": r}))
         .collect();
+    use crate::report::provenance;
     let v = serde_json::json!({
         "campaign": campaign.display().to_string(),
+        "started_utc": provenance::utc_iso(started),
+        "finished_utc": provenance::utc_iso(std::time::SystemTime::now()),
+        "rflysat_version": env!("CARGO_PKG_VERSION"),
+        "rflysat_commit": provenance::COMMIT,
+        "binary_sha256": provenance::binary_sha256(),
+        "inputs": provenance::input_digests(loaded, campaign),
         "jobs": jobs,
         "total_wall_s": total.as_secs_f64(),
         "cases": per_case,

@@ -86,6 +86,75 @@ pub struct ResultRow {
     pub detail: String,
 }
 
+/// One Monte Carlo family: its crash rate with the Wilson interval, and its gate.
+#[derive(Debug, Clone, Serialize)]
+pub struct FamilyRow {
+    pub family: String,
+    pub frame: String,
+    pub faults: String,
+    pub flights: u64,
+    pub errors: u64,
+    pub crashes: u64,
+    pub crash_rate: String,
+    /// `[lo, hi]` at `confidence`.
+    pub interval: String,
+    pub confidence: String,
+    /// `max_crash_rate_upper` bound, `–` when not gated.
+    pub bound: String,
+    /// `pass`, `fail`, `deferred to merge`, `not gated`.
+    pub gate: String,
+}
+
+/// One safety-margin search.
+#[derive(Debug, Clone, Serialize)]
+pub struct SearchRow {
+    pub name: String,
+    pub frame: String,
+    pub parameter: String,
+    pub criterion: String,
+    pub status: String,
+    pub threshold: String,
+    pub message: String,
+}
+
+/// A requirement, the hazards it mitigates, the gates that show it and its verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct RequirementRow {
+    pub id: String,
+    pub text: String,
+    /// `HAZ-1 (text)` of each hazard it mitigates.
+    pub hazards: Vec<String>,
+    /// The gates it traces to (`every gate` when it names none).
+    pub gates: String,
+    pub cases: usize,
+    /// `holds`, `fails`, `no evidence`, `not tested`.
+    pub verdict: String,
+    pub why: String,
+}
+
+/// The required-MTBF table (Eq. 6) by fault: one row per fault (family of cases with the same
+/// faults), showing its worst case, rows worst first; one column per district × P_mit.
+#[derive(Debug, Clone, Serialize)]
+pub struct MtbfTable {
+    /// Column headers `district ρ / P_mit m`.
+    pub columns: Vec<String>,
+    pub rows: Vec<MtbfTableRow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MtbfTableRow {
+    pub faults: String,
+    /// The case with the highest required MTBF, and how many cases the row stands for.
+    pub worst_case: String,
+    pub cases: usize,
+    pub p_crash: String,
+    pub k: String,
+    pub claimed: String,
+    /// Hours per column (`–` when missing), and `pass`/`fail`/`` against a claimed MTBF.
+    pub hours: Vec<String>,
+    pub classes: Vec<&'static str>,
+}
+
 /// Something that did not go as planned.
 #[derive(Debug, Clone, Serialize)]
 pub struct Deviation {
@@ -101,8 +170,16 @@ pub struct Certification {
     pub campaign_id: String,
     pub campaign_name: String,
     pub description: String,
-    /// The date the results carry; `results.json` has none today, so this stays `None`.
+    /// When the run ran (UTC, from run.json: results.json carries no wall clock).
     pub date: Option<String>,
+    /// Which rflysat flew it: version, commit and binary SHA-256 (from run.json).
+    pub rflysat: Vec<String>,
+    /// Digests of the inputs the run read (campaign, catalog, frames), from run.json.
+    pub inputs: Vec<super::provenance::InputDigest>,
+    /// Requirement-level verdicts (requirement → gates → cases).
+    pub requirements: Vec<RequirementRow>,
+    /// The Eq. 6 MTBF table, one row per fault (family), worst first.
+    pub mtbf: Option<MtbfTable>,
     pub results_sha256: String,
     pub frames: Vec<String>,
     pub modes: Vec<&'static str>,
@@ -122,6 +199,13 @@ pub struct Certification {
     pub fall_rule: String,
     pub counts: VerdictCounts,
     pub results: Vec<ResultRow>,
+    pub families: Vec<FamilyRow>,
+    pub searches: Vec<SearchRow>,
+    /// Did the gate pass ([`crate::gate::Outcome`])? And every failure, one line each.
+    pub passed: bool,
+    pub failures: Vec<String>,
+    /// Family gates a shard deferred to the merge.
+    pub deferred: Vec<String>,
     pub deviations: Vec<Deviation>,
     pub fmea_scale_note: String,
     pub fmea_table_md: String,
@@ -178,10 +262,12 @@ impl Certification {
         results_json: &[u8],
         fmea: &FmeaTable,
         digests: Vec<Digest>,
+        provenance: &super::provenance::Provenance,
     ) -> Certification {
         let meta = &results.campaign;
         let sha = super::sha256_hex(results_json);
-        let counts = VerdictCounts::of(results);
+        let outcome = crate::gate::Outcome::of(results);
+        let counts = outcome.counts;
 
         let mut modes = Vec::new();
         for c in &results.cases {
@@ -258,30 +344,7 @@ impl Certification {
             });
         }
 
-        let g = &meta.gates;
-        let mut gates = Vec::new();
-        if let Some(v) = g.min_safety_score {
-            gates.push(format!("min_safety_score: safety score ≥ {v}"));
-        }
-        if let Some(v) = g.max_p_crash {
-            gates.push(format!("max_p_crash: P_crash ≤ {v}"));
-        }
-        if !g.forbidden_levels.is_empty() {
-            let l: Vec<&str> = g.forbidden_levels.iter().map(|l| l.as_str()).collect();
-            gates.push(format!("forbidden_levels: level not in {}", l.join(", ")));
-        }
-        if g.no_fall {
-            gates.push("no_fall: the vehicle must not fall".into());
-        }
-        if g.mtbf_required_le_claimed {
-            gates.push("mtbf_required_le_claimed: required MTBF (Eq. 6) ≤ claimed MTBF".into());
-        }
-        if g.no_action_priority_h {
-            gates.push("no_action_priority_h: no FMEA action priority H".into());
-        }
-        if g.require_fault_effective {
-            gates.push("require_fault_effective: every fault visibly acted".into());
-        }
+        let gates = crate::assess::gates::criteria(&meta.gates);
         let fr = &meta.assessment.fall;
         let fall_rule = format!(
             "A fall is the first sample below {} m above ground descending faster than {} m/s{}.",
@@ -340,9 +403,11 @@ impl Certification {
             })
             .collect();
 
+        let families = family_rows(results);
+        let searches = search_rows(results);
         let deviations = deviations(results);
         let credibility = credibility(results);
-        let open_items = open_items(results, fmea, &traceability);
+        let open_items = open_items(results, &outcome, fmea, &traceability);
 
         let seeds = results
             .cases
@@ -354,28 +419,49 @@ impl Certification {
             format!("results format {}", meta.results_format),
             format!("fault catalog {}", meta.catalog),
         ];
-        let conclusion = if counts.total == 0 {
-            "No case was run: no evidence.".to_string()
-        } else if counts.pass == counts.total && counts.not_run == 0 {
-            format!("All {} cases passed every gate.", counts.total)
-        } else {
-            format!(
-                "Not passed: {} of {} cases passed; {} failed, {} errored, {} rig error(s), {} not run.",
-                counts.pass,
-                counts.total + counts.not_run,
-                counts.fail,
-                counts.error,
-                counts.rig_error,
-                counts.not_run
-            )
+        let none = || "none recorded (no run.json next to the results)".to_string();
+        let date = match (&provenance.started_utc, &provenance.finished_utc) {
+            (Some(a), Some(b)) => Some(format!("{a} to {b} (run.json)")),
+            (Some(a), None) => Some(format!("{a} (run.json)")),
+            _ => None,
         };
+        let rflysat = vec![
+            format!(
+                "version {}",
+                provenance
+                    .rflysat_version
+                    .clone()
+                    .unwrap_or_else(|| meta.rflysat_version.clone())
+            ),
+            format!(
+                "commit {}",
+                provenance.rflysat_commit.clone().unwrap_or_else(none)
+            ),
+            format!(
+                "binary SHA-256 {}",
+                provenance.binary_sha256.clone().unwrap_or_else(none)
+            ),
+        ];
+        let requirements = requirement_rows(results, &outcome);
+        let mtbf = mtbf_table(results);
+        let conclusion = conclusion(&outcome, results);
+        let failures = outcome.failures.iter().map(|f| f.line()).collect();
+        let deferred = outcome
+            .deferred
+            .iter()
+            .map(|d| format!("{}: {} {}", d.family, d.gate, d.message))
+            .collect();
 
         Certification {
             report_id: format!("{}-{}", meta.id, &sha[..12]),
             campaign_id: meta.id.clone(),
             campaign_name: meta.name.clone(),
             description: meta.description.clone(),
-            date: None,
+            date,
+            rflysat,
+            inputs: provenance.inputs.clone(),
+            requirements,
+            mtbf,
             results_sha256: sha,
             frames: frames(results).into_iter().map(str::to_string).collect(),
             modes,
@@ -433,6 +519,11 @@ impl Certification {
             fall_rule,
             counts,
             results: results_rows,
+            families,
+            searches,
+            passed: outcome.passed(),
+            failures,
+            deferred,
             deviations,
             fmea_scale_note: fmea.scale_note().to_string(),
             fmea_table_md: fmea.markdown_table(),
@@ -446,6 +537,316 @@ impl Certification {
             conclusion,
         }
     }
+}
+
+/// Requirement-level verdicts: a requirement holds when every case tracing to it was flown
+/// and none broke a gate the requirement traces to (its `gates`, or every gate when it names
+/// none), and no Monte Carlo family of its cases broke `max_crash_rate_upper` when that gate
+/// is one of them.
+fn requirement_rows(results: &Results, outcome: &crate::gate::Outcome) -> Vec<RequirementRow> {
+    use crate::gate::Subject;
+    let meta = &results.campaign;
+    meta.requirements
+        .iter()
+        .map(|r| {
+            let applies = |gate: &str| r.gates.is_empty() || r.gates.iter().any(|g| g == gate);
+            let cases: Vec<&CaseResult> = results
+                .cases
+                .iter()
+                .filter(|c| c.traces.iter().any(|t| t == &r.id))
+                .collect();
+            let mut broke = Vec::new();
+            let mut no_evidence = Vec::new();
+            for c in &cases {
+                match c.verdict {
+                    Verdict::Error | Verdict::RigError => no_evidence.push(c.id.clone()),
+                    _ => {
+                        for g in c.gate_failures.iter().filter(|g| applies(&g.gate)) {
+                            broke.push(format!("{} broke {}", c.id, g.gate));
+                        }
+                    }
+                }
+            }
+            for f in outcome
+                .failures
+                .iter()
+                .filter(|f| f.subject == Subject::MonteCarlo && applies(&f.gate))
+            {
+                let family = results.monte_carlo.iter().find(|m| m.family == f.id);
+                if family.is_some_and(|m| {
+                    m.case_ids
+                        .iter()
+                        .any(|id| cases.iter().any(|c| &c.id == id))
+                }) {
+                    broke.push(format!("family {} broke {}", f.id, f.gate));
+                }
+            }
+            let (verdict, why) = if cases.is_empty() {
+                ("not tested", "no case traces to it".to_string())
+            } else if !broke.is_empty() {
+                ("fails", broke.join("; "))
+            } else if !no_evidence.is_empty() {
+                (
+                    "no evidence",
+                    format!("errored, no verdict: {}", no_evidence.join(", ")),
+                )
+            } else {
+                (
+                    "holds",
+                    format!("{} case(s), none broke a gate it traces to", cases.len()),
+                )
+            };
+            RequirementRow {
+                id: r.id.clone(),
+                text: r.text.clone(),
+                hazards: r
+                    .hazards
+                    .iter()
+                    .map(|h| match meta.hazards.iter().find(|x| &x.id == h) {
+                        Some(x) => format!("{h} ({})", x.text),
+                        None => h.clone(),
+                    })
+                    .collect(),
+                gates: if r.gates.is_empty() {
+                    "every gate".into()
+                } else {
+                    r.gates.join(", ")
+                },
+                cases: cases.len(),
+                verdict: verdict.into(),
+                why,
+            }
+        })
+        .collect()
+}
+
+/// The Eq. 6 table by fault: cases with the same faults are one row, shown by their worst
+/// case (the highest required MTBF in any column); rows worst first, so the table stays one
+/// line per failure mode however many cases (seeds, frames) the campaign flies.
+pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
+    use crate::assess::elos::hours_text;
+    let meta = &results.campaign;
+    if meta.densities.is_empty() || meta.mitigations.is_empty() {
+        return None;
+    }
+    let mut columns = Vec::new();
+    let mut keys = Vec::new();
+    for d in &meta.densities {
+        for m in &meta.mitigations {
+            columns.push(format!("{} ({} /m²), P_mit {m}", d.name, d.people_per_m2));
+            keys.push((d.name.as_str(), *m));
+        }
+    }
+    let worst = |c: &CaseResult| {
+        c.assessment.as_ref().map_or(f64::NEG_INFINITY, |a| {
+            a.mtbf_required_h
+                .iter()
+                .map(|r| r.hours)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+    };
+    // A failure mode is the faults with their effects (two faults of one kind with other
+    // parameters are two rows); the label adds the effects only where names alone are ambiguous.
+    let mode = |c: &CaseResult| -> String {
+        let e: Vec<_> = c.faults.iter().map(|f| (&f.name, &f.effects)).collect();
+        serde_json::to_string(&e).unwrap_or_default()
+    };
+    let mut groups: Vec<(String, String, Vec<&CaseResult>)> = Vec::new();
+    for c in results.cases.iter().filter(|c| {
+        c.assessment
+            .as_ref()
+            .is_some_and(|a| !a.mtbf_required_h.is_empty())
+    }) {
+        let m = mode(c);
+        match groups.iter_mut().find(|(k, _, _)| *k == m) {
+            Some((_, _, v)) => v.push(c),
+            None => groups.push((m, fault_list(c), vec![c])),
+        }
+    }
+    let labels: Vec<String> = groups
+        .iter()
+        .map(|(_, label, cases)| {
+            let ambiguous = groups.iter().filter(|(_, l, _)| l == label).count() > 1;
+            if ambiguous {
+                let effects: Vec<String> = cases[0]
+                    .faults
+                    .iter()
+                    .flat_map(|f| &f.effects)
+                    .map(|k| serde_json::to_string(k).unwrap_or_default())
+                    .collect();
+                format!("{label} {}", effects.join(", "))
+            } else {
+                label.clone()
+            }
+        })
+        .collect();
+    let groups: Vec<(String, Vec<&CaseResult>)> = groups
+        .into_iter()
+        .zip(labels)
+        .map(|((_, _, cases), label)| (label, cases))
+        .collect();
+    if groups.is_empty() {
+        return None;
+    }
+    let mut rows: Vec<(f64, MtbfTableRow)> = groups
+        .into_iter()
+        .filter_map(|(faults, cases)| {
+            let w = *cases.iter().max_by(|a, b| worst(a).total_cmp(&worst(b)))?;
+            let a = w.assessment.as_ref()?;
+            let mut hours = Vec::new();
+            let mut classes = Vec::new();
+            for (d, m) in &keys {
+                match a
+                    .mtbf_required_h
+                    .iter()
+                    .find(|r| r.district == *d && r.mitigation == *m)
+                {
+                    Some(r) => {
+                        hours.push(hours_text(r.hours));
+                        classes.push(match r.passed {
+                            Some(true) => "pass",
+                            Some(false) => "fail",
+                            None => "",
+                        });
+                    }
+                    None => {
+                        hours.push("–".into());
+                        classes.push("");
+                    }
+                }
+            }
+            Some((
+                worst(w),
+                MtbfTableRow {
+                    faults,
+                    worst_case: w.id.clone(),
+                    cases: cases.len(),
+                    p_crash: percent(a.p_crash),
+                    k: a.penalty_k.to_string(),
+                    claimed: a.claimed_mtbf_h.map_or_else(|| "–".into(), hours_text),
+                    hours,
+                    classes,
+                },
+            ))
+        })
+        .collect();
+    rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    Some(MtbfTable {
+        columns,
+        rows: rows.into_iter().map(|(_, r)| r).collect(),
+    })
+}
+
+/// The overall conclusion, from the gate's outcome: what passed, and everything that did not.
+fn conclusion(outcome: &crate::gate::Outcome, results: &Results) -> String {
+    let c = &outcome.counts;
+    if c.total == 0 && results.monte_carlo.is_empty() && results.searches.is_empty() {
+        return "No case was run: no evidence.".to_string();
+    }
+    if outcome.passed() {
+        let mut s = format!("All {} cases passed every gate", c.total);
+        if outcome.families_gated > 0 {
+            s.push_str(&format!(
+                "; all {} Monte Carlo families kept the crash-rate bound",
+                outcome.families_gated
+            ));
+        }
+        if outcome.searches > 0 {
+            s.push_str(&format!(
+                "; all {} searches found a threshold",
+                outcome.searches
+            ));
+        }
+        if !outcome.deferred.is_empty() {
+            s.push_str(&format!(
+                "; {} Monte Carlo family gate(s) deferred to the merge of the shards (not decided here)",
+                outcome.deferred.len()
+            ));
+        }
+        return s + ".";
+    }
+    let mut parts = vec![format!(
+        "{} of {} cases passed; {} failed, {} errored, {} rig error(s), {} not run",
+        c.pass,
+        c.total + c.not_run,
+        c.fail,
+        c.error,
+        c.rig_error,
+        c.not_run
+    )];
+    if outcome.families_failed > 0 {
+        parts.push(format!(
+            "{} of {} Monte Carlo families broke max_crash_rate_upper",
+            outcome.families_failed, outcome.families_gated
+        ));
+    }
+    if outcome.searches_failed > 0 {
+        parts.push(format!(
+            "{} of {} searches found no threshold",
+            outcome.searches_failed, outcome.searches
+        ));
+    }
+    // Cases not run are counted above; missing shards or cases are said as they are.
+    for f in outcome
+        .failures
+        .iter()
+        .filter(|f| f.subject == crate::gate::Subject::Run && f.gate != "not_run")
+    {
+        parts.push(f.message.clone());
+    }
+    format!("Not passed: {}.", parts.join("; "))
+}
+
+fn family_rows(results: &Results) -> Vec<FamilyRow> {
+    results
+        .monte_carlo
+        .iter()
+        .map(|f| FamilyRow {
+            family: f.family.clone(),
+            frame: f.frame.clone(),
+            faults: if f.faults.is_empty() {
+                "none".into()
+            } else {
+                f.faults.join(", ")
+            },
+            flights: f.flights,
+            errors: f.errors,
+            crashes: f.crashes,
+            crash_rate: fixed(f.crash_rate, 4),
+            interval: format!(
+                "[{}, {}]",
+                fixed(f.crash_rate_interval.lo, 4),
+                fixed(f.crash_rate_interval.hi, 4)
+            ),
+            confidence: format!("{} %", (f.confidence * 100.0).round()),
+            bound: f
+                .max_crash_rate_upper
+                .map_or_else(|| "–".into(), |b| b.to_string()),
+            gate: match (f.max_crash_rate_upper, f.gate_deferred, f.gate_passed) {
+                (None, _, _) => "not gated",
+                (Some(_), true, _) => "deferred to merge",
+                (Some(_), false, Some(true)) => "pass",
+                (Some(_), false, _) => "fail",
+            }
+            .into(),
+        })
+        .collect()
+}
+
+fn search_rows(results: &Results) -> Vec<SearchRow> {
+    results
+        .searches
+        .iter()
+        .map(|s| SearchRow {
+            name: s.name.clone(),
+            frame: s.frame.clone(),
+            parameter: format!("{} of {}", s.parameter, s.fault),
+            criterion: s.criterion.clone(),
+            status: s.status.clone(),
+            threshold: s.threshold.map_or_else(|| "–".into(), |t| t.to_string()),
+            message: s.message.clone(),
+        })
+        .collect()
 }
 
 fn trace_rows(results: &Results) -> Vec<TraceRow> {
@@ -542,7 +943,12 @@ fn credibility(results: &Results) -> Vec<String> {
     out
 }
 
-fn open_items(results: &Results, fmea: &FmeaTable, trace: &[TraceRow]) -> Vec<String> {
+fn open_items(
+    results: &Results,
+    outcome: &crate::gate::Outcome,
+    fmea: &FmeaTable,
+    trace: &[TraceRow],
+) -> Vec<String> {
     let mut out = Vec::new();
     for c in &results.cases {
         match c.verdict {
@@ -558,6 +964,19 @@ fn open_items(results: &Results, fmea: &FmeaTable, trace: &[TraceRow]) -> Vec<St
             )),
             Verdict::Pass => {}
         }
+    }
+    for f in outcome
+        .failures
+        .iter()
+        .filter(|f| f.subject != crate::gate::Subject::Case)
+    {
+        out.push(f.line().trim_start_matches("FAIL ").to_string());
+    }
+    for d in &outcome.deferred {
+        out.push(format!(
+            "monte carlo {}: gate {} deferred to the merge of the shards — decide it there",
+            d.family, d.gate
+        ));
     }
     for r in fmea.high_priority() {
         out.push(format!(

@@ -70,4 +70,8 @@ pub struct FamilyResult {
     pub max_crash_rate_upper: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gate_passed: Option<bool>,
+    /// Set in a shard's results: the shard holds only some of the family's seeds, so the gate
+    /// is recorded but not decided (`gate_passed` absent); `merge` decides it over every seed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub gate_deferred: bool,
 }

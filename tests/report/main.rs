@@ -4,6 +4,11 @@
 //! binaries instead of dozens is most of a clean test build on two cores.
 
 mod beyond_cli;
+mod certification_provenance;
+mod fmea_evidence;
+mod gate_outcome;
+mod gate_registry;
+mod mission_completion;
 mod report_chromium;
 mod report_fixture;
 mod report_junitparser;
