@@ -3,7 +3,7 @@
 //! on a campaign (`validate` refuses it then), and its check of an assessed case. `validate`,
 //! `run`, `merge`, `gate` and the reports' pass criteria all read this table.
 
-use crate::campaign::{Campaign, Gates, SafetyLevel};
+use crate::campaign::{Campaign, Gates};
 use crate::results::{CaseAssessment, GateFailure};
 
 /// What a gate is checked over.
