@@ -332,3 +332,70 @@ fn without_a_px4_build_the_run_says_how_to_point_rflysat_at_one() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("bin/px4"), "{err}");
 }
+
+#[test]
+fn motor_1_stopped_on_px4_falls_and_px4s_own_failsafe_is_recorded() {
+    let Some(px4) = px4_dir("motor_1_stopped_on_px4") else {
+        return;
+    };
+    let _l = lock();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let c = campaign(
+        dir.path(),
+        &[4],
+        "  - {id: MOTOR1, frame: rflysim-quadx-default, faults: [motor1_stop], sequence: motor_stop}\n",
+        "",
+    );
+    let out = dir.path().join("out");
+    let (code, r) = run(&c, &out, &px4, &[]);
+    let m = case(&r, "MOTOR1");
+    assert_eq!(m["is_fall"], true, "{m}");
+    assert_eq!(m["verdict"], "fail", "{m}");
+    assert_eq!(code, 1, "the no_fall gate fails");
+    // What PX4 itself made of it, in its words.
+    let failsafes = m["failsafes"].as_array().expect("failsafes");
+    assert!(!failsafes.is_empty(), "PX4's failsafe not recorded: {m}");
+    assert!(
+        !event_details(m, "autopilot_failsafe").is_empty(),
+        "{:?}",
+        event_details(m, "autopilot_message")
+    );
+}
+
+#[test]
+fn two_px4_instances_in_parallel_give_the_verdicts_of_one_at_a_time() {
+    let Some(px4) = px4_dir("two_px4_instances_in_parallel") else {
+        return;
+    };
+    let _l = lock();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let cases = "  - {id: HOVER-A, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
+                 \x20 - {id: MOTOR1, frame: rflysim-quadx-default, faults: [motor1_stop], sequence: motor_stop}\n";
+    let c = campaign(dir.path(), &[6, 7], cases, "");
+    let par_out = dir.path().join("parallel");
+    let t = Instant::now();
+    let (par_code, par) = run(&c, &par_out, &px4, &[]);
+    let par_s = t.elapsed().as_secs_f64();
+    let seq_out = dir.path().join("sequential");
+    let t = Instant::now();
+    let (seq_code, seq) = run(&c, &seq_out, &px4, &["--jobs", "1"]);
+    let seq_s = t.elapsed().as_secs_f64();
+    assert_eq!(par_code, seq_code);
+    for id in ["HOVER-A", "MOTOR1"] {
+        let (a, b) = (case(&par, id), case(&seq, id));
+        assert_eq!(a["verdict"], b["verdict"], "{id}: {a} vs {b}");
+        assert_eq!(a["is_fall"], b["is_fall"], "{id}");
+    }
+    let rigs: Vec<&str> = ["HOVER-A", "MOTOR1"]
+        .iter()
+        .filter_map(|id| case(&par, id)["rig"].as_str())
+        .collect();
+    assert!(
+        rigs.contains(&"px4-6") && rigs.contains(&"px4-7"),
+        "{rigs:?}"
+    );
+    eprintln!(
+        "benchmark: 2 cases on 2 PX4 instances {par_s:.1} s, one at a time {seq_s:.1} s: {:.2}x throughput",
+        seq_s / par_s
+    );
+}

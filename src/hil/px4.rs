@@ -114,6 +114,9 @@ impl Px4Tree {
     /// Start PX4 as SITL instance `instance` in the (fresh) working directory `workdir`,
     /// its console (stdout and stderr) going to `workdir/px4-console.txt`.
     pub fn start(&self, workdir: &Path, instance: u16) -> Result<Px4Process, String> {
+        // Absolute: PX4 runs inside it, so a relative path would no longer name it.
+        let workdir = &std::path::absolute(workdir)
+            .map_err(|e| format!("PX4's working directory {}: {e}", workdir.display()))?;
         std::fs::create_dir_all(workdir)
             .map_err(|e| format!("create PX4's working directory {}: {e}", workdir.display()))?;
         let bin = self.link_binaries(workdir)?;

@@ -936,6 +936,11 @@ impl RemotePilot {
         }
         let peer = self.port.status();
         if peer.heartbeats > 0 {
+            // Address the autopilot as its command link names it (PX4's simulator link
+            // speaks for another component).
+            if self.separate_command_link {
+                self.target = (peer.system_id, peer.component_id);
+            }
             if self.words.last_mode != Some(peer.custom_mode) {
                 if self.words.last_mode.is_some() || peer.custom_mode != 0 {
                     notes.push(PilotNote::Event(EventKind::ModeChanged {

@@ -206,10 +206,32 @@ impl Certification {
             ));
         }
         if modes.contains(&"hil") {
-            autopilot.push(
-                "HIL: the autopilot on the rig(s) below; firmware identity: none recorded in the results"
-                    .to_string(),
-            );
+            // The firmware each rig reported (AUTOPILOT_VERSION), as recorded per case.
+            let mut seen: Vec<String> = Vec::new();
+            for c in &results.cases {
+                let (Some(rig), Some(run)) = (&c.rig, &c.rig_run) else {
+                    continue;
+                };
+                let Some(v) = &run.firmware_version else {
+                    continue;
+                };
+                let line = match &run.firmware_git_hash {
+                    Some(h) => format!(
+                        "HIL: firmware {v} (git {h}) on rig {rig}, as the autopilot reported it"
+                    ),
+                    None => format!("HIL: firmware {v} on rig {rig}, as the autopilot reported it"),
+                };
+                if !seen.contains(&line) {
+                    seen.push(line);
+                }
+            }
+            if seen.is_empty() {
+                autopilot.push(
+                    "HIL: the autopilot on the rig(s) below; firmware identity: none recorded in the results"
+                        .to_string(),
+                );
+            }
+            autopilot.extend(seen);
         }
 
         let traceability = trace_rows(results);

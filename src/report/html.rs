@@ -153,6 +153,15 @@ fn case_cells(c: &CaseResult) -> Vec<String> {
     if !c.attempts.is_empty() {
         rig.push_str(&format!(" (earlier: {})", c.attempts.join(", ")));
     }
+    if let Some(run) = &c.rig_run {
+        if let Some(v) = &run.firmware_version {
+            rig.push_str(&format!("; firmware {v}"));
+        }
+        if !run.artifacts.is_empty() {
+            // Relative to the output directory, where report.html is.
+            rig.push_str(&format!("; files: {}", run.artifacts.join(", ")));
+        }
+    }
     let mut cells = vec![
         c.id.clone(),
         c.verdict.as_str().to_string(),
