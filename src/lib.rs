@@ -29,7 +29,7 @@
 //! layer  8: flight
 //! layer  9: hil
 //! layer 10: logs montecarlo search compare
-//! layer 11: runner merge
+//! layer 11: runner merge gate
 //! layer 12: report
 //! layer 13: cli
 //! ```

@@ -4,7 +4,7 @@
 //! measured crash rate and from Eq. 5 at the mean score, and the `max_crash_rate_upper` gate.
 
 use crate::assess::elos::{GroundRisk, crash_probability, required_mtbf_h};
-use crate::campaign::{Campaign, hash::case_hash};
+use crate::campaign::Campaign;
 use crate::case::Case;
 pub use crate::results::montecarlo::{Distribution, FamilyResult, Histogram, Interval};
 use crate::results::{CaseResult, MtbfRow};
@@ -88,9 +88,7 @@ pub fn distribution(
 
 /// The family key of a case: its content hash with the seed set to 0.
 pub fn family_hash(case: &Case) -> String {
-    let mut c = case.clone();
-    c.seed = 0;
-    case_hash(&c)
+    crate::campaign::hash::family_hash(case)
 }
 
 /// The family name: the id without a trailing `-s<seed>`.

@@ -250,7 +250,9 @@ pub const REGISTRY: &[GateDef] = &[
             let min_seeds = c.monte_carlo.clone().unwrap_or_default().min_seeds.max(1);
             let mut sizes: std::collections::HashMap<String, usize> = Default::default();
             for k in &c.cases {
-                *sizes.entry(crate::montecarlo::family_hash(k)).or_default() += 1;
+                *sizes
+                    .entry(crate::campaign::hash::family_hash(k))
+                    .or_default() += 1;
             }
             (!sizes.values().any(|n| *n >= min_seeds)).then(|| {
                 format!(

@@ -51,7 +51,7 @@ pub use crate::results::hold::{HOLD_BIN_S, HoldProfile};
 use crate::signals::TruthState;
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// Heading (yaw, rad, ±π) of a body→NED attitude: the Z-Y-X yaw angle, from the quaternion
 /// directly (one atan2; the step loop calls it after every injection).
@@ -185,37 +185,7 @@ pub struct PostFaultMetrics {
     pub hold: HoldProfile,
 }
 
-/// One way a flight's steps did not complete as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MissionProblem {
-    /// When it showed (s since the start).
-    pub t_s: f64,
-    /// The step (index into the sequence) it concerns, if one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub step: Option<usize>,
-    /// `wait_until_timeout`, `land_not_completed`, `max_time_airborne`, `sequence_incomplete`,
-    /// `ended_by_fall` or `link_lost_no_failsafe`.
-    pub kind: String,
-    pub detail: String,
-}
-
-/// Did the case's steps complete as written? Recorded by the flight loop (SIL and HIL); what
-/// the `mission_completed` gate reads.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-pub struct MissionCompletion {
-    /// Steps in the sequence, and how many of them completed.
-    pub steps: usize,
-    pub steps_completed: usize,
-    /// Every way the flight fell short of the sequence, in time order; empty = completed.
-    pub problems: Vec<MissionProblem>,
-}
-
-impl MissionCompletion {
-    /// Every step completed as written.
-    pub fn completed(&self) -> bool {
-        self.problems.is_empty()
-    }
-}
+pub use crate::results::{MissionCompletion, MissionProblem};
 
 /// Everything known about one flight's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -90,3 +90,10 @@ fn write_canonical(v: &Value, out: &mut String) {
         other => out.push_str(&other.to_string()),
     }
 }
+
+/// Content hash of a case's Monte Carlo family: the case hash with the seed set to 0.
+pub fn family_hash(case: &crate::case::Case) -> String {
+    let mut c = case.clone();
+    c.seed = 0;
+    case_hash(&c)
+}

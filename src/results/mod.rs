@@ -234,7 +234,7 @@ pub struct CaseAssessment {
     /// Whether the case's steps completed as written, and every way they did not (what the
     /// `mission_completed` gate reads; absent for a flight assessed from a log).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mission: Option<crate::assess::outcome::MissionCompletion>,
+    pub mission: Option<MissionCompletion>,
     /// Profust failure-safety score and level (reference-exact over the campaign's indicators).
     pub safety_score: f64,
     /// `unaffected` / `slight` / `serious` / `dangerous` / `disaster`.
@@ -504,5 +504,37 @@ pub mod sample {
             cases_selected: cases,
             reproduce: format!("rflysat run {id}.yaml"),
         }
+    }
+}
+
+/// One way a flight's steps did not complete as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MissionProblem {
+    /// When it showed (s since the start).
+    pub t_s: f64,
+    /// The step (index into the sequence) it concerns, if one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<usize>,
+    /// `wait_until_timeout`, `land_not_completed`, `max_time_airborne`, `sequence_incomplete`,
+    /// `ended_by_fall` or `link_lost_no_failsafe`.
+    pub kind: String,
+    pub detail: String,
+}
+
+/// Did the case's steps complete as written? Recorded by the flight loop (SIL and HIL); what
+/// the `mission_completed` gate reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct MissionCompletion {
+    /// Steps in the sequence, and how many of them completed.
+    pub steps: usize,
+    pub steps_completed: usize,
+    /// Every way the flight fell short of the sequence, in time order; empty = completed.
+    pub problems: Vec<MissionProblem>,
+}
+
+impl MissionCompletion {
+    /// Every step completed as written.
+    pub fn completed(&self) -> bool {
+        self.problems.is_empty()
     }
 }
