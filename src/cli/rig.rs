@@ -55,6 +55,10 @@ pub struct EmulateArgs {
     /// hangup, garbage, slow:DELAY_S (e.g. `stall@3`: stop answering at t = 3 s).
     #[arg(long)]
     pub misbehave: Option<String>,
+    /// With `--misbehave`: act it out on every Nth flight only (flights N, 2N, …), flying the
+    /// others healthily (a soak test of the simulator side's recovery).
+    #[arg(long, default_value_t = 1)]
+    pub misbehave_every: u32,
 }
 
 #[derive(Debug, Args)]
@@ -149,6 +153,10 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
             }
         }
     }
+    if args.misbehave_every == 0 {
+        eprintln!("error: --misbehave-every must be at least 1");
+        return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+    }
     if args.flights == 0 {
         eprintln!("error: --flights must be at least 1");
         return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
@@ -180,7 +188,16 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
         ..LinkOptions::default()
     };
     let stop = std::sync::atomic::AtomicBool::new(false);
-    for _ in 0..args.flights {
+    let healthy = EmulatorConfig {
+        misbehave: None,
+        ..cfg.clone()
+    };
+    for flight in 1..=args.flights {
+        let cfg = if flight % args.misbehave_every == 0 {
+            &cfg
+        } else {
+            &healthy
+        };
         let result = crate::hil::link::open(&spec, &opts).and_then(|(r, w, _closer)| {
             // A fresh command link per flight, as a freshly booted PX4 has.
             let cmd = match &command {
@@ -190,7 +207,7 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
                 }
                 None => None,
             };
-            crate::hil::emulator::serve_with_command_link(r, w, cmd, &cfg, &stop)
+            crate::hil::emulator::serve_with_command_link(r, w, cmd, cfg, &stop)
         });
         match result {
             Ok(rep) => println!("{}", serde_json::to_string(&rep).unwrap_or_default()),

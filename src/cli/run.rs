@@ -244,7 +244,7 @@ fn run_inner(args: &RunArgs) -> Result<u8, (u8, String)> {
     results.write_to_dir(&out).map_err(|e| {
         (
             EXIT_INFRA,
-            format!("writing results to {}: {e}", out.display()),
+            format!("writing {}: {e}", out.join("results.json").display()),
         )
     })?;
     write_run_json(
