@@ -89,7 +89,13 @@ struct Shared {
     heartbeat: Condvar,
     end: Mutex<Option<End>>,
     stop: AtomicBool,
+    /// Set with `stop` on a graceful close: read (and drop) what the peer still sends until
+    /// it hangs up or this moment passes.
+    drain_until: Mutex<Option<Instant>>,
 }
+
+/// Longest a closing link waits for the peer to hang up after our end of stream.
+const CLOSE_LINGER: Duration = Duration::from_secs(2);
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     // A panic while holding the lock leaves plain data behind; keep using it.
@@ -112,11 +118,18 @@ struct Hub {
 
 impl Drop for Hub {
     fn drop(&mut self) {
+        // Graceful: end of stream first, then the reader drains until the peer hangs up
+        // (bounded), and only then the connection is shut.
+        if self.closer.finish_sending() {
+            *lock(&self.shared.drain_until) = Some(Instant::now() + CLOSE_LINGER);
+        } else {
+            self.closer.close();
+        }
         self.shared.stop.store(true, Ordering::SeqCst);
-        self.closer.close();
         if let Some(h) = lock(&self.reader).take() {
             let _ = h.join();
         }
+        self.closer.close();
     }
 }
 
@@ -192,6 +205,7 @@ pub fn start(reader: LinkReader, writer: LinkWriter, closer: LinkCloser) -> (Sim
         heartbeat: Condvar::new(),
         end: Mutex::new(None),
         stop: AtomicBool::new(false),
+        drain_until: Mutex::new(None),
     });
     let writer = Arc::new(Mutex::new(writer));
     let (act_tx, act_rx) = mpsc::channel();
@@ -239,6 +253,9 @@ fn reader_loop(
 ) {
     let end = loop {
         if shared.stop.load(Ordering::SeqCst) {
+            if let Some(until) = *lock(&shared.drain_until) {
+                while Instant::now() < until && matches!(reader.poll(), Ok(_)) {}
+            }
             break End::Stopped;
         }
         let frame = match reader.poll() {

@@ -298,6 +298,17 @@ pub struct LinkCloser {
 }
 
 impl LinkCloser {
+    /// Stop sending (TCP: the peer reads everything sent, then end of stream) but keep
+    /// receiving. Returns whether the link has such a half-close (TCP only): a caller that
+    /// then reads until the peer hangs up never closes with unread data, which would make
+    /// the system reset the connection and destroy frames the peer has not read yet.
+    pub fn finish_sending(&self) -> bool {
+        match &self.tcp {
+            Some(s) => s.shutdown(Shutdown::Write).is_ok(),
+            None => false,
+        }
+    }
+
     /// Shut the connection down; the peer sees end of stream.
     pub fn close(&self) {
         if let Some(s) = &self.tcp {

@@ -200,8 +200,7 @@ pub fn parse_readme(text: &str) -> Vec<ReadmeCase> {
 /// Reads `readme.txt` of a data-set folder (`HITL/` or `SITL/`).
 pub fn read_readme(set_dir: &Path) -> Result<Vec<ReadmeCase>, LogError> {
     let path = set_dir.join("readme.txt");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| LogError::new(&path, format!("cannot read the data set readme: {e}")))?;
+    let text = super::read_text_log(&path, "the data set readme")?;
     let cases = parse_readme(&text);
     if cases.is_empty() {
         return Err(LogError::new(

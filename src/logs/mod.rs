@@ -45,6 +45,34 @@ impl LogError {
     }
 }
 
+/// Largest ULog read, bytes (1 GiB: over eight hours of a default PX4 log profile). The
+/// reader streams the file, but keeps the series it extracts in memory.
+pub const MAX_ULOG_BYTES: u64 = 1 << 30;
+/// Largest text log (TrueData CSV, trace CSV, data-set readme) read, bytes: they are read
+/// whole.
+pub const MAX_TEXT_LOG_BYTES: u64 = 256 << 20;
+
+/// Refuse `path` when it is larger than `limit` bytes (before reading any of it).
+pub(crate) fn check_size(path: &Path, limit: u64, what: &str) -> Result<(), LogError> {
+    let len = std::fs::metadata(path)
+        .map_err(|e| LogError::new(path, format!("cannot read: {e}")))?
+        .len();
+    if len > limit {
+        return Err(LogError::new(
+            path,
+            format!("{what} of {len} bytes exceeds the limit of {limit} bytes; refused unread"),
+        ));
+    }
+    Ok(())
+}
+
+/// Read a text log whole, after [`check_size`] against [`MAX_TEXT_LOG_BYTES`].
+pub(crate) fn read_text_log(path: &Path, what: &str) -> Result<String, LogError> {
+    check_size(path, MAX_TEXT_LOG_BYTES, what)?;
+    std::fs::read_to_string(path)
+        .map_err(|e| LogError::new(path, format!("cannot read {what}: {e}")))
+}
+
 impl From<Diagnostic> for LogError {
     fn from(d: Diagnostic) -> Self {
         LogError {

@@ -183,8 +183,7 @@ pub fn track_from_truedata(path: &Path) -> Result<Track, LogError> {
 /// `vx_mps`, `vy_mps`, `vz_mps` and (optional) `sp_x_m`, `sp_y_m`, `sp_z_m`, found by header
 /// name. The flight arms at its start, so times are taken as they are.
 pub fn track_from_trace_csv(path: &Path) -> Result<Track, LogError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| LogError::new(path, format!("cannot read: {e}")))?;
+    let text = super::read_text_log(path, "a trace CSV")?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines
         .next()

@@ -105,8 +105,7 @@ pub fn parse_rows<const C: usize>(file: &Path, text: &str) -> Result<Vec<[f64; C
 }
 
 fn read_csv<const C: usize>(path: &Path) -> Result<Vec<[f64; C]>, LogError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| LogError::new(path, format!("cannot read: {e}")))?;
+    let text = super::read_text_log(path, "a TrueData CSV")?;
     parse_rows::<C>(path, &text).map_err(LogError::from)
 }
 

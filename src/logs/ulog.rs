@@ -339,6 +339,7 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
             "expected a ULog file, found a directory",
         ));
     }
+    super::check_size(path, super::MAX_ULOG_BYTES, "a ULog")?;
     let mut plans: HashMap<u16, Option<Plan>> = HashMap::new();
     let mut topics = BTreeSet::new();
     // Angular velocity wins over sensor_combined when both are logged.

@@ -233,5 +233,11 @@ fn hitl_real_time_pacing_reads_flags_as_a_motor_mask() {
     assert!(last.as_slice().iter().all(|&m| (m - 0.55).abs() < 1e-6));
     let t = u64s(&rep["sensor_time_us"]);
     assert_eq!(t.len(), 250);
-    assert!(t.windows(2).all(|w| w[1] == w[0] + 4000));
+    let gaps: Vec<(usize, u64, u64)> = t
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[1] != w[0] + 4000)
+        .map(|(i, w)| (i, w[0], w[1]))
+        .collect();
+    assert!(gaps.is_empty(), "uneven sensor times: {gaps:?}");
 }

@@ -158,3 +158,32 @@ fn a_header_cut_short_is_an_error_not_a_panic() {
         }
     }
 }
+
+#[test]
+fn an_oversized_ulog_or_truth_csv_is_refused_unread_naming_the_limit() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Sparse files: one byte over each limit, without writing (or reading) a gigabyte.
+    let big = tmp.path().join("big.ulg");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(rflysat::logs::MAX_ULOG_BYTES + 1)
+        .unwrap();
+    let err = read_ulog(&big).unwrap_err().to_string();
+    assert!(err.contains("big.ulg"), "{err}");
+    assert!(
+        err.contains(&format!("limit of {} bytes", rflysat::logs::MAX_ULOG_BYTES)),
+        "{err}"
+    );
+    let truth = tmp.path().join("TrueData");
+    std::fs::create_dir(&truth).unwrap();
+    for f in ["truedata_pos.csv", "truedata_ang.csv"] {
+        std::fs::write(truth.join(f), "0,0,0\n").unwrap();
+    }
+    std::fs::File::create(truth.join("truedata_vel.csv"))
+        .unwrap()
+        .set_len(rflysat::logs::MAX_TEXT_LOG_BYTES + 1)
+        .unwrap();
+    let err = read_truedata(&truth).unwrap_err().to_string();
+    assert!(err.contains("truedata_vel.csv"), "{err}");
+    assert!(err.contains("exceeds the limit"), "{err}");
+}
