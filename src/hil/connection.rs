@@ -254,7 +254,7 @@ fn reader_loop(
     let end = loop {
         if shared.stop.load(Ordering::SeqCst) {
             if let Some(until) = *lock(&shared.drain_until) {
-                while Instant::now() < until && matches!(reader.poll(), Ok(_)) {}
+                while Instant::now() < until && reader.poll().is_ok() {}
             }
             break End::Stopped;
         }
