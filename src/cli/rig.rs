@@ -155,7 +155,7 @@ fn run_emulate(args: &EmulateArgs) -> ExitCode {
     }
     if args.misbehave_every == 0 {
         eprintln!("error: --misbehave-every must be at least 1");
-        return ExitCode::from(crate::diag::EXIT_INVALID_INPUT);
+        return ExitCode::from(crate::basics::diag::EXIT_INVALID_INPUT);
     }
     if args.flights == 0 {
         eprintln!("error: --flights must be at least 1");
