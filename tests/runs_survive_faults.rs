@@ -36,14 +36,12 @@ matrix:
   seeds: {count: 10, start: 1}
 ";
 
-/// The files a run writes whose content must not depend on interruptions.
-const OUTPUTS: [&str; 5] = [
-    "results.json",
-    "junit.xml",
-    "certification.md",
-    "fmea.csv",
-    "report.html",
-];
+/// The files a run writes whose bytes must not depend on interruptions.
+const OUTPUTS: [&str; 4] = ["results.json", "junit.xml", "fmea.csv", "fmea.md"];
+/// Reports that also carry the run's wall-clock dates (provenance from run.json, and in
+/// certification.md the digest of report.html, which shows those dates): identical except
+/// for those lines.
+const DATED_OUTPUTS: [&str; 2] = ["certification.md", "report.html"];
 
 /// A child process killed when dropped (no strays when a test fails).
 struct Proc(Child);
@@ -157,12 +155,31 @@ fn reference(campaign: &Path, out: &Path) -> (i32, u64) {
 }
 
 fn assert_same_outputs(reference: &Path, resumed: &Path) {
+    let read = |dir: &Path, f: &str| {
+        std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(f).display()))
+    };
     for f in OUTPUTS {
-        let a = std::fs::read(reference.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
-        let b = std::fs::read(resumed.join(f)).unwrap_or_else(|e| panic!("resumed {f}: {e}"));
+        assert!(
+            read(reference, f) == read(resumed, f),
+            "{f} of the resumed run differs from the uninterrupted run"
+        );
+    }
+    // The dated lines: the run's dates and the digest of the (dated) report.html.
+    let undated = |bytes: Vec<u8>| -> Vec<String> {
+        String::from_utf8(bytes)
+            .expect("UTF-8 report")
+            .lines()
+            .filter(|l| !l.contains("(run.json)") && !l.starts_with("| report.html |"))
+            .map(str::to_string)
+            .collect()
+    };
+    for f in DATED_OUTPUTS {
+        let (a, b) = (read(reference, f), read(resumed, f));
+        assert_eq!(a.len(), b.len(), "{f}: the resumed run's differs in length");
+        let (a, b) = (undated(a), undated(b));
         assert!(
             a == b,
-            "{f} of the resumed run differs from the uninterrupted run"
+            "{f} of the resumed run differs from the uninterrupted run beyond its dates"
         );
     }
 }

@@ -233,6 +233,7 @@ struct StreamState {
     setpoint: Option<Setpoint>,
     started: Option<Instant>,
     sent: u64,
+    heartbeats_sent: u64,
     target: (u8, u8),
 }
 
@@ -310,6 +311,7 @@ fn ticker_loop(
             if sender.send(&gcs_heartbeat()).is_err() {
                 return;
             }
+            lock(&stream).heartbeats_sent += 1;
             next_hb += cfg.heartbeat_period;
         }
         if now >= next_sp {
@@ -368,6 +370,11 @@ impl Commander {
     /// Setpoints streamed so far.
     pub fn setpoints_sent(&self) -> u64 {
         lock(&self.stream).sent
+    }
+
+    /// GCS heartbeats sent so far (one at start, then one per `heartbeat_period`).
+    pub fn heartbeats_sent(&self) -> u64 {
+        lock(&self.stream).heartbeats_sent
     }
 
     fn target(&self) -> Result<(u8, u8), LinkError> {

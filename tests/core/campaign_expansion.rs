@@ -417,3 +417,59 @@ fn the_dataset_campaign_sequences_are_exactly_those_of_the_data_set_readme() {
     assert_eq!(ours.len(), 29);
     assert_eq!(from_readme, ours);
 }
+
+/// A campaign of `cases` listed cases with `seeds` seeds each, plus `extra` YAML.
+fn seeded_cases(cases: usize, seeds: u64, extra: &str) -> String {
+    let mut y = String::from(
+        "name: t\nid: t\nsequences:\n  s: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 2}}]\ncases:\n",
+    );
+    for i in 0..cases {
+        y.push_str(&format!(
+            "  - {{id: C{i}, frame: feisi-fs-x200, sequence: s, seeds: {{count: {seeds}}}}}\n"
+        ));
+    }
+    y.push_str(extra);
+    y
+}
+
+#[test]
+fn the_case_limit_counts_monte_carlo_seeds_the_matrix_and_searches_together_before_building() {
+    assert_eq!(campaign::MAX_CASES, 100_000);
+    // 11 cases × 10,000 seeds: each case is within the limit, the campaign is not.
+    let started = std::time::Instant::now();
+    let e = errors(&seeded_cases(11, 10_000, ""));
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].starts_with("test.yaml:6:5: ")
+            && e[0].contains("expands to 110000 cases (110000 from `cases` with their seeds, 0 from `matrix`, up to 0 search flights): at most 100000 are allowed"),
+        "{e:?}"
+    );
+    // A seed count of 10^18 is counted, not expanded (refused without allocating for it).
+    let e = errors(&seeded_cases(1, 1_000_000_000_000_000_000, ""));
+    assert!(
+        e[0].contains("expands to 1000000000000000000 cases"),
+        "{e:?}"
+    );
+    eprintln!(
+        "two oversized campaigns refused in {:.3} s",
+        started.elapsed().as_secs_f64()
+    );
+    // Parts add up: 60,000 seeded cases + a 50,000-case matrix.
+    let matrix = "matrix:\n  frames: [feisi-fs-x200]\n  faults: [[]]\n  sequences: [s]\n  seeds: {count: 50000}\n";
+    let e = errors(&seeded_cases(6, 10_000, matrix));
+    assert!(
+        e[0].contains(
+            "expands to 110000 cases (60000 from `cases` with their seeds, 50000 from `matrix`"
+        ),
+        "{e:?}"
+    );
+    // Search flights count with their `max_flights` per frame: 2 frames × 60,000.
+    let search = "faults:\n  w: {id: 123450, params: [1, 0.7], onset: {at_s: 1}}\nsearch:\n  - {name: m, frames: [feisi-fs-x200, rflysim-quadx-default], fault: w, sequence: s, parameter: gain, range: [0, 1], criterion: no_fall, tolerance: 0.01, max_flights: 60000}\n";
+    let e = errors(&seeded_cases(1, 1, search));
+    assert!(
+        e[0].contains("expands to 120001 cases (1 from `cases` with their seeds, 0 from `matrix`, up to 120000 search flights)"),
+        "{e:?}"
+    );
+    // Under the limit, the same shapes expand: 11 cases × 100 seeds.
+    assert_eq!(parse(&seeded_cases(11, 100, "")).cases.len(), 1100);
+}

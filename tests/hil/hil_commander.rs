@@ -72,6 +72,12 @@ fn arm_mode_takeoff_land_and_failure_injection_are_acknowledged() {
     assert!(st.armed());
     assert_eq!(st.custom_mode, Px4Mode::Position.custom_mode());
     assert_eq!(c.history().len(), 5);
+    // A second GCS heartbeat one period after the first (bounded wait, not a timing bet).
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while c.heartbeats_sent() < 2 {
+        assert!(Instant::now() < deadline, "no second GCS heartbeat");
+        std::thread::sleep(Duration::from_millis(20));
+    }
     drop(c);
     let rep = peer.finish();
 
@@ -88,7 +94,7 @@ fn arm_mode_takeoff_land_and_failure_injection_are_acknowledged() {
     assert_eq!(fail["params"][0], 101.0); // FAILURE_UNIT_SYSTEM_MOTOR
     assert_eq!(fail["params"][1], 1.0); // FAILURE_TYPE_OFF
     assert_eq!(fail["params"][2], 1.0); // instance
-    // GCS heartbeat at 1 Hz: at least two in the ~1.5 s run, all MAV_TYPE_GCS.
+    // Both GCS heartbeats sent before the close arrived (the close drains), all MAV_TYPE_GCS.
     assert!(rep["gcs_heartbeats"].as_u64().unwrap_or(0) >= 2);
     assert!(
         rep["gcs_heartbeat_types"]

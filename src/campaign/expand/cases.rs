@@ -519,3 +519,68 @@ pub(super) fn expand_matrix(
         }
     }
 }
+
+/// How many seeds a `seeds` entry stands for, counted without expanding it.
+fn seed_count(seeds: Option<&At<SeedsDef>>) -> u64 {
+    match seeds.map(|s| &s.value) {
+        None => 1,
+        Some(SeedsDef::List(l)) => l.len() as u64,
+        Some(SeedsDef::Range { count, .. }) | Some(SeedsDef::Count(count)) => *count,
+    }
+}
+
+/// The whole campaign's case budget, counted from the file before anything is built: listed
+/// cases times their `seeds` (Monte Carlo), the matrix, and each search's `max_flights` per
+/// frame. Over [`MAX_CASES`], one clear diagnostic (at the largest part) and nothing is
+/// allocated for the cases.
+pub(super) fn check_case_budget(file: &CampaignFile, path: &Path) -> Result<(), Diagnostic> {
+    let listed = file
+        .cases
+        .iter()
+        .map(|c| seed_count(c.value.seeds.as_ref()))
+        .fold(0u64, u64::saturating_add);
+    let matrix = file.matrix.as_ref().map_or(0, |m| {
+        let v = &m.value;
+        [v.frames.len(), v.faults.len(), v.sequences.len()]
+            .iter()
+            .fold(seed_count(v.seeds.as_ref()), |n, &k| {
+                n.saturating_mul(k as u64)
+            })
+    });
+    let searches = file
+        .search
+        .iter()
+        .map(|s| {
+            let frames = s.value.frames.len() + usize::from(s.value.frame.is_some());
+            let flights = s.value.max_flights.as_ref().map_or(64, |m| m.value);
+            u64::from(flights).saturating_mul(frames as u64)
+        })
+        .fold(0u64, u64::saturating_add);
+    let total = listed.saturating_add(matrix).saturating_add(searches);
+    if total <= MAX_CASES as u64 {
+        return Ok(());
+    }
+    // Point at the largest part.
+    let (line, col) = if matrix >= listed && matrix >= searches {
+        file.matrix.as_ref().map(|m| (m.line, m.col))
+    } else if listed >= searches {
+        file.cases
+            .iter()
+            .rev()
+            .max_by_key(|c| seed_count(c.value.seeds.as_ref()))
+            .map(|c| (c.line, c.col))
+    } else {
+        file.search.first().map(|s| (s.line, s.col))
+    }
+    .unwrap_or((1, 1));
+    Err(Diagnostic::new(
+        path,
+        line,
+        col,
+        format!(
+            "the campaign expands to {total} cases ({listed} from `cases` with their seeds, \
+             {matrix} from `matrix`, up to {searches} search flights): at most {MAX_CASES} \
+             are allowed; split it into several campaigns"
+        ),
+    ))
+}

@@ -38,7 +38,8 @@ use sequences::*;
 
 /// Default hard limit on simulated time per case, s.
 pub const DEFAULT_MAX_TIME_S: f64 = 120.0;
-/// Most cases one campaign may expand to (a guard against typos like `count: 1e9`).
+/// Most cases one campaign may expand to, counted over listed cases with their seeds, the
+/// matrix and search flights (a guard against typos like `count: 1000000`).
 pub const MAX_CASES: usize = 100_000;
 
 struct Ctx<'a> {
@@ -70,6 +71,8 @@ fn suggest<'a>(given: &str, names: impl IntoIterator<Item = &'a str> + Clone) ->
 
 /// Resolve and expand a parsed campaign file.
 pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, Vec<Diagnostic>> {
+    // Refuse a campaign too large to run before building (or allocating for) any case.
+    check_case_budget(&file, path).map_err(|d| vec![d])?;
     let mut cx = Ctx {
         path,
         text,
