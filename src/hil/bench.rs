@@ -7,7 +7,6 @@ use super::link::{self, LinkError, LinkOptions, LinkSpec};
 use super::messages::RigKind;
 use super::plant::PointMass;
 use super::sim_side::{DriverConfig, DriverStats, HilDriver, Pacing};
-use std::net::TcpListener;
 use std::time::Duration;
 
 /// Result of a lockstep benchmark.
@@ -30,14 +29,7 @@ pub struct RealTimeFigures {
 
 /// Connect a driver to a fresh echo peer over loopback TCP.
 fn rig(pacing: Pacing, kind: RigKind) -> Result<(HilDriver, EchoPeer), LinkError> {
-    let listener = TcpListener::bind("127.0.0.1:0").map_err(|e| LinkError::Io {
-        context: "bind a loopback port".into(),
-        source: e,
-    })?;
-    let addr = listener.local_addr().map_err(|e| LinkError::Io {
-        context: "read the loopback port".into(),
-        source: e,
-    })?;
+    let (listener, addr) = link::bind_loopback()?;
     let peer = EchoPeer::spawn(
         LinkSpec::TcpConnect { addr },
         EchoConfig {

@@ -11,7 +11,7 @@ use mavlink::dialects::common::{
     HilActuatorControlsFlags, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult, MavState,
     MavType,
 };
-use std::net::{SocketAddr, TcpListener};
+use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
@@ -69,14 +69,7 @@ impl EchoPeer {
     /// Listen on a loopback port chosen by the system, bound here before returning (so a
     /// client may connect at once), and answer the first connection; returns the address.
     pub fn listen_loopback(cfg: EchoConfig) -> Result<(Self, SocketAddr), LinkError> {
-        let listener = TcpListener::bind("127.0.0.1:0").map_err(|e| LinkError::Io {
-            context: "bind a loopback port".into(),
-            source: e,
-        })?;
-        let addr = listener.local_addr().map_err(|e| LinkError::Io {
-            context: "read the loopback port".into(),
-            source: e,
-        })?;
+        let (listener, addr) = link::bind_loopback()?;
         let peer = Self::start(cfg, move |opts| {
             let stream = link::accept_within(&listener, opts.connect_timeout)?;
             link::from_tcp(stream, opts)

@@ -405,6 +405,20 @@ pub fn connect_within(addr: &SocketAddr, timeout: Duration) -> Result<TcpStream,
     }
 }
 
+/// Bind a loopback port chosen by the system, once, and return the listener with its address:
+/// the caller hands the bound listener on (never a port number to bind again later).
+pub fn bind_loopback() -> Result<(TcpListener, std::net::SocketAddr), LinkError> {
+    let listener = TcpListener::bind("127.0.0.1:0").map_err(|e| LinkError::Io {
+        context: "bind a loopback port".into(),
+        source: e,
+    })?;
+    let addr = listener.local_addr().map_err(|e| LinkError::Io {
+        context: "read the loopback port".into(),
+        source: e,
+    })?;
+    Ok((listener, addr))
+}
+
 /// Accept one connection on `listener`, giving up after `timeout`.
 pub fn accept_within(listener: &TcpListener, timeout: Duration) -> Result<TcpStream, LinkError> {
     let ctx = |e| LinkError::io("accept the autopilot's connection", e);

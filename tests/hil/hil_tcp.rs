@@ -21,6 +21,24 @@ fn driver(sim: rflysat::hil::SimPort, pacing: Pacing, reply_timeout_ms: u64) -> 
     )
 }
 
+/// A lockstep driver that waits for every reply (step, pre-roll and watchdog 30 s), for the
+/// tests that count replies exactly: on a loaded machine the Python peer may take longer than
+/// the default 200 ms step wait, and a stepped-over reply is not what those tests are about.
+fn patient_driver(sim: rflysat::hil::SimPort) -> HilDriver {
+    let patience = Duration::from_secs(30);
+    HilDriver::new(
+        sim,
+        DriverConfig {
+            pacing: Pacing::Lockstep,
+            reply_timeout: patience,
+            step_timeout: patience,
+            preroll_wait: patience,
+            heartbeat_timeout: Duration::from_secs(10),
+            ..DriverConfig::default()
+        },
+    )
+}
+
 fn finish(d: HilDriver, peer: Peer) -> serde_json::Value {
     drop(d); // closes the link: the peer sees end of stream and writes its report
     peer.finish()
@@ -32,7 +50,7 @@ fn lockstep_sends_250_hz_sensors_and_10_hz_gps_in_px4_units() {
         return;
     }
     let (sim, _, peer) = tcp_rig(&["--armed", "--throttle", "0.6"]);
-    let mut d = driver(sim, Pacing::Lockstep, 2000);
+    let mut d = patient_driver(sim);
     let hb = d.wait_for_autopilot().expect("heartbeat");
     assert_eq!(hb.autopilot, 12, "PX4 heartbeat");
     let mut plant = PointMass::new(0.001);
@@ -159,7 +177,7 @@ fn garbage_bytes_and_undecodable_frames_are_skipped_and_counted() {
         return;
     }
     let (sim, _, peer) = tcp_rig(&["--mode", "garbage", "--after", "20", "--armed"]);
-    let mut d = driver(sim, Pacing::Lockstep, 2000);
+    let mut d = patient_driver(sim);
     d.wait_for_autopilot().expect("heartbeat");
     let mut plant = PointMass::new(0.001);
     let stats = d
@@ -182,7 +200,7 @@ fn a_disconnect_mid_run_is_reported_as_closed() {
         return;
     }
     let (sim, _, peer) = tcp_rig(&["--mode", "disconnect", "--after", "40"]);
-    let mut d = driver(sim, Pacing::Lockstep, 5000);
+    let mut d = patient_driver(sim);
     d.wait_for_autopilot().expect("heartbeat");
     let mut plant = PointMass::new(0.001);
     let e = d.run_for(&mut plant, 1_000_000).unwrap_err();
@@ -198,7 +216,7 @@ fn slow_replies_are_waited_for_without_advancing_time() {
         return;
     }
     let (sim, _, peer) = tcp_rig(&["--mode", "slow", "--after", "0", "--slow-ms", "10"]);
-    let mut d = driver(sim, Pacing::Lockstep, 2000);
+    let mut d = patient_driver(sim);
     d.wait_for_autopilot().expect("heartbeat");
     let mut plant = PointMass::new(0.001);
     let stats = d.run_for(&mut plant, 200_000).expect("slow but alive");
