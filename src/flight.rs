@@ -390,6 +390,7 @@ impl<P: Plant, A: Pilot> Loop<'_, P, A> {
         let (er, ep, ey) = st.estimate.att.euler_angles();
         let v3 = |v: &Vector3<f64>| [v.x, v.y, v.z];
         let sp = st.pos_sp_ned_m.map_or([f64::NAN; 3], |v| [v.x, v.y, v.z]);
+        let sv = self.plant.last_sensor_values();
         let row = TraceRow {
             t_s: tr.t_s,
             pos_ned_m: v3(&tr.pos_ned_m),
@@ -409,6 +410,9 @@ impl<P: Plant, A: Pilot> Loop<'_, P, A> {
             fault_mask: self.fault_mask(),
             mode: st.mode.code(),
             failsafe: st.failsafe.map_or(0, |f| f.code()),
+            sensor_accel_mps2: sv.accel_mps2,
+            sensor_gyro_radps: sv.gyro_radps,
+            sensor_mag_gauss: sv.mag_gauss,
         };
         self.acc.row(&row);
         self.sinks.row(&row);

@@ -33,6 +33,11 @@ pub struct TraceRow {
     pub mode: u8,
     /// [`crate::autopilot::Failsafe::code`], 0 = none.
     pub failsafe: u8,
+    /// The latest accelerometer (m/s²), gyroscope (rad/s) and magnetometer (gauss) samples
+    /// given to the autopilot, body FRD, faults included (NaN where the plant has none).
+    pub sensor_accel_mps2: [f64; 3],
+    pub sensor_gyro_radps: [f64; 3],
+    pub sensor_mag_gauss: [f64; 3],
 }
 
 /// Something that happened during a flight.
@@ -259,7 +264,11 @@ sp_x_m,sp_y_m,sp_z_m",
         for i in 1..=self.motors {
             h.push_str(&format!(",w{i}_radps"));
         }
-        h.push_str(",battery_v,battery_soc,mass_kg,fault_mask,mode,failsafe\n");
+        h.push_str(
+            ",battery_v,battery_soc,mass_kg,fault_mask,mode,failsafe,\
+acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_radps,gyro_y_radps,gyro_z_radps,\
+mag_x_gauss,mag_y_gauss,mag_z_gauss\n",
+        );
         h
     }
 
@@ -292,9 +301,16 @@ sp_x_m,sp_y_m,sp_z_m",
             line.push_str(&format!(",{v:.3}"));
         }
         line.push_str(&format!(
-            ",{:.4},{:.5},{:.5},{},{},{}\n",
+            ",{:.4},{:.5},{:.5},{},{},{}",
             r.battery_v, r.battery_soc, r.mass_kg, r.fault_mask, r.mode, r.failsafe
         ));
+        for v in r.sensor_accel_mps2.iter().chain(&r.sensor_gyro_radps) {
+            line.push_str(&format!(",{v:.5}"));
+        }
+        for v in &r.sensor_mag_gauss {
+            line.push_str(&format!(",{v:.6}"));
+        }
+        line.push('\n');
         self.out.write_all(line.as_bytes())
     }
 }
@@ -356,6 +372,9 @@ mod tests {
             fault_mask: 1,
             mode: 3,
             failsafe: 0,
+            sensor_accel_mps2: [0.0, 0.0, -9.8],
+            sensor_gyro_radps: [0.0; 3],
+            sensor_mag_gauss: [f64::NAN; 3],
         }
     }
 

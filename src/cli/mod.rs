@@ -23,6 +23,7 @@ pub mod report;
 pub mod rig;
 pub mod run;
 mod schema;
+pub mod stats;
 mod validate;
 
 /// Declarative UAV safety-test campaigns: SIL and MAVLink HIL flights turned into safety evidence.
@@ -80,6 +81,8 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Apply the gate to a results file again (exit 0 pass, 1 fail, 2 unreadable, 3 rig errors).
     Gate(gate::GateArgs),
+    /// Post-injection sensor noise and response of one flight (real log or rflysat trace).
+    Stats(stats::StatsArgs),
 }
 
 /// Parse the process arguments and run the command.
@@ -111,5 +114,6 @@ pub fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Report(args) => report::run(args),
         Command::Gate(args) => gate::run(args),
+        Command::Stats(args) => stats::run(args),
     }
 }

@@ -2,8 +2,8 @@
 //! RflySimSafe data set through the profust reference protocol, and comparing a simulated
 //! flight with a real one (credibility, Eq. 7).
 //!
-//! * [`ulog`]: PX4 ULog → position/velocity, attitude, rates, motor outputs, battery,
-//!   `vehicle_command` markers, `vehicle_status`.
+//! * [`ulog`]: PX4 ULog → position/velocity, attitude, rates, IMU and magnetometer samples,
+//!   motor outputs, battery, `vehicle_command` markers, `vehicle_status`.
 //! * [`truedata`]: `TrueData/*.csv` truth folders with the data set's conventions.
 //! * [`dataset`]: the data-set replay of `shared/spec/profust.md` §7.
 //! * [`track`]: one time series of position, velocity and setpoint from any of the log kinds,
@@ -11,11 +11,14 @@
 //! * [`credibility`]: Eq. 7 on the tracking errors of two tracks, per axis and overall.
 //! * [`offline`]: the per-case safety fields of one real log (`rflysat assess LOG`).
 //! * [`compare`]: a simulated flight against its real log ([`compare_outcome`]).
+//! * [`stats`]: post-injection sensor noise, spectrum and response of a log or a trace
+//!   (`rflysat stats LOG`), one definition for real and simulated flights.
 
 pub mod compare;
 pub mod credibility;
 pub mod dataset;
 pub mod offline;
+pub mod stats;
 pub mod track;
 pub mod truedata;
 pub mod ulog;

@@ -71,6 +71,14 @@ pub struct Sample3 {
     pub v: [f64; 3],
 }
 
+/// One `sensor_combined` message: accelerometer and gyroscope as the autopilot used them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuRecord {
+    pub t_s: f64,
+    pub accel_mps2: [f64; 3],
+    pub gyro_radps: [f64; 3],
+}
+
 /// One `battery_status` message.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Battery {
@@ -95,6 +103,11 @@ pub struct UlogFlight {
     pub rates: Vec<Sample3>,
     /// Name of the topic `rates` came from.
     pub rates_source: Option<&'static str>,
+    /// `sensor_combined` instance 0 as logged: accelerometer (m/s²) and gyroscope (rad/s),
+    /// body FRD — the sensor stream the estimator consumed.
+    pub imu: Vec<ImuRecord>,
+    /// `vehicle_magnetometer` instance 0 (gauss, body FRD).
+    pub mag: Vec<Sample3>,
     /// `actuator_outputs` instance 0: the used outputs of each message.
     pub actuator_outputs: Vec<(f64, Vec<f64>)>,
     pub battery: Vec<Battery>,
@@ -161,6 +174,7 @@ enum Sink {
     Attitude,
     AngularVelocity,
     SensorCombined,
+    Magnetometer,
     ActuatorOutputs,
     Battery,
     Command,
@@ -182,7 +196,22 @@ fn topic_fields(topic: &str) -> Option<(Sink, Vec<&'static str>)> {
         "vehicle_angular_velocity" => (Sink::AngularVelocity, f(&["xyz[0]", "xyz[1]", "xyz[2]"])),
         "sensor_combined" => (
             Sink::SensorCombined,
-            f(&["gyro_rad[0]", "gyro_rad[1]", "gyro_rad[2]"]),
+            f(&[
+                "gyro_rad[0]",
+                "gyro_rad[1]",
+                "gyro_rad[2]",
+                "accelerometer_m_s2[0]",
+                "accelerometer_m_s2[1]",
+                "accelerometer_m_s2[2]",
+            ]),
+        ),
+        "vehicle_magnetometer" => (
+            Sink::Magnetometer,
+            f(&[
+                "magnetometer_ga[0]",
+                "magnetometer_ga[1]",
+                "magnetometer_ga[2]",
+            ]),
         ),
         "actuator_outputs" => {
             let mut v = vec!["noutputs"];
@@ -294,6 +323,11 @@ fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
                 flight.actuator_outputs.push((t_s, v[1..1 + n].to_vec()));
             }
         }
+        Sink::Magnetometer => {
+            if plan.multi_id == 0 {
+                flight.mag.push(Sample3 { t_s, v: v3(0) })
+            }
+        }
         Sink::Battery => {
             if plan.multi_id == 0 {
                 flight.battery.push(Battery {
@@ -371,10 +405,17 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
                         t_s,
                         v: [values[0], values[1], values[2]],
                     }),
-                    Sink::SensorCombined if plan.multi_id == 0 => gyro_rates.push(Sample3 {
-                        t_s,
-                        v: [values[0], values[1], values[2]],
-                    }),
+                    Sink::SensorCombined if plan.multi_id == 0 => {
+                        gyro_rates.push(Sample3 {
+                            t_s,
+                            v: [values[0], values[1], values[2]],
+                        });
+                        flight.imu.push(ImuRecord {
+                            t_s,
+                            accel_mps2: [values[3], values[4], values[5]],
+                            gyro_radps: [values[0], values[1], values[2]],
+                        });
+                    }
                     Sink::TrajectorySetpoint => trajectory_sp.push(Sample3 {
                         t_s,
                         v: [values[0], values[1], values[2]],

@@ -49,7 +49,7 @@ mod wind;
 
 pub use battery::{ocv_cell_v, rflysim_cell_v};
 pub use env::{Atmosphere, SiteEnv, geomagnetic_field_ned_gauss, isa, isa_pressure_altitude_m};
-pub use plant::Plant;
+pub use plant::{Plant, SensorValues};
 pub use rng::Rng;
 pub use sensors::{SensorRates, gain_scale};
 

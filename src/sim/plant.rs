@@ -24,6 +24,30 @@ pub trait Plant {
     fn clear(&mut self, slot: usize);
     /// Did each injected fault visibly act?
     fn effect_checks(&self) -> Vec<EffectCheck>;
+    /// The last accelerometer, gyroscope and magnetometer samples the sensors produced
+    /// (faults included), for the trace; NaN for a plant without sensors of that kind.
+    fn last_sensor_values(&self) -> SensorValues {
+        SensorValues::default()
+    }
+}
+
+/// The latest sample of each inertial/magnetic sensor, body FRD (what the autopilot was
+/// given; a dropped sample is still shown, a stuck sensor shows its frozen value).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorValues {
+    pub accel_mps2: [f64; 3],
+    pub gyro_radps: [f64; 3],
+    pub mag_gauss: [f64; 3],
+}
+
+impl Default for SensorValues {
+    fn default() -> Self {
+        SensorValues {
+            accel_mps2: [f64::NAN; 3],
+            gyro_radps: [f64::NAN; 3],
+            mag_gauss: [f64::NAN; 3],
+        }
+    }
 }
 
 impl Plant for Simulator {
@@ -50,5 +74,8 @@ impl Plant for Simulator {
     }
     fn effect_checks(&self) -> Vec<EffectCheck> {
         Simulator::effect_checks(self)
+    }
+    fn last_sensor_values(&self) -> SensorValues {
+        self.sensors.last_values()
     }
 }

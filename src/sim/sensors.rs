@@ -283,6 +283,16 @@ impl Sensors {
         self.gps_vel += (vel_ned + self.gps_vel_noise - self.gps_vel) * self.gps_vel_alpha;
     }
 
+    /// The latest accelerometer, gyroscope and magnetometer samples (NaN before the first).
+    pub fn last_values(&self) -> super::plant::SensorValues {
+        let v = |x: Option<Vector3<f64>>| x.map_or([f64::NAN; 3], |v| [v.x, v.y, v.z]);
+        super::plant::SensorValues {
+            accel_mps2: v(self.last_accel),
+            gyro_radps: v(self.last_gyro),
+            mag_gauss: v(self.last_mag.map(|m| m.field_gauss)),
+        }
+    }
+
     /// Freezes a sensor at its last output (or its next one, if it has not delivered yet).
     pub fn freeze(&mut self, s: Sensor) {
         match s {

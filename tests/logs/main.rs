@@ -8,4 +8,5 @@ mod logs_campaign;
 mod logs_common;
 mod logs_credibility;
 mod logs_dataset;
+mod logs_stats;
 mod logs_ulog;
