@@ -197,6 +197,10 @@ pub struct Case {
     pub rig: Option<String>,
     /// Hard limit on simulated time (s); the flight ends when the sequence ends or at this limit.
     pub max_time_s: f64,
+    /// Autopilot parameters set before arming (PX4 names, e.g. `SYS_FAILURE_EN`), over the
+    /// rig's; HIL cases on PX4 rigs only.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub params: std::collections::BTreeMap<String, f64>,
 }
 
 impl CaseFault {
@@ -237,6 +241,7 @@ impl Case {
                 traces: vec![],
                 rig: None,
                 max_time_s: 60.0,
+                params: Default::default(),
             },
         }
     }

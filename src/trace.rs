@@ -92,6 +92,14 @@ pub enum EventKind {
         sensor: &'static str,
         text: String,
     },
+    /// The autopilot answered a fault injection in it (MAV_CMD_INJECT_FAILURE): `what` the
+    /// command asked, `result` its acknowledgement (accepted, denied, unsupported, … or
+    /// `no acknowledgement`).
+    AutopilotInjection {
+        slot: usize,
+        what: String,
+        result: String,
+    },
     SequenceEnd,
     /// The flight stopped: `reason` = sequence_end, max_time, at_rest_after_crash.
     FlightEnd {
@@ -118,6 +126,7 @@ impl EventKind {
             EventKind::ModeChanged { .. } => "mode_changed",
             EventKind::AutopilotFailsafe { .. } => "autopilot_failsafe",
             EventKind::AutopilotDetected { .. } => "autopilot_detected",
+            EventKind::AutopilotInjection { .. } => "autopilot_injection",
             EventKind::SequenceEnd => "sequence_end",
             EventKind::FlightEnd { .. } => "flight_end",
         }
@@ -146,6 +155,9 @@ impl EventKind {
             EventKind::AutopilotFailsafe { text } => format!("text={text}"),
             EventKind::AutopilotDetected { sensor, text } => {
                 format!("sensor={sensor} text={text}")
+            }
+            EventKind::AutopilotInjection { slot, what, result } => {
+                format!("slot={slot} {what} result={result}")
             }
             _ => String::new(),
         }

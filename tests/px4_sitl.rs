@@ -2,8 +2,10 @@
 //! itself and flies it in lockstep. Skipped with a notice when the PX4 build is not there.
 //!
 //! The PX4 tests take one lock (the machine has two cores; PX4 is the expensive part) and
-//! each uses its own instance numbers, so ports never clash. After every run no PX4 process
-//! of that run may be left (they are found by their working directory under the run's output).
+//! each uses its own instance numbers, in a block chosen by this test process's id, so ports
+//! (4560 + i, 18570 + i, 14580 + i) clash neither between these tests nor with another test
+//! process. After every run no PX4 process of that run may be left (they are found by their
+//! working directory under the run's output).
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -16,6 +18,59 @@ const BIN: &str = env!("CARGO_BIN_EXE_rflysat");
 const RUN_WATCHDOG: Duration = Duration::from_secs(400);
 
 static PX4_LOCK: Mutex<()> = Mutex::new(());
+
+/// Instances per test process (the tests below use offsets 0 … 11).
+const INSTANCES_PER_PROCESS: u16 = 12;
+/// PX4 SITL instances rflysat recognises: 0 … 255.
+const BLOCKS: u16 = 256 / INSTANCES_PER_PROCESS;
+
+/// PX4 instance number `offset` of this test process's block.
+fn instance(offset: u16) -> u16 {
+    assert!(offset < INSTANCES_PER_PROCESS);
+    (std::process::id() % u32::from(BLOCKS)) as u16 * INSTANCES_PER_PROCESS + offset
+}
+
+/// What every PX4 test starts from: the PX4 build, the lock, a temporary directory with the
+/// campaign written into it, and the run's output directory.
+struct Setup {
+    px4: PathBuf,
+    campaign: PathBuf,
+    out: PathBuf,
+    dir: tempfile::TempDir,
+    _lock: std::sync::MutexGuard<'static, ()>,
+}
+
+impl Setup {
+    /// `None` (with a notice) when the PX4 build is absent. `offsets`: instance offsets of
+    /// the rigs (see [`instance`]).
+    fn new(test: &str, offsets: &[u16], cases: &str, extra_rig: &str) -> Option<Setup> {
+        let px4 = px4_dir(test)?;
+        let lock = lock();
+        let dir = tempfile::tempdir().expect("temp dir");
+        let instances: Vec<u16> = offsets.iter().map(|&o| instance(o)).collect();
+        let campaign = campaign(dir.path(), &instances, cases, extra_rig);
+        Some(Setup {
+            px4,
+            campaign,
+            out: dir.path().join("out"),
+            dir,
+            _lock: lock,
+        })
+    }
+
+    /// `rflysat run` into `out` (or into `self.out`).
+    fn run_into(&self, out: &Path, extra: &[&str]) -> (i32, Value) {
+        run(&self.campaign, out, &self.px4, extra)
+    }
+
+    fn run(&self) -> (i32, Value) {
+        self.run_into(&self.out, &[])
+    }
+
+    fn rig_name(offset: u16) -> String {
+        format!("px4-{}", instance(offset))
+    }
+}
 
 fn px4_dir(test: &str) -> Option<PathBuf> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/px4-sitl");
@@ -31,12 +86,14 @@ fn px4_dir(test: &str) -> Option<PathBuf> {
 fn campaign(dir: &Path, instances: &[u16], cases: &str, extra_rig: &str) -> PathBuf {
     let mut y = String::from(
         "name: PX4 SITL test\nid: px4-test\n\
-         defaults: {mode: hil, seed: 1, max_time_s: 45}\n\
+         defaults: {mode: hil, catalog: rflysim-default, seed: 1, max_time_s: 45}\n\
          frames: [rflysim-quadx-default]\n\
          faults:\n  motor1_stop: {kind: motor_efficiency, with: {efficiency: [0.0, 1.0, 1.0, 1.0]}}\n\
+         \x20 gps_no_fix: {id: 123548, params: [0, 3, 0]}\n\
          sequences:\n\
          \x20 hover:\n    - wait: {s: 8}\n    - arm\n    - takeoff: {alt_m: 2.5}\n    - wait_until: {condition: {altitude_above: {alt_m: 2.2}}, timeout_s: 15}\n    - wait: {s: 4}\n    - land\n    - wait: {s: 2}\n\
          \x20 motor_stop:\n    - wait: {s: 8}\n    - arm\n    - takeoff: {alt_m: 5}\n    - wait_until: {condition: {altitude_above: {alt_m: 4.5}}, timeout_s: 15}\n    - wait: {s: 2}\n    - inject: {fault: motor1_stop}\n    - wait: {s: 10}\n\
+         \x20 gps_off:\n    - wait: {s: 8}\n    - arm\n    - takeoff: {alt_m: 5}\n    - wait_until: {condition: {altitude_above: {alt_m: 4.5}}, timeout_s: 15}\n    - wait: {s: 2}\n    - inject: {fault: gps_no_fix}\n    - wait: {s: 12}\n\
          gates: {no_fall: true}\n",
     );
     y.push_str("cases:\n");
@@ -156,21 +213,15 @@ fn lock() -> std::sync::MutexGuard<'static, ()> {
     PX4_LOCK.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+const HOVER: &str = "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n";
+
 #[test]
 fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
-    let Some(px4) = px4_dir("a_hover_on_real_px4_passes") else {
+    let Some(t) = Setup::new("a_hover_on_real_px4_passes", &[1], HOVER, "") else {
         return;
     };
-    let _l = lock();
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = campaign(
-        dir.path(),
-        &[1],
-        "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        "",
-    );
-    let out = dir.path().join("out");
-    let (code, r) = run(&c, &out, &px4, &[]);
+    let (code, r) = t.run();
+    let out = &t.out;
     let h = case(&r, "HOVER");
     assert_eq!(code, 0, "{h}");
     assert_eq!(h["verdict"], "pass");
@@ -200,6 +251,10 @@ fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
     );
     assert_eq!(rr["missed_replies"], 0, "{rr}");
     assert!(rr["preroll_steps"].as_u64().is_some_and(|n| n > 0), "{rr}");
+    assert!(
+        rr["params"].is_null(),
+        "no parameter asked for, none set: {rr}"
+    );
     let arts: Vec<&str> = rr["artifacts"]
         .as_array()
         .expect("artifacts")
@@ -228,19 +283,11 @@ fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
 
 #[test]
 fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
-    let Some(px4) = px4_dir("px4_killed_mid_case") else {
+    let Some(t) = Setup::new("px4_killed_mid_case", &[2], HOVER, "") else {
         return;
     };
-    let _l = lock();
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = campaign(
-        dir.path(),
-        &[2],
-        "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        "",
-    );
-    let out = dir.path().join("out");
-    let p = start_run(&c, &out, &px4, &[]);
+    let out = &t.out;
+    let p = start_run(&t.campaign, out, &t.px4, &[]);
     // Kill the first PX4 once it has taken off (its console says so).
     let work = out.join("artifacts/.px4-work");
     let deadline = Instant::now() + Duration::from_secs(120);
@@ -268,7 +315,7 @@ fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
         .status()
         .expect("kill");
     assert!(killed.success());
-    let (code, r) = finish_run(p, &out);
+    let (code, r) = finish_run(p, out);
     let h = case(&r, "HOVER");
     assert_eq!(code, 0, "{h}");
     assert_eq!(h["verdict"], "pass", "{h}");
@@ -279,11 +326,8 @@ fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
         .filter_map(Value::as_str)
         .collect();
     assert_eq!(attempts.len(), 1, "{attempts:?}");
-    assert!(
-        attempts[0].starts_with("rig px4-2: at t="),
-        "{}",
-        attempts[0]
-    );
+    let prefix = format!("rig {}: at t=", Setup::rig_name(2));
+    assert!(attempts[0].starts_with(&prefix), "{}", attempts[0]);
     assert!(
         attempts[0].contains("PX4 exited") || attempts[0].contains("link lost"),
         "{}",
@@ -300,12 +344,7 @@ fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
 #[test]
 fn without_a_px4_build_the_run_says_how_to_point_rflysat_at_one() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let c = campaign(
-        dir.path(),
-        &[3],
-        "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n",
-        "",
-    );
+    let c = campaign(dir.path(), &[instance(3)], HOVER, "");
     let out = Command::new(BIN)
         .arg("run")
         .arg(&c)
@@ -316,7 +355,8 @@ fn without_a_px4_build_the_run_says_how_to_point_rflysat_at_one() {
         .expect("run rflysat");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    for word in ["px4-3", "--px4", "px4_dir", "RFLYSAT_PX4", "external"] {
+    let rig = Setup::rig_name(3);
+    for word in [rig.as_str(), "--px4", "px4_dir", "RFLYSAT_PX4", "external"] {
         assert!(err.contains(word), "`{word}` missing from: {err}");
     }
     // A directory that is not a PX4 tree is refused just as clearly.
@@ -335,23 +375,17 @@ fn without_a_px4_build_the_run_says_how_to_point_rflysat_at_one() {
 
 #[test]
 fn motor_1_stopped_on_px4_falls_and_px4s_own_failsafe_is_recorded() {
-    let Some(px4) = px4_dir("motor_1_stopped_on_px4") else {
+    let cases = "  - {id: MOTOR1, frame: rflysim-quadx-default, faults: [motor1_stop], sequence: motor_stop}\n";
+    let Some(t) = Setup::new("motor_1_stopped_on_px4", &[4], cases, "") else {
         return;
     };
-    let _l = lock();
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = campaign(
-        dir.path(),
-        &[4],
-        "  - {id: MOTOR1, frame: rflysim-quadx-default, faults: [motor1_stop], sequence: motor_stop}\n",
-        "",
-    );
-    let out = dir.path().join("out");
-    let (code, r) = run(&c, &out, &px4, &[]);
+    let (code, r) = t.run();
     let m = case(&r, "MOTOR1");
     assert_eq!(m["is_fall"], true, "{m}");
     assert_eq!(m["verdict"], "fail", "{m}");
     assert_eq!(code, 1, "the no_fall gate fails");
+    // A simulator-side fault: its effect is checked on the simulated motor.
+    assert_eq!(m["fault_effective"], true, "{}", m["effect_checks"]);
     // What PX4 itself made of it, in its words.
     let failsafes = m["failsafes"].as_array().expect("failsafes");
     assert!(!failsafes.is_empty(), "PX4's failsafe not recorded: {m}");
@@ -364,22 +398,19 @@ fn motor_1_stopped_on_px4_falls_and_px4s_own_failsafe_is_recorded() {
 
 #[test]
 fn two_px4_instances_in_parallel_give_the_verdicts_of_one_at_a_time() {
-    let Some(px4) = px4_dir("two_px4_instances_in_parallel") else {
-        return;
-    };
-    let _l = lock();
-    let dir = tempfile::tempdir().expect("temp dir");
     let cases = "  - {id: HOVER-A, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
                  \x20 - {id: MOTOR1, frame: rflysim-quadx-default, faults: [motor1_stop], sequence: motor_stop}\n";
-    let c = campaign(dir.path(), &[6, 7], cases, "");
-    let par_out = dir.path().join("parallel");
-    let t = Instant::now();
-    let (par_code, par) = run(&c, &par_out, &px4, &[]);
-    let par_s = t.elapsed().as_secs_f64();
-    let seq_out = dir.path().join("sequential");
-    let t = Instant::now();
-    let (seq_code, seq) = run(&c, &seq_out, &px4, &["--jobs", "1"]);
-    let seq_s = t.elapsed().as_secs_f64();
+    let Some(t) = Setup::new("two_px4_instances_in_parallel", &[6, 7], cases, "") else {
+        return;
+    };
+    let par_out = t.dir.path().join("parallel");
+    let tm = Instant::now();
+    let (par_code, par) = t.run_into(&par_out, &[]);
+    let par_s = tm.elapsed().as_secs_f64();
+    let seq_out = t.dir.path().join("sequential");
+    let tm = Instant::now();
+    let (seq_code, seq) = t.run_into(&seq_out, &["--jobs", "1"]);
+    let seq_s = tm.elapsed().as_secs_f64();
     assert_eq!(par_code, seq_code);
     for id in ["HOVER-A", "MOTOR1"] {
         let (a, b) = (case(&par, id), case(&seq, id));
@@ -390,12 +421,150 @@ fn two_px4_instances_in_parallel_give_the_verdicts_of_one_at_a_time() {
         .iter()
         .filter_map(|id| case(&par, id)["rig"].as_str())
         .collect();
+    let (r6, r7) = (Setup::rig_name(6), Setup::rig_name(7));
     assert!(
-        rigs.contains(&"px4-6") && rigs.contains(&"px4-7"),
+        rigs.contains(&r6.as_str()) && rigs.contains(&r7.as_str()),
         "{rigs:?}"
     );
     eprintln!(
         "benchmark: 2 cases on 2 PX4 instances {par_s:.1} s, one at a time {seq_s:.1} s: {:.2}x throughput",
         seq_s / par_s
+    );
+}
+
+#[test]
+fn parameters_of_the_rig_and_the_case_are_set_and_confirmed_by_px4_before_arming() {
+    // The rig sets one float parameter, the case an integer one and overrides the rig's.
+    let cases = "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover, \
+                 params: {SYS_FAILURE_EN: 1, MPC_XY_VEL_MAX: 9.5}}\n";
+    let rig = ", params: {MPC_XY_VEL_MAX: 11, MPC_TKO_SPEED: 1.25}";
+    let Some(t) = Setup::new("parameters_are_set_and_confirmed", &[8], cases, rig) else {
+        return;
+    };
+    let (code, r) = t.run();
+    let h = case(&r, "HOVER");
+    assert_eq!(code, 0, "{h}");
+    assert_eq!(h["verdict"], "pass", "{h}");
+    let params = h["rig_run"]["params"].as_array().expect("params recorded");
+    let get = |n: &str| {
+        params
+            .iter()
+            .find(|p| p["name"] == n)
+            .unwrap_or_else(|| panic!("{n} not confirmed: {params:?}"))
+    };
+    assert_eq!(params.len(), 3, "{params:?}");
+    assert_eq!(get("SYS_FAILURE_EN")["type"], "int32");
+    assert_eq!(get("SYS_FAILURE_EN")["value"], 1.0);
+    assert_eq!(get("MPC_XY_VEL_MAX")["type"], "float");
+    assert_eq!(get("MPC_XY_VEL_MAX")["value"], 9.5, "the case's value wins");
+    assert_eq!(get("MPC_TKO_SPEED")["value"], 1.25);
+    // Every one confirmed before PX4 armed.
+    let armed_s = h["events"]
+        .as_array()
+        .expect("events")
+        .iter()
+        .find(|e| {
+            e["event"] == "autopilot_message"
+                && e["detail"]
+                    .as_str()
+                    .is_some_and(|d| d.contains("Armed by external command"))
+        })
+        .and_then(|e| e["t_s"].as_f64())
+        .expect("PX4 armed");
+    for p in params {
+        assert!(
+            p["confirmed_t_s"].as_f64().unwrap() < armed_s,
+            "{p} vs armed {armed_s}"
+        );
+    }
+}
+
+/// Fly the hover with the case's `params` (a YAML map) and return the case's error text,
+/// checking that the case ended as an error (not a rig error, not retried).
+fn hover_error_with_params(test: &str, offset: u16, params: &str) -> Option<String> {
+    let cases = format!(
+        "  - {{id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover, params: {params}}}\n"
+    );
+    let t = Setup::new(test, &[offset], &cases, "")?;
+    let (code, r) = t.run();
+    let h = case(&r, "HOVER");
+    assert_eq!(h["verdict"], "error", "{h}");
+    assert_ne!(code, 0);
+    assert!(h["attempts"].is_null(), "a case error is not retried: {h}");
+    Some(h["error"].as_str().expect("error text").to_string())
+}
+
+#[test]
+fn an_unknown_parameter_is_a_case_error_naming_it() {
+    let Some(err) = hover_error_with_params("an_unknown_parameter", 9, "{RFLYSAT_NO_SUCH: 1}")
+    else {
+        return;
+    };
+    assert!(err.contains("unknown parameter RFLYSAT_NO_SUCH"), "{err}");
+}
+
+#[test]
+fn a_parameter_that_blocks_arming_is_a_case_error_with_px4s_reason() {
+    // COM_OBS_AVOID = 1 makes PX4 require an obstacle-avoidance system before arming; SITL
+    // has none, so PX4 refuses to arm and says why.
+    let Some(err) =
+        hover_error_with_params("a_parameter_that_blocks_arming", 10, "{COM_OBS_AVOID: 1}")
+    else {
+        return;
+    };
+    assert!(err.contains("refused to arm"), "{err}");
+    assert!(
+        err.contains("Avoidance system not ready"),
+        "PX4's reason missing: {err}"
+    );
+}
+
+#[test]
+fn a_catalog_fault_mapped_to_px4s_failure_injection_goes_to_px4_and_its_reaction_is_recorded() {
+    // 123548 with no satellites: the catalog maps it to PX4's GPS off; rflysat enables
+    // SYS_FAILURE_EN itself and sends MAV_CMD_INJECT_FAILURE on the command link.
+    let cases =
+        "  - {id: GPSOFF, frame: rflysim-quadx-default, faults: [gps_no_fix], sequence: gps_off}\n";
+    let Some(t) = Setup::new(
+        "a_catalog_fault_mapped_to_px4s_failure_injection",
+        &[11],
+        cases,
+        "",
+    ) else {
+        return;
+    };
+    let (_code, r) = t.run();
+    let g = case(&r, "GPSOFF");
+    assert!(g["error"].is_null(), "{g}");
+    let params = g["rig_run"]["params"].as_array().expect("params recorded");
+    assert!(
+        params
+            .iter()
+            .any(|p| p["name"] == "SYS_FAILURE_EN" && p["value"] == 1.0),
+        "SYS_FAILURE_EN not set automatically: {params:?}"
+    );
+    let answers = event_details(g, "autopilot_injection");
+    assert!(
+        answers
+            .iter()
+            .any(|a| a.contains("command=inject_failure") && a.contains("result=accepted")),
+        "PX4's acknowledgement not recorded: {answers:?}"
+    );
+    let checks = g["effect_checks"].as_array().expect("effect checks");
+    let c = checks.first().expect("one effect check");
+    let evidence = c["evidence"].as_str().unwrap_or("");
+    assert!(
+        evidence.contains("MAV_CMD_INJECT_FAILURE unit 4 type 1"),
+        "{c}"
+    );
+    // PX4's reaction, in its words, makes the effect visible.
+    assert_eq!(c["effective"], true, "{c}");
+    assert!(evidence.contains("PX4 reacted"), "{c}");
+    // The simulator did not also degrade the GPS: PX4 carried the fault.
+    assert!(
+        !event_details(g, "command_rejected")
+            .iter()
+            .any(|d| d.contains("simulator side")),
+        "{g}"
     );
 }

@@ -425,6 +425,9 @@ pub struct CaseDef {
     /// relative to the campaign file: the SIL flight is compared with it (`credibility:`).
     #[serde(default)]
     pub real_log: Option<At<String>>,
+    /// PX4 parameters for this case (HIL on a PX4 rig), over the rig's `params`.
+    #[serde(default)]
+    pub params: Option<At<std::collections::BTreeMap<String, f64>>>,
 }
 
 /// A population density: exactly one of `people_per_km2` or `people_per_m2`.

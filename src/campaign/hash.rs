@@ -38,7 +38,7 @@ pub fn canonical_flight_json(case: &Case) -> String {
             })
         })
         .collect();
-    let v = json!({
+    let mut v = json!({
         "frame": frame,
         "faults": faults,
         "sequence": case.sequence,
@@ -48,6 +48,10 @@ pub fn canonical_flight_json(case: &Case) -> String {
         "mode": case.mode,
         "max_time_s": case.max_time_s,
     });
+    // Only when given, so cases without autopilot parameters keep their hashes.
+    if !case.params.is_empty() {
+        v["params"] = json!(case.params);
+    }
     let mut out = String::new();
     write_canonical(&v, &mut out);
     out

@@ -412,6 +412,11 @@ pub struct Rig {
     /// this is set.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub external: bool,
+    /// PX4 parameters set on every case flown on this rig (`{SYS_FAILURE_EN: 1}`), over
+    /// MAVLink before arming, each confirmed by PX4's PARAM_VALUE; a case's own `params`
+    /// override these. PX4 rigs only.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub params: std::collections::BTreeMap<String, f64>,
 }
 
 /// Monte Carlo aggregation settings (`monte_carlo:`): cases that differ only in their seed are

@@ -43,6 +43,7 @@ pub mod echo_peer;
 pub mod emulator;
 pub mod link;
 pub mod messages;
+pub mod params;
 pub mod plant;
 pub mod px4;
 pub mod remote;

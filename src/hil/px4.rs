@@ -225,6 +225,18 @@ impl Px4Process {
         s
     }
 
+    /// Lines of PX4's console that mention `word` (e.g. a parameter name), trimmed, at
+    /// most a few.
+    pub fn console_lines_about(&self, word: &str) -> Vec<String> {
+        let text = std::fs::read(&self.console).unwrap_or_default();
+        String::from_utf8_lossy(&text)
+            .lines()
+            .filter(|l| l.contains(word))
+            .map(|l| l.trim().to_string())
+            .take(4)
+            .collect()
+    }
+
     /// Stop PX4: SIGTERM to its process group, SIGKILL after a grace period, reap. Returns
     /// PX4's CPU time (s) measured just before the stop, if readable.
     pub fn stop(&mut self) -> Option<f64> {

@@ -17,6 +17,7 @@ use super::commander::{FORCE_ARM_MAGIC, Setpoint};
 use super::connection::{self, CommandPort, PeerStatus, SimPort};
 use super::link::{LinkError, LinkOptions, LinkSpec};
 use super::messages::GeoOrigin;
+use super::params::{ParamFailure, ParamRecord, ParamSetter};
 use super::sim_side::{DriverConfig, HilDriver, Pacing};
 use crate::autopilot::estimator::{Estimate, SensorFlags};
 use crate::autopilot::{ApCommand, ApMode, ApReject, ApStatus};
@@ -36,6 +37,24 @@ use super::messages::{
 };
 /// FAILURE_UNIT of a motor (MAV_CMD_INJECT_FAILURE param1).
 const FAILURE_UNIT_MOTOR: u16 = 101;
+/// FAILURE_UNIT of the GPS.
+const FAILURE_UNIT_GPS: u16 = 4;
+/// FAILURE_TYPE "off".
+const FAILURE_TYPE_OFF: u16 = 1;
+
+/// Does the catalog's PX4 failure mapping of `fault` say what the fault does? A GPS "off"
+/// stands for a GPS with no usable fix (no satellites or fix type below 2D), never for GPS
+/// noise or a weaker but usable fix (the catalog maps the RflySim GPS fault as a whole).
+pub fn px4_failure_applies(fault: &CaseFault) -> bool {
+    use crate::fault::FaultKind;
+    match fault.px4_failure {
+        None => false,
+        Some([FAILURE_UNIT_GPS, FAILURE_TYPE_OFF, _]) => fault.effects.iter().any(|k| {
+            matches!(k, FaultKind::GpsDegraded { fix_type, satellites } if *satellites == 0 || *fix_type < 2)
+        }),
+        Some(_) => true,
+    }
+}
 
 /// Settings of a flight against a remote autopilot.
 #[derive(Debug, Clone, Copy)]
@@ -117,6 +136,19 @@ struct Internal {
     cleared: bool,
     /// Motor failures: lowest command of the failed motor while the others ran (> 0.2).
     min_motor_cmd: Option<f64>,
+    /// Simulated time it was sent, s.
+    sent_t_s: f64,
+    /// PX4's first failsafe or failure report after accepting it: (simulated s, its words).
+    reaction: Option<(f64, String)>,
+}
+
+impl Internal {
+    fn what(&self) -> String {
+        format!(
+            "MAV_CMD_INJECT_FAILURE unit {} type {} instance {}",
+            self.unit, self.failure_type, self.instance
+        )
+    }
 }
 
 /// The flight loop's view of a remote autopilot.
@@ -150,6 +182,9 @@ pub struct RemotePilot {
     pub counters: CommandCounters,
     /// What the autopilot said about itself: STATUSTEXT lines, modes, version, refusals.
     words: AutopilotWords,
+    /// Parameters to set before arming, and the first one that could not be set.
+    params: ParamSetter,
+    param_failure: Option<ParamFailure>,
 }
 
 /// The autopilot's own account of the flight, gathered from its messages.
@@ -343,7 +378,29 @@ impl RemotePilot {
             internal: Vec::new(),
             counters: CommandCounters::default(),
             words: AutopilotWords::default(),
+            params: ParamSetter::default(),
+            param_failure: None,
         })
+    }
+
+    /// Parameters to set (PARAM_SET, each confirmed by PARAM_VALUE) once the command link is
+    /// up and before the first arm request goes out.
+    pub fn set_params(&mut self, params: ParamSetter) {
+        self.params = params;
+    }
+
+    /// The parameter that could not be set: the one the flight ended for, else, when the
+    /// flight ran to its end (`finished`), the first one still unconfirmed. A flight cut
+    /// short by a rig failure leaves the rest unjudged.
+    pub fn param_failure(&self, finished: bool) -> Option<ParamFailure> {
+        self.param_failure
+            .clone()
+            .or_else(|| finished.then(|| self.params.unfinished()).flatten())
+    }
+
+    /// Parameters the autopilot confirmed.
+    pub fn params_confirmed(&self) -> &[ParamRecord] {
+        self.params.confirmed()
     }
 
     /// The autopilot and the simulator link as last seen.
@@ -464,6 +521,13 @@ impl RemotePilot {
             {
                 x.accepted.get_or_insert(accepted);
             }
+            notes.push(PilotNote::Event(
+                crate::trace::EventKind::AutopilotInjection {
+                    slot,
+                    what: format!("command={}", p.name),
+                    result: result_name(result),
+                },
+            ));
             if !accepted && p.msg.param2 != 0.0 {
                 notes.push(PilotNote::Rejected {
                     command: p.name,
@@ -537,7 +601,11 @@ impl CommandTarget for RemotePilot {
                         }
                     };
                 }
-                if self.arm_pending || self.t_s < self.arm_retry_s || !self.command_link_up() {
+                if self.arm_pending
+                    || self.t_s < self.arm_retry_s
+                    || !self.command_link_up()
+                    || !self.params.done()
+                {
                     return Err(ApReject::NotReady);
                 }
                 self.arm_pending = true;
@@ -674,8 +742,22 @@ impl Pilot for RemotePilot {
             self.handle_ack(a.msg.command, a.msg.result, notes)?;
         }
         self.take_words(t_s, notes).map_err(|e| link_lost(&e))?;
+        if self.param_failure.is_none() && !self.params.done() && self.command_link_up() {
+            match self.params.due(self.target, Instant::now(), t_s) {
+                Ok(msgs) => {
+                    for m in &msgs {
+                        self.port.send(m).map_err(|e| link_lost(&e))?;
+                    }
+                }
+                Err(f) => self.param_failure = Some(f),
+            }
+        }
+        if let Some(f) = &self.param_failure {
+            return Err(f.message.clone());
+        }
         let now = Instant::now();
         let mut resend = Vec::new();
+        let mut unanswered: Vec<Pending> = Vec::new();
         for p in &mut self.pending {
             let wait = if p.in_progress {
                 self.cfg.ack_timeout * 5
@@ -687,6 +769,13 @@ impl Pilot for RemotePilot {
             if now.duration_since(p.last_sent) <= wait
                 && t_s - p.last_sent_t_s <= wait.as_secs_f64()
             {
+                continue;
+            }
+            if p.slot.is_some() && p.attempts >= self.cfg.ack_attempts.max(1) {
+                // PX4 acknowledges a failure injection only from the module that handles
+                // it: no answer means nothing took it. Not a rig failure: the fault goes
+                // to the simulator side instead.
+                unanswered.push(p.clone());
                 continue;
             }
             if p.in_progress || p.attempts >= self.cfg.ack_attempts.max(1) {
@@ -702,6 +791,35 @@ impl Pilot for RemotePilot {
             p.last_sent = now;
             p.last_sent_t_s = t_s;
             resend.push(MavMessage::COMMAND_LONG(p.msg.clone()));
+        }
+        for p in unanswered {
+            self.pending
+                .retain(|q| !(q.slot == p.slot && q.name == p.name));
+            let Some(slot) = p.slot else { continue };
+            notes.push(PilotNote::Event(
+                crate::trace::EventKind::AutopilotInjection {
+                    slot,
+                    what: format!("command={}", p.name),
+                    result: format!("no acknowledgement after {} transmission(s)", p.attempts),
+                },
+            ));
+            if let Some(x) = self
+                .internal
+                .iter_mut()
+                .find(|x| x.slot == slot && !x.cleared)
+                && x.accepted.is_none()
+            {
+                x.accepted = Some(false);
+                if p.msg.param2 != 0.0 {
+                    notes.push(PilotNote::Rejected {
+                        command: p.name,
+                        reason: format!(
+                            "no acknowledgement: injecting fault slot {slot} on the simulator side instead"
+                        ),
+                    });
+                    notes.push(PilotNote::InjectOnSimulator { slot });
+                }
+            }
         }
         for m in &resend {
             self.counters.retransmitted += 1;
@@ -782,7 +900,7 @@ impl Pilot for RemotePilot {
         let Some([unit, failure_type, instance]) = fault.px4_failure else {
             return false;
         };
-        if !self.cfg.autopilot_failures {
+        if !self.cfg.autopilot_failures || !px4_failure_applies(fault) {
             return false;
         }
         self.internal.retain(|x| x.slot != slot);
@@ -795,6 +913,8 @@ impl Pilot for RemotePilot {
             accepted: None,
             cleared: false,
             min_motor_cmd: None,
+            sent_t_s: self.t_s,
+            reaction: None,
         });
         let _ = self.command(
             MavCmd::MAV_CMD_INJECT_FAILURE,
@@ -848,10 +968,7 @@ impl Pilot for RemotePilot {
             .iter()
             .filter(|x| x.accepted != Some(false))
             .map(|x| {
-                let what = format!(
-                    "MAV_CMD_INJECT_FAILURE unit {} type {} instance {}",
-                    x.unit, x.failure_type, x.instance
-                );
+                let what = x.what();
                 let (effective, metric, evidence) = match (x.accepted, x.unit, x.min_motor_cmd) {
                     (None, _, _) => (false, f64::NAN, format!("{what}: never acknowledged")),
                     (Some(_), FAILURE_UNIT_MOTOR, Some(m)) => (
@@ -866,13 +983,23 @@ impl Pilot for RemotePilot {
                         f64::NAN,
                         format!("{what} acknowledged; no armed actuator output seen after it"),
                     ),
-                    (Some(_), _, _) => (
-                        false,
-                        f64::NAN,
-                        format!(
-                            "{what} acknowledged; its effect is not observable in the telemetry rflysat reads (an ACK is no proof)"
+                    (Some(_), _, _) => match &x.reaction {
+                        Some((t, text)) => (
+                            true,
+                            t - x.sent_t_s,
+                            format!(
+                                "{what} acknowledged; PX4 reacted {:.2} s later: \"{text}\"",
+                                t - x.sent_t_s
+                            ),
                         ),
-                    ),
+                        None => (
+                            false,
+                            f64::NAN,
+                            format!(
+                                "{what} acknowledged; PX4 reported no failsafe or failure after it (an ACK is no proof)"
+                            ),
+                        ),
+                    },
                 };
                 EffectCheck {
                     slot: x.slot,
@@ -923,7 +1050,24 @@ impl RemotePilot {
                     if refusal && !self.words.ever_armed {
                         self.words.arm_refusal = Some(text.clone());
                     }
+                    if failsafe || detection.is_some() {
+                        for x in &mut self.internal {
+                            if x.accepted == Some(true) && !x.cleared && x.reaction.is_none() {
+                                x.reaction = Some((t_s, text.clone()));
+                            }
+                        }
+                    }
                     self.words.lines.push((t_s, severity, text));
+                }
+                MavMessage::PARAM_VALUE(v) if self.param_failure.is_none() => {
+                    match self.params.on_value(&v, self.target, Instant::now(), t_s) {
+                        Ok(msgs) => {
+                            for m in &msgs {
+                                self.port.send(m)?;
+                            }
+                        }
+                        Err(f) => self.param_failure = Some(f),
+                    }
                 }
                 MavMessage::AUTOPILOT_VERSION(v) => {
                     self.words.version = Some((

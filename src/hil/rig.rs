@@ -5,6 +5,7 @@
 
 use super::connection;
 use super::link::{LinkOptions, LinkSpec};
+use super::params::{FAILURE_INJECTION_PARAM, ParamSetter};
 use super::px4::{Px4Process, Px4Tree};
 use super::remote::{RemoteConfig, RemotePilot};
 use super::sim_plant::origin_of;
@@ -16,6 +17,7 @@ use crate::case::Case;
 use crate::flight::{self, FlightError, FlightOptions};
 use crate::results::RigRun;
 use crate::trace::TraceSink;
+use std::collections::BTreeMap;
 use std::net::{SocketAddr, TcpListener, ToSocketAddrs};
 use std::path::{Path, PathBuf};
 use std::sync::{Condvar, Mutex, MutexGuard};
@@ -317,6 +319,15 @@ pub fn fly_attempt(
                 p.console_tail(400).trim()
             ));
         }
+        // A parameter PX4 would not take: quote what its console said about it.
+        if let (Some(name), Err(FlightError::InvalidCase { message, .. })) =
+            (&run.param_failed, &mut result)
+        {
+            let said = p.console_lines_about(name);
+            if !said.is_empty() {
+                message.push_str(&format!("; PX4's console: {}", said.join(" / ")));
+            }
+        }
         run.artifacts = keep_px4_files(&p, case, env);
         let _ = std::fs::remove_dir_all(p.workdir());
     }
@@ -389,6 +400,7 @@ fn fly_attempt_inner(
             case: case.id.clone(),
             message: e.to_string(),
         })?;
+    let params = case_params(case, rig)?;
     let spec = link_spec(rig).map_err(rig_err)?;
     let command = command_link_spec(rig).map_err(rig_err)?;
     let connect =
@@ -423,6 +435,7 @@ fn fly_attempt_inner(
         (None, Some(l)) => {
             let mut pilot =
                 RemotePilot::accept_on(l, command.as_ref(), &link, cfg).map_err(rig_err)?;
+            pilot.set_params(ParamSetter::new(&params));
             return fly_recorded(case, &mut sim, &mut pilot, opts, sinks, run);
         }
         (None, None) => {
@@ -464,7 +477,32 @@ fn fly_attempt_inner(
     };
     let mut pilot =
         RemotePilot::start(sim_port, shared_port, command.as_ref(), &link, cfg).map_err(rig_err)?;
+    pilot.set_params(ParamSetter::new(&params));
     fly_recorded(case, &mut sim, &mut pilot, opts, sinks, run)
+}
+
+/// The autopilot parameters `case` sets on `rig`: the rig's `params`, the case's over them,
+/// and `SYS_FAILURE_EN = 1` on a PX4 rig when a fault of the case goes to PX4's failure
+/// injection ([`super::remote::px4_failure_applies`]) and neither names it. A non-PX4 rig with parameters is a case error.
+pub fn case_params(case: &Case, rig: &Rig) -> Result<BTreeMap<String, f64>, FlightError> {
+    let mut p = rig.params.clone();
+    p.extend(case.params.iter().map(|(k, v)| (k.clone(), *v)));
+    if rig.autopilot == Autopilot::Px4 {
+        if case.faults.iter().any(super::remote::px4_failure_applies) {
+            p.entry(FAILURE_INJECTION_PARAM.to_string()).or_insert(1.0);
+        }
+    } else if !p.is_empty() {
+        return Err(FlightError::InvalidCase {
+            case: case.id.clone(),
+            message: format!(
+                "rig {} has `autopilot: {:?}`: autopilot parameters ({}) need a PX4 rig",
+                rig.name,
+                rig.autopilot,
+                p.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        });
+    }
+    Ok(p)
 }
 
 /// Fly with `pilot` and record what the attempt measured and what the autopilot said; an
@@ -482,6 +520,14 @@ fn fly_recorded(
     run.sim_s = stats.sim_time_us as f64 * 1e-6;
     run.preroll_steps = stats.preroll_steps;
     run.missed_replies = stats.missed_replies;
+    run.params = pilot.params_confirmed().to_vec();
+    if let Some(f) = pilot.param_failure(flown.is_ok()) {
+        run.param_failed = Some(f.name.clone());
+        return Err(FlightError::InvalidCase {
+            case: case.id.clone(),
+            message: f.message,
+        });
+    }
     let words = pilot.words();
     if let Some((v, h)) = &words.version {
         run.firmware_version = Some(v.clone());
@@ -560,6 +606,7 @@ mod tests {
             command_address: None,
             px4_dir: None,
             external: false,
+            params: Default::default(),
         }
     }
 

@@ -371,6 +371,24 @@ pub struct RigRun {
     /// Lockstep steps before the autopilot's first output, and steps taken without a reply.
     pub preroll_steps: u64,
     pub missed_replies: u64,
+    /// Autopilot parameters set before arming, as the autopilot confirmed them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<ParamRecord>,
+    /// The parameter that could not be set (not written: the case's error says it).
+    #[serde(skip)]
+    pub param_failed: Option<String>,
+}
+
+/// A parameter as the autopilot confirmed it (for the attempt's record).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamRecord {
+    pub name: String,
+    pub value: f64,
+    /// `int32` or `float`, as the autopilot reported the parameter.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Simulated time the confirming PARAM_VALUE arrived, s.
+    pub confirmed_t_s: f64,
 }
 
 impl Results {

@@ -123,6 +123,8 @@ pub(super) struct CaseSpec<'a> {
     pub(super) max_time_s: f64,
     pub(super) rig: Option<&'a At<String>>,
     pub(super) traces: Vec<String>,
+    /// The case's own autopilot parameters (`params:`), if given.
+    pub(super) params: Option<&'a At<BTreeMap<String, f64>>>,
 }
 
 pub(super) fn lookup_frame(cx: &mut Ctx, sh: &Shared, name: &At<String>) -> Option<Frame> {
@@ -206,6 +208,26 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
                 suggest(&r.value, sh.rigs.iter().map(|x| x.name.as_str()))
             ),
         );
+    }
+    if let Some(p) = spec.params {
+        check_params(cx, p, &p.value, &format!("case `{}`", spec.id));
+        if spec.mode != Mode::Hil {
+            cx.err(
+                p,
+                format!(
+                    "case `{}`: `params` are autopilot (PX4) parameters and need `mode: hil` on a PX4 rig",
+                    spec.id
+                ),
+            );
+        } else if !sh.rigs.is_empty() && !sh.rigs.iter().any(|r| r.autopilot == Autopilot::Px4) {
+            cx.err(
+                p,
+                format!(
+                    "case `{}`: `params` are PX4 parameters, and no rig has `autopilot: px4`",
+                    spec.id
+                ),
+            );
+        }
     }
     if spec.mode == Mode::Hil && sh.rigs.is_empty() {
         cx.err(
@@ -341,9 +363,40 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
         traces,
         rig: spec.rig.map(|r| r.value.clone()),
         max_time_s: spec.max_time_s,
+        params: spec.params.map(|p| p.value.clone()).unwrap_or_default(),
     };
     case.hash = hash::case_hash(&case);
     Some(case)
+}
+
+/// Longest PX4 parameter name (PX4's `param_id` field holds 16 characters).
+pub(super) const MAX_PARAM_NAME_LEN: usize = 16;
+
+/// Check autopilot parameters (`params:` of a case or rig): names of 1–16 characters from
+/// `A-Z a-z 0-9 _` (PX4 spells them in capitals and matches them exactly), finite values.
+pub(super) fn check_params<T>(
+    cx: &mut Ctx,
+    at: &At<T>,
+    params: &BTreeMap<String, f64>,
+    whose: &str,
+) {
+    for (name, value) in params {
+        let ok_chars = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if name.is_empty() || name.len() > MAX_PARAM_NAME_LEN || !ok_chars {
+            cx.err(
+                at,
+                format!(
+                    "{whose}: parameter `{name}` is not a PX4 parameter name: expected 1 to {MAX_PARAM_NAME_LEN} characters from A-Z, 0-9 and _ (e.g. SYS_FAILURE_EN)"
+                ),
+            );
+        }
+        if !value.is_finite() {
+            cx.err(
+                at,
+                format!("{whose}: parameter `{name}`: value {value} is not a finite number"),
+            );
+        }
+    }
 }
 
 pub(super) fn check_traces(cx: &mut Ctx, sh: &Shared, traces: &[At<String>]) -> Vec<String> {
@@ -391,6 +444,7 @@ pub(super) fn build_explicit(
             max_time_s,
             rig: v.rig.as_ref(),
             traces,
+            params: v.params.as_ref(),
         },
     )
 }
@@ -510,6 +564,7 @@ pub(super) fn expand_matrix(
                             max_time_s,
                             rig: None,
                             traces: traces.clone(),
+                            params: None,
                         },
                     ) {
                         cases.push(c);

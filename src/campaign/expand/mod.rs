@@ -15,8 +15,8 @@ use super::file::{
 };
 use super::legacy::{self, LegacyCmd};
 use super::model::{
-    Assessment, CampaignCredibility, Criterion, Density, Elos, Gates, HoverLimits, Rig, SearchSpec,
-    TraceItem, Transport,
+    Assessment, Autopilot, CampaignCredibility, Criterion, Density, Elos, Gates, HoverLimits, Rig,
+    SearchSpec, TraceItem, Transport,
 };
 use super::{Campaign, hash};
 use crate::basics::diag::Diagnostic;

@@ -88,6 +88,18 @@ pub(super) fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>]) -> Vec<Rig> {
                 );
             }
         }
+        if !v.params.is_empty() {
+            check_params(cx, r, &v.params, &format!("rig `{}`", v.name));
+            if v.autopilot != Autopilot::Px4 {
+                cx.err(
+                    r,
+                    format!(
+                        "rig `{}`: `params` are PX4 parameters and need `autopilot: px4`",
+                        v.name
+                    ),
+                );
+            }
+        }
         out.push(v.clone());
     }
     out

@@ -100,6 +100,7 @@ pub(super) fn resolve_searches(
                     max_time_s,
                     rig: None,
                     traces: vec![],
+                    params: None,
                 },
             ) else {
                 continue;
