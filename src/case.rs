@@ -101,6 +101,10 @@ pub struct CaseFault {
     pub id: Option<FaultId>,
     /// Human name (catalog name or kind).
     pub name: String,
+    /// The name the campaign gave it (its key under `faults:`), which `--filter fault(NAME)`
+    /// matches; None for a fault no campaign entry names. Not part of the case hash.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub campaign_key: Option<String>,
     /// One or more effects (an ID may carry several, e.g. GPS noise + degraded fix).
     pub effects: Vec<FaultKind>,
     /// The float parameters as the ID carried them (for the report; empty for kind faults).
@@ -206,6 +210,7 @@ impl CaseFault {
         CaseFault {
             id: None,
             name: kind.name().to_string(),
+            campaign_key: None,
             penalty_k: kind.default_penalty_k(),
             fmea: kind.default_fmea(),
             effects: vec![kind],

@@ -31,9 +31,11 @@
 //! layer 10: logs montecarlo search compare
 //! layer 11: runner merge gate
 //! layer 12: report
-//! layer 13: cli
+//! layer 13: app
+//! layer 14: cli
 //! ```
 
+pub mod app;
 pub mod assess;
 pub mod autopilot;
 pub mod basics;

@@ -106,16 +106,19 @@ pub fn run(args: BenchArgs) -> ExitCode {
     };
     let r = Report { hover, motor_fault };
     if args.json {
-        println!("{}", serde_json::to_string(&r).unwrap_or_default());
+        say!("{}", serde_json::to_string(&r).unwrap_or_default());
     } else {
         for (name, f) in [("hover", r.hover), ("motor_fault", r.motor_fault)] {
-            println!(
+            say!(
                 "{name:<12} sim {:.1} s  wall {:.4} s  {:.0}x real time  {:.0} steps/s",
-                f.sim_s, f.wall_s, f.realtime_factor, f.steps_per_s
+                f.sim_s,
+                f.wall_s,
+                f.realtime_factor,
+                f.steps_per_s
             );
         }
         if cfg!(debug_assertions) {
-            println!("(debug build: use --release for representative figures)");
+            say!("(debug build: use --release for representative figures)");
         }
     }
     ExitCode::SUCCESS

@@ -18,7 +18,7 @@ pub fn run(file: &Path, json: bool) -> ExitCode {
     };
     if json {
         match serde_json::to_string_pretty(&c.cases) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => say!("{s}"),
             Err(e) => {
                 eprintln!("cannot serialise cases: {e}");
                 return ExitCode::from(crate::basics::diag::EXIT_INFRA);
@@ -56,13 +56,13 @@ pub fn run(file: &Path, json: bool) -> ExitCode {
                 s.push_str(&format!("{cell:<w$}  "));
             }
         }
-        println!("{}", s.trim_end());
+        say!("{}", s.trim_end());
     };
     line(header);
     for r in &rows {
         line([&r[0], &r[1], &r[2], &r[3], &r[4], &r[5]]);
     }
-    println!(
+    say!(
         "{} case{}",
         rows.len(),
         if rows.len() == 1 { "" } else { "s" }

@@ -1,7 +1,8 @@
-//! `rflysat compare BASELINE NEW`: regressions against a baseline's results.
+//! `rflysat compare BASELINE NEW`: regressions against a baseline's results. Exit 0, or 1 with
+//! `--fail-on-regression` when a case regressed or the two results are of different campaigns
+//! (a warning without it); 2 unreadable input; 3 the `--html` reports could not be written.
 
-use crate::basics::diag::{EXIT_GATE_FAILED, EXIT_INVALID_INPUT, EXIT_OK};
-use crate::compare::{CompareOptions, compare};
+use crate::app::compare::CompareRequest;
 use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -15,7 +16,7 @@ pub struct CompareArgs {
     /// Score changes within ± this are ignored.
     #[arg(long, default_value_t = 0.05)]
     pub score_tolerance: f64,
-    /// Exit 1 when any case regressed (for CI gates).
+    /// Exit 1 when any case regressed, or the results are of different campaigns (for CI gates).
     #[arg(long)]
     pub fail_on_regression: bool,
     /// Print the comparison as JSON.
@@ -27,76 +28,15 @@ pub struct CompareArgs {
     pub html: Option<PathBuf>,
 }
 
+/// Runs `rflysat compare`.
 pub fn run(args: CompareArgs) -> ExitCode {
-    if !(args.score_tolerance.is_finite() && args.score_tolerance >= 0.0) {
-        eprintln!("--score-tolerance must be a finite number ≥ 0");
-        return ExitCode::from(EXIT_INVALID_INPUT);
-    }
-    let read = |p: &PathBuf| super::merge::read_results(p);
-    let (base, new) = match (read(&args.baseline), read(&args.new)) {
-        (Ok(b), Ok(n)) => (b, n),
-        (Err(e), _) | (_, Err(e)) => {
-            eprintln!("{e}");
-            return ExitCode::from(EXIT_INVALID_INPUT);
-        }
+    let req = CompareRequest {
+        baseline: args.baseline,
+        new: args.new,
+        score_tolerance: args.score_tolerance,
+        fail_on_regression: args.fail_on_regression,
+        json: args.json,
+        html: args.html,
     };
-    let c = compare(
-        &base,
-        &new,
-        CompareOptions {
-            score_tolerance: args.score_tolerance,
-        },
-    );
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
-    } else {
-        println!(
-            "{} regressions, {} improvements, {} other changes, {} unchanged (score tolerance {})",
-            c.regressions,
-            c.improvements,
-            c.changes.len() - c.regressions - c.improvements,
-            c.unchanged,
-            c.score_tolerance
-        );
-        for ch in &c.changes {
-            let hash = if ch.case_changed {
-                "  [case definition changed]"
-            } else {
-                ""
-            };
-            println!(
-                "{:<12} {:<12} {}{hash}",
-                ch.change.to_uppercase(),
-                ch.id,
-                ch.reasons.join(", ")
-            );
-        }
-    }
-    if let Some(dir) = &args.html {
-        let label = args.baseline.display().to_string();
-        let written = crate::report::results_bytes(&new).and_then(|bytes| {
-            crate::report::write_all_compared(
-                &new,
-                &bytes,
-                dir,
-                &crate::report::ReportOptions::default(),
-                Some(crate::report::html::Baseline {
-                    label: &label,
-                    comparison: &c,
-                }),
-            )
-        });
-        match written {
-            Ok(_) => eprintln!("report: {}", dir.join(crate::report::HTML_FILE).display()),
-            Err(e) => {
-                eprintln!("writing reports to {}: {e}", dir.display());
-                return ExitCode::from(crate::basics::diag::EXIT_INFRA);
-            }
-        }
-    }
-    if args.fail_on_regression && c.regressions > 0 {
-        ExitCode::from(EXIT_GATE_FAILED)
-    } else {
-        ExitCode::from(EXIT_OK)
-    }
+    super::exit(crate::app::compare::compare_results(&req))
 }

@@ -1,11 +1,10 @@
 //! `rflysat credibility`: credibility of a simulation metric against real flight (Eq. 7).
 
-use crate::assess::credibility::{self, DEFAULT_MAPPING_COEFFICIENT, PASS_THRESHOLD};
-use crate::basics::diag::{EXIT_GATE_FAILED, EXIT_INFRA, EXIT_INVALID_INPUT};
-use crate::logs::credibility::{CompareOptions, DEFAULT_THRESHOLD_PERCENT, Metric, compare_tracks};
-use crate::logs::track::read_track;
+use crate::app::credibility::CredibilityRequest;
+use crate::assess::credibility::DEFAULT_MAPPING_COEFFICIENT;
+use crate::logs::credibility::{CompareOptions, DEFAULT_THRESHOLD_PERCENT, Metric};
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Credibility η = K_e·ε / sqrt(K_e²·ε² + e²) of a simulation-vs-real error e.
@@ -69,138 +68,33 @@ pub struct CredibilityArgs {
 
 /// Runs `rflysat credibility`.
 pub fn run(args: CredibilityArgs) -> ExitCode {
-    if let (Some(sim), Some(real)) = (&args.sim, &args.real) {
-        return run_tracks(&args, sim, real);
-    }
-    let Some(error) = args.error else {
-        eprintln!(
-            "error: give --error (with --threshold or --real-value/--kp) or --sim and --real"
-        );
-        return ExitCode::from(EXIT_INVALID_INPUT);
-    };
-    if args.threshold.is_none() && args.real_value.is_none() {
-        eprintln!("error: --error needs --threshold EPS or --real-value P --kp K");
-        return ExitCode::from(EXIT_INVALID_INPUT);
-    }
-    let threshold = match (args.threshold, args.real_value, args.kp) {
-        (Some(t), _, _) => Ok(t),
-        (None, Some(p), Some(k)) => credibility::error_threshold(p, k),
-        // clap enforces one of the two forms.
-        _ => Ok(f64::NAN),
-    };
-    let result = threshold.and_then(|t| credibility::assess(error, t, args.mapping_coefficient));
-    let result = match result {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(EXIT_INVALID_INPUT);
+    let req = match (args.sim, args.real, args.error) {
+        (Some(sim), Some(real), _) => CredibilityRequest::Tracks {
+            sim,
+            real,
+            options: CompareOptions {
+                metric: args.metric,
+                threshold_percent: args.threshold_percent,
+                mapping_coefficient: args.mapping_coefficient,
+                offset_s: args.offset,
+                align_fault: args.align_fault,
+                from_s: args.from,
+                to_s: args.to,
+                ..CompareOptions::default()
+            },
+        },
+        (_, _, Some(error)) => CredibilityRequest::Error {
+            error,
+            threshold: args.threshold,
+            real_value: args.real_value,
+            kp: args.kp,
+            mapping_coefficient: args.mapping_coefficient,
+        },
+        _ => {
+            return super::exit(Err(crate::app::Failure::invalid(
+                "error: give --error (with --threshold or --real-value/--kp) or --sim and --real",
+            )));
         }
     };
-    if args.json {
-        match serde_json::to_string(&result) {
-            Ok(s) => println!("{s}"),
-            Err(e) => {
-                eprintln!("error: cannot serialise the result: {e}");
-                return ExitCode::from(EXIT_INFRA);
-            }
-        }
-    } else {
-        println!(
-            "credibility = {:.1} % (error {}, threshold {}, K_e {}): {}",
-            100.0 * result.credibility,
-            result.error,
-            result.threshold,
-            result.mapping_coefficient,
-            if result.passed {
-                format!("passed (>= {:.0} %)", 100.0 * PASS_THRESHOLD)
-            } else {
-                format!("FAILED (< {:.0} %)", 100.0 * PASS_THRESHOLD)
-            }
-        );
-    }
-    if result.passed {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(EXIT_GATE_FAILED)
-    }
-}
-
-fn run_tracks(args: &CredibilityArgs, sim: &Path, real: &Path) -> ExitCode {
-    let tracks = read_track(sim).and_then(|s| Ok((s, read_track(real)?)));
-    let (s, r) = match tracks {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(EXIT_INVALID_INPUT);
-        }
-    };
-    let opt = CompareOptions {
-        metric: args.metric,
-        threshold_percent: args.threshold_percent,
-        mapping_coefficient: args.mapping_coefficient,
-        offset_s: args.offset,
-        align_fault: args.align_fault,
-        from_s: args.from,
-        to_s: args.to,
-        ..CompareOptions::default()
-    };
-    let c = match compare_tracks(&s, &r, &opt) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {}", e.message);
-            return ExitCode::from(EXIT_INVALID_INPUT);
-        }
-    };
-    if args.json {
-        match serde_json::to_string(&c) {
-            Ok(j) => println!("{j}"),
-            Err(_) => return ExitCode::from(EXIT_INFRA),
-        }
-    } else {
-        println!(
-            "{} grid points, {:.2}…{:.2} s after the arm; metric {:?} of the tracking error, K_p {} %, K_e {}",
-            c.samples,
-            c.window_s.0,
-            c.window_s.1,
-            opt.metric,
-            opt.threshold_percent,
-            opt.mapping_coefficient
-        );
-        for a in &c.axes {
-            let (ps, pr) = match opt.metric {
-                Metric::Mean => (a.sim.mean, a.real.mean),
-                Metric::Std => (a.sim.std_dev, a.real.std_dev),
-            };
-            match &a.result {
-                Some(res) => println!(
-                    "{:<8} sim {:.4} m, real {:.4} m: credibility {:.1} % {}",
-                    a.axis,
-                    ps,
-                    pr,
-                    100.0 * res.credibility,
-                    if res.passed { "passed" } else { "FAILED" }
-                ),
-                None => println!(
-                    "{:<8} sim {:.4} m, real {:.4} m: undefined ({})",
-                    a.axis,
-                    ps,
-                    pr,
-                    a.note.as_deref().unwrap_or("")
-                ),
-            }
-        }
-        println!(
-            "overall: {}",
-            if c.passed {
-                format!("passed (>= {:.0} %)", 100.0 * PASS_THRESHOLD)
-            } else {
-                format!("FAILED (< {:.0} %)", 100.0 * PASS_THRESHOLD)
-            }
-        );
-    }
-    if c.passed {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(EXIT_GATE_FAILED)
-    }
+    super::exit(crate::app::credibility::credibility(&req, args.json))
 }

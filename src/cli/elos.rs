@@ -70,7 +70,7 @@ pub fn run(args: ElosArgs) -> ExitCode {
     };
     if args.json {
         match serde_json::to_string(&report) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => say!("{s}"),
             Err(e) => {
                 eprintln!("error: cannot serialise the report: {e}");
                 return ExitCode::from(EXIT_INVALID_INPUT);

@@ -38,13 +38,18 @@ pub fn run(cmd: &FaultsCommand) -> ExitCode {
     match cmd {
         FaultsCommand::List { json: true, .. } => print_json(&cat),
         FaultsCommand::List { json: false, .. } => {
-            println!("catalog {}: {}", cat.name, cat.description);
-            println!(
+            say!("catalog {}: {}", cat.name, cat.description);
+            say!(
                 "{:<7} {:<6} {:<10} {:<26} {:<40} {:<5} NAME",
-                "ID", "HEX", "SUBSYSTEM", "KIND", "DECODER", "K"
+                "ID",
+                "HEX",
+                "SUBSYSTEM",
+                "KIND",
+                "DECODER",
+                "K"
             );
             for e in &cat.entries {
-                println!(
+                say!(
                     "{:<7} {:<6} {:<10} {:<26} {:<40} {:<5} {}",
                     e.id.0,
                     e.hex,
@@ -77,19 +82,22 @@ pub fn run(cmd: &FaultsCommand) -> ExitCode {
             if *json {
                 return print_json(e);
             }
-            println!(
+            say!(
                 "{} (hex {}) in catalog {}: {}",
-                e.id, e.hex, cat.name, e.name
+                e.id,
+                e.hex,
+                cat.name,
+                e.name
             );
-            println!("  subsystem:  {}", e.subsystem);
-            println!("  kind:       {}", e.kind);
-            println!("  decoder:    {}", decoder_text(e));
+            say!("  subsystem:  {}", e.subsystem);
+            say!("  kind:       {}", e.kind);
+            say!("  decoder:    {}", decoder_text(e));
             for p in &e.params {
-                println!("  param:      {} [{}]: {}", p.name, p.unit, p.doc);
+                say!("  param:      {} [{}]: {}", p.name, p.unit, p.doc);
             }
-            println!("  penalty k:  {}", e.penalty_k);
+            say!("  penalty k:  {}", e.penalty_k);
             let r = |x: Option<u8>| x.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
-            println!(
+            say!(
                 "  FMEA:       {} / {} (O {}, D {})",
                 e.fmea.component,
                 e.fmea.failure_mode,
@@ -97,7 +105,7 @@ pub fn run(cmd: &FaultsCommand) -> ExitCode {
                 r(e.fmea.detection)
             );
             for (k, f) in &e.fmea_by_effect {
-                println!(
+                say!(
                     "  FMEA when {k}: {} / {} (O {}, D {})",
                     f.component,
                     f.failure_mode,
@@ -106,10 +114,10 @@ pub fn run(cmd: &FaultsCommand) -> ExitCode {
                 );
             }
             if let Some([u, t, i]) = e.px4_failure {
-                println!("  PX4 failure: unit {u}, type {t}, instance {i}");
+                say!("  PX4 failure: unit {u}, type {t}, instance {i}");
             }
             if let Some(n) = &e.notes {
-                println!("  notes:      {n}");
+                say!("  notes:      {n}");
             }
             ExitCode::from(EXIT_OK)
         }
@@ -123,7 +131,7 @@ fn decoder_text(e: &CatalogEntry) -> String {
 fn print_json<T: serde::Serialize>(v: &T) -> ExitCode {
     match serde_json::to_string_pretty(v) {
         Ok(s) => {
-            println!("{s}");
+            say!("{s}");
             ExitCode::from(EXIT_OK)
         }
         Err(e) => {

@@ -74,7 +74,7 @@ pub fn run(args: FmeaArgs) -> ExitCode {
     };
     if args.json {
         match serde_json::to_string(&Report { scale, rows: &rows }) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => say!("{s}"),
             Err(e) => {
                 eprintln!("error: cannot serialise the report: {e}");
                 return ExitCode::from(EXIT_INFRA);

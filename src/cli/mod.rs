@@ -7,6 +7,14 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// `println!` that ends quietly on a closed pipe (`rflysat cases FILE | head -1`): see
+/// [`crate::app::out`].
+macro_rules! say {
+    ($($t:tt)*) => {{
+        let _ = crate::app::outln(&format!($($t)*));
+    }};
+}
+
 pub mod assess;
 pub mod bench;
 mod cases;
@@ -88,7 +96,7 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::KindsSchema => {
             let schema = schemars::schema_for!(Vec<crate::fault::FaultKind>);
-            println!(
+            say!(
                 "{}",
                 serde_json::to_string_pretty(&schema).unwrap_or_default()
             );
@@ -111,5 +119,17 @@ pub fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Report(args) => report::run(args),
         Command::Gate(args) => gate::run(args),
+    }
+}
+
+/// The exit code of a command's result: its outcome's code, or the failure's after printing
+/// its message on standard error.
+fn exit(result: Result<u8, crate::app::Failure>) -> ExitCode {
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(f) => {
+            crate::app::note(&f.message);
+            ExitCode::from(f.code)
+        }
     }
 }

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 pub fn run() -> ExitCode {
     match serde_json::to_string_pretty(&crate::campaign::schema()) {
         Ok(s) => {
-            println!("{s}");
+            say!("{s}");
             ExitCode::from(EXIT_OK)
         }
         Err(e) => {

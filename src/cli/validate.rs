@@ -14,7 +14,7 @@ pub fn run(file: &Path) -> ExitCode {
             }
             let c = checked.campaign;
             let faults: usize = c.cases.iter().map(|k| k.faults.len()).sum();
-            println!(
+            say!(
                 "{}: valid campaign `{}` ({}): {} case{}, {} fault injection{}, catalog {}",
                 file.display(),
                 c.id,

@@ -328,6 +328,8 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
         path: path.to_path_buf(),
         ..Default::default()
     };
+    /// The first bytes of every ULog: `ULog`, then 0x01 0x12 0x35.
+    const ULOG_MAGIC: [u8; 7] = [0x55, 0x4c, 0x6f, 0x67, 0x01, 0x12, 0x35];
     let Some(path_str) = path.to_str() else {
         return Err(LogError::new(path, "the path is not valid UTF-8"));
     };
@@ -340,6 +342,17 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
         ));
     }
     super::check_size(path, super::MAX_ULOG_BYTES, "a ULog")?;
+    let mut magic = [0u8; 7];
+    let starts_as_ulog = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok_and(|()| magic == ULOG_MAGIC);
+    if !starts_as_ulog {
+        return Err(LogError::new(
+            path,
+            "not a ULog: the file does not start with the ULog header (`ULog` magic bytes); \
+             expected a PX4 .ulg file, a TrueData folder or a data-set case folder",
+        ));
+    }
     let mut plans: HashMap<u16, Option<Plan>> = HashMap::new();
     let mut topics = BTreeSet::new();
     // Angular velocity wins over sensor_combined when both are logged.
@@ -400,7 +413,10 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
         Err(e) => {
             return Err(LogError::new(
                 path,
-                format!("not a readable ULog (header or message definitions broken): {e}"),
+                format!(
+                    "not a readable ULog (header or message definitions broken): {}",
+                    parse_error_text(&e)
+                ),
             ));
         }
     }
@@ -419,4 +435,16 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     }
     flight.topics = topics.into_iter().collect();
     Ok(flight)
+}
+
+/// The parser's error as a sentence: px4-ulog wraps its `UlogParseError` into an I/O error
+/// by its debug form (`err: UlogParseError { error_type: …, description: "…" }`); keep the
+/// description alone.
+fn parse_error_text(e: &std::io::Error) -> String {
+    let text = e.to_string();
+    let described = text
+        .split_once("description: \"")
+        .and_then(|(_, rest)| rest.rsplit_once('"'))
+        .map(|(d, _)| d.replace("\\\"", "\""));
+    described.unwrap_or(text)
 }

@@ -10,9 +10,9 @@
 //! ```
 //!
 //! A bare glob matches the case id. Globs know `*` (any run of characters) and `?` (one
-//! character) and are case-insensitive. `fault(…)` matches a fault's decimal ID, its hex ID
-//! (`1E298`) or its name; `kind(…)` a fault kind (`motor_efficiency`); `trace(…)` a
-//! requirement/hazard id. Examples: `RT00*`, `kind(accel_*) & !frame(*x450*)`,
+//! character) and are case-insensitive. `fault(…)` matches a fault's name in the campaign (its
+//! key under `faults:`), its decimal ID, its hex ID (`1E298`) or its catalog name; `kind(…)` a
+//! fault kind (`motor_efficiency`); `trace(…)` a requirement/hazard id. Examples: `RT00*`, `kind(accel_*) & !frame(*x450*)`,
 //! `fault(1E23A) | fault(123453)`.
 
 use crate::case::{Case, Mode};
@@ -81,6 +81,7 @@ impl Filter {
                 Pred::Frame => glob(g, &case.frame.name),
                 Pred::Fault => case.faults.iter().any(|f| {
                     glob(g, &f.name)
+                        || f.campaign_key.as_deref().is_some_and(|k| glob(g, k))
                         || f.id
                             .is_some_and(|id| glob(g, &id.0.to_string()) || glob(g, &id.hex()))
                 }),

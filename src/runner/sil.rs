@@ -3,6 +3,7 @@
 use super::CaseExecutor;
 use crate::assess::case::{AssessContext, assess};
 use crate::assess::gates;
+use crate::assess::outcome::FlightOutcome;
 use crate::assess::plots::{PlotPolicy, ReportSink};
 use crate::campaign::Campaign;
 use crate::case::Case;
@@ -10,7 +11,7 @@ use crate::flight::{self, FlightOptions};
 use crate::logs::compare::{self, TrackSink};
 use crate::results::Verdict;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
-use crate::trace::Tee;
+use crate::trace::{Tee, TraceSink};
 use std::collections::HashMap;
 
 /// Flies SIL cases of one campaign.
@@ -34,6 +35,59 @@ impl<'a> SilExecutor<'a> {
 
     fn context(&self) -> AssessContext<'_> {
         assess_context(self.campaign)
+    }
+}
+
+impl SilExecutor<'_> {
+    /// [`CaseExecutor::execute`], also streaming the trace to `extra` (`rflysat fly --trace`)
+    /// and returning the flight's outcome (None when the case did not fly).
+    pub fn execute_traced(
+        &self,
+        case: &Case,
+        extra: Option<&mut dyn TraceSink>,
+    ) -> (CaseResult, Option<FlightOutcome>) {
+        let index = self.index_of.get(&case.id).copied().unwrap_or(usize::MAX);
+        let shell = result_shell(index, case);
+        let mut sink = ReportSink::new(self.plots);
+        // The flown track, only for cases compared with a real log (`credibility:`).
+        let mut track = compare::wants_track(self.campaign, &case.id).then(TrackSink::default);
+        let flown = if track.is_none() && extra.is_none() {
+            flight::fly_with(case, &self.options, &mut sink)
+        } else {
+            let mut sinks: Vec<&mut dyn TraceSink> = vec![&mut sink];
+            if let Some(t) = track.as_mut() {
+                sinks.push(t);
+            }
+            if let Some(x) = extra {
+                sinks.push(x);
+            }
+            flight::fly_with(case, &self.options, &mut Tee { sinks })
+        };
+        let outcome = match flown {
+            Ok(o) => o,
+            Err(e) => {
+                return (
+                    with_error(shell, Verdict::Error, format!("flight: {e}")),
+                    None,
+                );
+            }
+        };
+        let (plots, events) = sink.into_parts();
+        let result = match assess(case, &outcome, events, plots, &self.context()) {
+            Ok(mut a) => {
+                if let Some(t) = track {
+                    a.credibility = compare::campaign_case_credibility(
+                        self.campaign,
+                        &case.id,
+                        &t.into_track(),
+                        a.is_fall,
+                    );
+                }
+                with_assessment(shell, a, self.campaign)
+            }
+            Err(e) => with_error(shell, Verdict::Error, e),
+        };
+        (result, Some(outcome))
     }
 }
 
@@ -114,40 +168,7 @@ impl CaseExecutor for SilExecutor<'_> {
     type Record = CaseResult;
 
     fn execute(&self, case: &Case) -> CaseResult {
-        let index = self.index_of.get(&case.id).copied().unwrap_or(usize::MAX);
-        let shell = result_shell(index, case);
-        let mut sink = ReportSink::new(self.plots);
-        // The flown track, only for cases compared with a real log (`credibility:`).
-        let mut track = compare::wants_track(self.campaign, &case.id).then(TrackSink::default);
-        let flown = match track.as_mut() {
-            Some(t) => flight::fly_with(
-                case,
-                &self.options,
-                &mut Tee {
-                    sinks: vec![&mut sink, t],
-                },
-            ),
-            None => flight::fly_with(case, &self.options, &mut sink),
-        };
-        let outcome = match flown {
-            Ok(o) => o,
-            Err(e) => return with_error(shell, Verdict::Error, format!("flight: {e}")),
-        };
-        let (plots, events) = sink.into_parts();
-        match assess(case, &outcome, events, plots, &self.context()) {
-            Ok(mut a) => {
-                if let Some(t) = track {
-                    a.credibility = compare::campaign_case_credibility(
-                        self.campaign,
-                        &case.id,
-                        &t.into_track(),
-                        a.is_fall,
-                    );
-                }
-                with_assessment(shell, a, self.campaign)
-            }
-            Err(e) => with_error(shell, Verdict::Error, e),
-        }
+        self.execute_traced(case, None).0
     }
 
     fn verdict(&self, r: &CaseResult) -> Verdict {

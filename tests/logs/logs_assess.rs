@@ -160,3 +160,69 @@ fn credibility_compares_two_logs_and_keeps_the_error_form() {
     assert_eq!(v["axes"].as_array().unwrap().len(), 4);
     assert_eq!(v["passed"].as_bool().unwrap(), code == 0);
 }
+
+/// The penalty k of the catalog entry the data set's readme names for a case.
+fn catalog_k(id: u32) -> f64 {
+    rflysat::fault::Catalog::builtin(rflysat::fault::DEFAULT_CATALOG)
+        .unwrap()
+        .lookup(rflysat::fault::FaultId(id))
+        .unwrap()
+        .penalty_k
+}
+
+#[test]
+fn a_data_set_log_takes_k_from_the_catalog_entry_of_its_fault() {
+    if dataset().is_none() {
+        return;
+    }
+    // ST006 is a battery fault (123453): its catalog k, not the default 0.6.
+    let k = catalog_k(123453);
+    assert_ne!(k, 0.6, "the test needs an entry whose k is not the default");
+    for log in [
+        Path::new(DATASET).join("SITL/ST006").display().to_string(),
+        ulog("HITL", "ST006"),
+    ] {
+        let (code, out, err) = rflysat(&["assess", &log, "--json"]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(v["penalty_k"].as_f64(), Some(k), "{log}: {out}");
+        let (_, text, _) = rflysat(&["assess", &log]);
+        assert!(
+            text.contains(&format!(
+                "penalty k {k} from catalog rflysim-default, fault 123453"
+            )),
+            "{text}"
+        );
+        // --penalty still wins.
+        let (_, out, _) = rflysat(&["assess", &log, "--penalty", "0.25", "--json"]);
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(v["penalty_k"].as_f64(), Some(0.25));
+    }
+}
+
+#[test]
+fn unreadable_input_is_a_message_not_a_debug_struct() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.ulg");
+    std::fs::write(&junk, [0x13u8; 300]).unwrap();
+    let csv = dir.path().join("flight.csv");
+    std::fs::write(&csv, "t,x\n0,1\n").unwrap();
+    for p in [&junk, &csv] {
+        let (code, _, err) = rflysat(&["assess", &p.display().to_string()]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("not a ULog"), "{err}");
+        assert!(
+            !err.contains("Error {") && !err.contains("error_type"),
+            "{err}"
+        );
+    }
+    // A ULog header with broken definitions: the parser's description, without its struct.
+    let broken = dir.path().join("broken.ulg");
+    let mut bytes = vec![0x55, 0x4c, 0x6f, 0x67, 0x01, 0x12, 0x35, 0x01];
+    bytes.extend_from_slice(&[0u8; 8]);
+    bytes.extend_from_slice(&[0xff; 64]);
+    std::fs::write(&broken, bytes).unwrap();
+    let (code, _, err) = rflysat(&["assess", &broken.display().to_string()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!err.contains("error_type"), "{err}");
+}

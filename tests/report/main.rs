@@ -5,6 +5,7 @@
 
 mod beyond_cli;
 mod certification_provenance;
+mod cli_behaviour;
 mod fmea_evidence;
 mod gate_outcome;
 mod gate_registry;

@@ -13,6 +13,7 @@ fn fault(kind: FaultKind, onset: Trigger) -> CaseFault {
     CaseFault {
         id: None,
         name: kind.name().into(),
+        campaign_key: None,
         effects: vec![kind],
         raw_params: vec![],
         onset,

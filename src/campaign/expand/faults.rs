@@ -48,6 +48,7 @@ pub(super) fn resolve_fault(
                     CaseFault {
                         id: Some(id),
                         name: entry.name.clone(),
+                        campaign_key: None,
                         effects,
                         raw_params: f.params.clone(),
                         onset: Trigger::AtStep,
@@ -86,6 +87,7 @@ pub(super) fn resolve_fault(
         }
     };
     let mut fault = base;
+    fault.campaign_key = Some(name.to_string());
     if let Some(n) = &f.name {
         fault.name = n.clone();
     }

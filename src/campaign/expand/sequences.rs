@@ -138,6 +138,7 @@ pub(super) fn resolve_sequence(
                                             implicit.push(CaseFault {
                                                 id: Some(id),
                                                 name: entry.name.clone(),
+                                                campaign_key: None,
                                                 fmea: entry.fmea_for(&effects),
                                                 effects,
                                                 raw_params: floats,

@@ -1,0 +1,150 @@
+//! `rflysat merge`: combine shard results (keep-worst, flaky marked), decide the family gates
+//! the shards deferred, write the merged results.json and return the gate's outcome.
+
+use super::{Failure, note, read_results};
+use crate::gate::Outcome;
+use crate::merge::merge;
+use crate::results::Results;
+use std::path::PathBuf;
+
+/// What to merge.
+#[derive(Debug, Clone)]
+pub struct MergeRequest {
+    /// Result directories or results.json files.
+    pub inputs: Vec<PathBuf>,
+    /// Output directory for the merged results.json.
+    pub out: PathBuf,
+    /// Merge even when shards are missing (the gate then fails).
+    pub allow_missing_shards: bool,
+    /// The campaign the shards ran (default: the results' `campaign.source`).
+    pub campaign: Option<PathBuf>,
+}
+
+/// Recompute the merged results' Monte Carlo families from the campaign: the one given with
+/// `--campaign` (an error if it cannot be used), else the results' source file when it still
+/// hashes the same. Without it the families are left out (a warning) rather than reported from
+/// partial shards — unless the shards deferred family gates to this merge: those must be
+/// decided, so that is invalid input (exit 2).
+fn monte_carlo(
+    req: &MergeRequest,
+    had_families: bool,
+    deferred: usize,
+    merged: &mut Results,
+) -> Result<(), Failure> {
+    let (path, explicit) = match &req.campaign {
+        Some(p) => (p.clone(), true),
+        None => (PathBuf::from(&merged.campaign.source), false),
+    };
+    let mut load = || -> Result<(), String> {
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let sha = crate::report::sha256_hex(&bytes);
+        if sha != merged.campaign.source_sha256 {
+            return Err(format!(
+                "{}: sha256 {sha} differs from the campaign the shards ran ({})",
+                path.display(),
+                merged.campaign.source_sha256
+            ));
+        }
+        let campaign = crate::campaign::load(&path).map_err(|d| {
+            d.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        })?;
+        crate::merge::recompute_monte_carlo(&campaign, &sha, merged)
+    };
+    match load() {
+        Ok(()) => {
+            if deferred > 0 {
+                for f in merged
+                    .monte_carlo
+                    .iter()
+                    .filter(|f| f.gate_passed.is_some())
+                {
+                    note(&format!(
+                        "merge decided monte carlo {}: gate max_crash_rate_upper {} over {} seeds: {}: {}",
+                        f.family,
+                        f.max_crash_rate_upper.unwrap_or(f64::NAN),
+                        f.seeds.len(),
+                        crate::gate::crash_rate_text(f),
+                        if f.gate_passed == Some(true) {
+                            "pass"
+                        } else {
+                            "FAIL"
+                        }
+                    ));
+                }
+            }
+            Ok(())
+        }
+        Err(e) if explicit => Err(Failure::invalid(format!("--campaign {e}"))),
+        Err(e) if deferred > 0 => Err(Failure::invalid(format!(
+            "merge: the shards deferred {deferred} Monte Carlo family gate(s) to the merge, \
+             which needs the campaign to decide them over every seed: {e}; pass --campaign FILE"
+        ))),
+        Err(e) => {
+            if had_families {
+                note(&format!(
+                    "warning: Monte Carlo families not recomputed ({e}); pass --campaign FILE"
+                ));
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Merge `req.inputs` into `req.out`; the outcome is the gate's on the merged results
+/// (missing shards or cases fail it, as cases a run did not fly do).
+pub fn merge_results(req: &MergeRequest) -> Result<Outcome, Failure> {
+    let inputs = req
+        .inputs
+        .iter()
+        .map(|p| read_results(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(Failure::invalid)?;
+    let coverage = crate::merge::shard_coverage(&inputs)
+        .map_err(|e| Failure::invalid(format!("merge: {e}")))?;
+    if !coverage.is_complete() && !req.allow_missing_shards {
+        let n = coverage.of.unwrap_or(0);
+        let missing = coverage
+            .missing
+            .iter()
+            .map(|k| format!("{k}/{n}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(Failure::invalid(format!(
+            "merge: shard {missing} missing from the inputs: the merged results would lack its cases \
+             (pass --allow-missing-shards to merge what is there; the gate then fails)"
+        )));
+    }
+    let had_families = inputs.iter().any(|r| !r.monte_carlo.is_empty());
+    let deferred = inputs
+        .iter()
+        .flat_map(|r| &r.monte_carlo)
+        .filter(|f| f.gate_deferred)
+        .count();
+    let mut merged = merge(inputs).map_err(|e| Failure::invalid(format!("merge: {e}")))?;
+    if !coverage.is_complete() {
+        // Say in the results which shards they hold, rather than passing for a whole run.
+        let n = coverage.of.unwrap_or(0);
+        let present: Vec<String> = (1..=n)
+            .filter(|k| !coverage.missing.contains(k))
+            .map(|k| k.to_string())
+            .collect();
+        merged.campaign.shard = Some(format!(
+            "{}/{n}{}",
+            present.join(","),
+            crate::gate::PARTIAL_MERGE
+        ));
+    }
+    monte_carlo(req, had_families, deferred, &mut merged)?;
+    std::fs::create_dir_all(&req.out)
+        .and_then(|_| merged.write_to_dir(&req.out))
+        .map_err(|e| Failure::infra(format!("writing {}: {e}", req.out.display())))?;
+    note(&format!(
+        "merged {} cases into {}",
+        merged.cases.len(),
+        req.out.join("results.json").display()
+    ));
+    Ok(super::print_outcome(&merged))
+}

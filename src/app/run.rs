@@ -1,0 +1,520 @@
+//! `rflysat run`: plan (load, check, filter, shard, rigs), fly in parallel through the journal,
+//! aggregate Monte Carlo families, run the searches, write results.json, run.json and every
+//! report, and return the gate's outcome.
+
+use super::{Failure, note};
+use crate::assess::plots::PlotPolicy;
+use crate::basics::fs::write_atomic;
+use crate::campaign::Campaign;
+use crate::case::{Case, Mode};
+use crate::gate::Outcome;
+use crate::hil::rig::unsupported_kind;
+use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
+use crate::runner::hil::{CampaignExecutor, HilExecutor};
+use crate::runner::progress::Progress;
+use crate::runner::sil::SilExecutor;
+use crate::runner::{self, Filter, RunOptions, Shard};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// What to run and how.
+#[derive(Debug, Clone)]
+pub struct RunRequest {
+    pub campaign: PathBuf,
+    /// Output directory (None: `reports/<campaign id>`).
+    pub out: Option<PathBuf>,
+    /// Parallel jobs (None: all cores, or one per rig for a HIL-only selection).
+    pub jobs: Option<usize>,
+    pub filter: Option<String>,
+    /// `K/N`.
+    pub shard: Option<String>,
+    pub resume: bool,
+    pub fail_fast: bool,
+    pub plots: PlotsChoice,
+    /// Only warnings and errors on standard error (no progress, no summary).
+    pub quiet: bool,
+    /// PX4 SITL tree for PX4 SITL rigs.
+    pub px4: Option<PathBuf>,
+}
+
+/// Which cases keep their plot series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlotsChoice {
+    /// Campaigns up to the [`PlotPolicy::auto`] size.
+    Auto,
+    All,
+    None,
+}
+
+fn sha256_file(path: &Path) -> std::io::Result<String> {
+    let bytes = std::fs::read(path)?;
+    Ok(hex(&Sha256::digest(&bytes)))
+}
+
+fn hex(b: &[u8]) -> String {
+    b.iter().map(|x| format!("{x:02x}")).collect()
+}
+
+/// Campaign metadata for results.json.
+pub fn campaign_meta(
+    c: &Campaign,
+    source: &Path,
+    selected: usize,
+    filter: Option<&str>,
+    shard: Option<&str>,
+) -> CampaignMeta {
+    let mut reproduce = format!("rflysat run {}", source.display());
+    if let Some(f) = filter {
+        reproduce.push_str(&format!(" --filter '{f}'"));
+    }
+    if let Some(s) = shard {
+        reproduce.push_str(&format!(" --shard {s}"));
+    }
+    CampaignMeta {
+        results_format: RESULTS_FORMAT,
+        id: c.id.clone(),
+        name: c.name.clone(),
+        description: c.description.clone(),
+        source: source.display().to_string(),
+        source_sha256: sha256_file(source).unwrap_or_default(),
+        rflysat_version: env!("CARGO_PKG_VERSION").to_string(),
+        catalog: c.catalog.clone(),
+        requirements: c.requirements.clone(),
+        hazards: c.hazards.clone(),
+        densities: c.densities.clone(),
+        mitigations: c.mitigations.clone(),
+        elos: c.elos.clone(),
+        assessment: c.assessment.clone(),
+        gates: c.gates.clone(),
+        filter: filter.map(str::to_string),
+        shard: shard.map(str::to_string),
+        cases_in_campaign: c.cases.len(),
+        cases_selected: selected,
+        reproduce,
+    }
+}
+
+/// Run a campaign: everything `rflysat run` does, up to the gate's outcome (its exit code is
+/// `outcome.code`).
+pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
+    let started = std::time::SystemTime::now();
+    let checked =
+        crate::gate::load_campaign(&req.campaign).map_err(|d| Failure::diagnostics(&d))?;
+    for w in &checked.warnings {
+        note(&w.to_string());
+    }
+    let campaign = checked.campaign;
+    let filter = match &req.filter {
+        Some(f) => Filter::parse(f).map_err(|e| Failure::invalid(e.to_string()))?,
+        None => Filter::All,
+    };
+    let shard = req
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()
+        .map_err(Failure::invalid)?;
+    let selected: Vec<Case> = campaign
+        .cases
+        .iter()
+        .filter(|c| filter.matches(c) && shard.is_none_or(|s| s.contains(c)))
+        .cloned()
+        .collect();
+    if selected.is_empty() && shard.is_none() && campaign.searches.is_empty() {
+        return Err(Failure::invalid(format!(
+            "{}: the filter selects none of the campaign's {} cases",
+            req.campaign.display(),
+            campaign.cases.len()
+        )));
+    }
+    check_rigs(&campaign, &selected)
+        .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
+    let hil_only = !selected.is_empty() && selected.iter().all(|c| c.mode == Mode::Hil);
+    let jobs = req.jobs.unwrap_or_else(|| {
+        if hil_only {
+            // Each rig flies one case at a time: more workers would only wait.
+            campaign.rigs.len().max(1)
+        } else {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        }
+    });
+    if jobs == 0 {
+        return Err(Failure::invalid("--jobs must be at least 1"));
+    }
+    let out = req
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&campaign.id));
+    std::fs::create_dir_all(&out)
+        .map_err(|e| Failure::infra(format!("creating {}: {e}", out.display())))?;
+
+    let plots = match req.plots {
+        PlotsChoice::Auto => PlotPolicy::auto(selected.len()),
+        PlotsChoice::All => PlotPolicy::All,
+        PlotsChoice::None => PlotPolicy::None,
+    };
+    let mut exec = CampaignExecutor {
+        sil: SilExecutor::new(&campaign, selected.len()),
+        hil: HilExecutor::new(&campaign, selected.len()),
+    };
+    exec.sil.plots = plots;
+    exec.hil.plots = plots;
+    exec.hil.out_dir = Some(out.clone());
+    if selected.iter().any(|c| c.mode == Mode::Hil) {
+        exec.hil
+            .find_px4(req.px4.as_deref())
+            .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
+    }
+    let mut progress = Progress::new(req.quiet);
+    let opts = RunOptions {
+        jobs,
+        resume: req.resume,
+        fail_fast: req.fail_fast,
+    };
+    let journal_key = format!(
+        "{}@{}",
+        campaign.id,
+        sha256_file(&req.campaign).unwrap_or_default()
+    );
+    if req.resume && !req.quiet {
+        for line in resume_plan(&out, &journal_key, &selected) {
+            note(&line);
+        }
+    }
+    interrupt::on_sigint(&resume_command(req, &out));
+    let output = runner::run(&journal_key, &selected, &out, &opts, &exec, &mut progress)
+        .map_err(|e| Failure::infra(format!("run: {e}")))?;
+
+    let meta = campaign_meta(
+        &campaign,
+        &req.campaign,
+        selected.len(),
+        req.filter.as_deref(),
+        req.shard.as_deref(),
+    );
+    let pairs: Vec<(&Case, Option<&CaseResult>)> = selected
+        .iter()
+        .zip(output.records.iter().map(Option::as_ref))
+        .collect();
+    let mut monte_carlo = crate::montecarlo::aggregate(&campaign, &pairs);
+    if shard.is_some() {
+        // A shard holds only some seeds of a family: the merge decides the family gates.
+        crate::montecarlo::defer_gates(&mut monte_carlo);
+    }
+    // Searches run once: in an unsharded run, or in shard 1.
+    let searches = if shard.is_none_or(|s| s.k == 1) {
+        run_searches(&campaign, &exec.sil, jobs, req.quiet)?
+    } else {
+        vec![]
+    };
+    let cases: Vec<CaseResult> = output.records.into_iter().flatten().collect();
+    let results = Results {
+        campaign: meta,
+        cases,
+        searches,
+        monte_carlo,
+    };
+    results.write_to_dir(&out).map_err(|e| {
+        Failure::infra(format!(
+            "writing {}: {e}",
+            out.join("results.json").display()
+        ))
+    })?;
+    write_run_json(
+        &out,
+        &req.campaign,
+        &campaign,
+        started,
+        jobs,
+        &selected,
+        &output.wall,
+        &output.reused,
+        output.total_wall,
+    )
+    .map_err(|e| Failure::infra(format!("writing run.json: {e}")))?;
+
+    let paths = crate::report::write_all(&results, &out)
+        .map_err(|e| Failure::infra(format!("writing reports to {}: {e}", out.display())))?;
+    if req.quiet {
+        return Ok(Outcome::of(&results));
+    }
+    let names: Vec<String> = paths
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .collect();
+    note(&format!("reports: {}", names.join(", ")));
+    if let Some(c) = crate::logs::compare::CredibilitySummary::of(&results.cases) {
+        note(&c.line());
+    }
+    note(&format!("results: {}", out.join("results.json").display()));
+    Ok(super::print_outcome(&results))
+}
+
+/// The command that resumes this run (what the SIGINT message prints).
+fn resume_command(req: &RunRequest, out: &Path) -> String {
+    let mut c = format!(
+        "rflysat run {} --out {} --resume",
+        req.campaign.display(),
+        out.display()
+    );
+    if let Some(f) = &req.filter {
+        c.push_str(&format!(" --filter '{f}'"));
+    }
+    if let Some(s) = &req.shard {
+        c.push_str(&format!(" --shard {s}"));
+    }
+    c
+}
+
+/// What `--resume` will re-fly and why, as lines for standard error: nothing to resume from,
+/// a journal of another campaign or of an edited campaign file (every case is flown again:
+/// gates and assessment settings shape every verdict), or the cases the journal lacks, whose
+/// definition changed, or whose rig failed.
+fn resume_plan(out: &Path, journal_key: &str, selected: &[Case]) -> Vec<String> {
+    let path = out.join(runner::journal::JOURNAL_FILE);
+    let header = std::fs::read_to_string(&path).ok().and_then(|t| {
+        let first = t.lines().next()?.to_string();
+        let v: serde_json::Value = serde_json::from_str(&first).ok()?;
+        v.get("campaign")?.as_str().map(str::to_string)
+    });
+    let Some(written_for) = header else {
+        return vec![format!(
+            "resume: no journal in {}: all {} cases are flown",
+            out.display(),
+            selected.len()
+        )];
+    };
+    if written_for != journal_key {
+        let (old_id, old_sha) = written_for.split_once('@').unwrap_or((&written_for, ""));
+        let (id, sha) = journal_key.split_once('@').unwrap_or((journal_key, ""));
+        let why = if old_id != id {
+            format!("it was written for campaign `{old_id}`, this is `{id}`")
+        } else {
+            format!(
+                "the campaign file changed since (sha256 {} then, {} now)",
+                &old_sha[..old_sha.len().min(12)],
+                &sha[..sha.len().min(12)]
+            )
+        };
+        return vec![format!(
+            "resume: the journal in {} cannot be reused: {why}; all {} cases are flown again",
+            out.display(),
+            selected.len()
+        )];
+    }
+    let Ok(Some(rec)) = runner::journal::read::<CaseResult>(out, journal_key) else {
+        return vec![];
+    };
+    let ids: std::collections::HashMap<&str, &str> = rec
+        .entries
+        .keys()
+        .map(|(id, hash)| (id.as_str(), hash.as_str()))
+        .collect();
+    let mut again = Vec::new();
+    for c in selected {
+        let why = match rec.entries.get(&(c.id.clone(), c.hash.clone())) {
+            Some(r) if r.verdict == crate::results::Verdict::RigError => "its rig failed",
+            Some(_) => continue,
+            None if ids.contains_key(c.id.as_str()) => "its definition changed",
+            None => "not in the journal (not finished before the stop)",
+        };
+        again.push(format!("{} ({why})", c.id));
+    }
+    let reused = selected.len() - again.len();
+    let mut lines = vec![format!(
+        "resume: {reused} of {} cases reused from {}, {} flown again{}",
+        selected.len(),
+        path.display(),
+        again.len(),
+        if again.is_empty() { "" } else { ":" }
+    )];
+    const SHOWN: usize = 20;
+    lines.extend(again.iter().take(SHOWN).map(|a| format!("  {a}")));
+    if again.len() > SHOWN {
+        lines.push(format!("  … and {} more", again.len() - SHOWN));
+    }
+    lines
+}
+
+/// Plan-time checks of HIL cases against the rigs (exit 2 before anything flies): a pinned
+/// rig must exist and support the case's fault kinds; an unpinned case needs at least one
+/// rig that supports them (an empty `supports` list means every simulator-side kind).
+fn check_rigs(campaign: &Campaign, selected: &[Case]) -> Result<(), String> {
+    let names = || {
+        let n: Vec<&str> = campaign.rigs.iter().map(|r| r.name.as_str()).collect();
+        if n.is_empty() {
+            "none defined".to_string()
+        } else {
+            n.join(", ")
+        }
+    };
+    for c in selected.iter().filter(|c| c.mode == Mode::Hil) {
+        if let Some(pin) = &c.rig {
+            let Some(rig) = campaign.rigs.iter().find(|r| &r.name == pin) else {
+                return Err(format!(
+                    "case {} is pinned to rig `{pin}`, which does not exist (rigs: {})",
+                    c.id,
+                    names()
+                ));
+            };
+            if let Some(k) = unsupported_kind(rig, c) {
+                return Err(format!(
+                    "case {}: rig `{}` does not support fault kind `{k}` (it supports: {})",
+                    c.id,
+                    rig.name,
+                    rig.supports.join(", ")
+                ));
+            }
+        } else if campaign.rigs.is_empty() {
+            return Err(format!(
+                "case {} runs in mode hil but no rig is defined",
+                c.id
+            ));
+        } else if let Some(k) = campaign
+            .rigs
+            .iter()
+            .map(|r| unsupported_kind(r, c))
+            .collect::<Option<Vec<&str>>>()
+            .and_then(|ks| ks.first().copied())
+        {
+            let each: Vec<String> = campaign
+                .rigs
+                .iter()
+                .map(|r| format!("{} supports {}", r.name, r.supports.join(", ")))
+                .collect();
+            return Err(format!(
+                "case {}: no rig supports fault kind `{k}` ({})",
+                c.id,
+                each.join("; ")
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Fly every search of the campaign on `jobs` threads, in campaign order.
+fn run_searches(
+    campaign: &Campaign,
+    exec: &SilExecutor<'_>,
+    jobs: usize,
+    quiet: bool,
+) -> Result<Vec<crate::search::SearchResult>, Failure> {
+    use crate::runner::CaseExecutor;
+    use rayon::prelude::*;
+    if campaign.searches.is_empty() {
+        return Ok(vec![]);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| Failure::infra(format!("search thread pool: {e}")))?;
+    let fly = |c: &Case| exec.execute(c);
+    let results: Vec<crate::search::SearchResult> = pool.install(|| {
+        campaign
+            .searches
+            .par_iter()
+            .map(|s| crate::search::run(s, &fly))
+            .collect()
+    });
+    if !quiet {
+        for r in &results {
+            note(&format!(
+                "search {} [{}]: {}: {}",
+                r.name, r.frame, r.status, r.message
+            ));
+        }
+    }
+    Ok(results)
+}
+
+/// `run.json`: what results.json leaves out because it is no property of the results — wall
+/// times, the run's date, the binary and the input files' digests (the certification report's
+/// provenance, see [`crate::report::provenance`]).
+#[allow(clippy::too_many_arguments)]
+fn write_run_json(
+    dir: &Path,
+    campaign: &Path,
+    loaded: &Campaign,
+    started: std::time::SystemTime,
+    jobs: usize,
+    cases: &[Case],
+    wall: &[Option<std::time::Duration>],
+    reused: &[bool],
+    total: std::time::Duration,
+) -> std::io::Result<()> {
+    let per_case: Vec<serde_json::Value> = cases
+        .iter()
+        .zip(wall)
+        .zip(reused)
+        .map(|((c, w), r)| serde_json::json!({"id": c.id, "wall_s": w.map(|d| d.as_secs_f64()), "reused": r}))
+        .collect();
+    use crate::report::provenance;
+    let v = serde_json::json!({
+        "campaign": campaign.display().to_string(),
+        "started_utc": provenance::utc_iso(started),
+        "finished_utc": provenance::utc_iso(std::time::SystemTime::now()),
+        "rflysat_version": env!("CARGO_PKG_VERSION"),
+        "rflysat_commit": provenance::COMMIT,
+        "binary_sha256": provenance::binary_sha256(),
+        "inputs": provenance::input_digests(loaded, campaign),
+        "jobs": jobs,
+        "total_wall_s": total.as_secs_f64(),
+        "cases": per_case,
+        "argv": std::env::args().collect::<Vec<_>>(),
+        "peak_rss_mb": peak_rss_mb(),
+    });
+    let mut text = serde_json::to_string_pretty(&v).map_err(std::io::Error::other)?;
+    text.push('\n');
+    write_atomic(&dir.join("run.json"), text.as_bytes())
+}
+
+/// Peak resident memory of this process (MB), from /proc (Linux); None elsewhere.
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Ctrl-C during a run: say how to resume, then end (exit 130, as a shell reports SIGINT).
+/// The journal needs no flushing: every finished case is a whole line already, and a torn last
+/// line is dropped on resume.
+mod interrupt {
+    use std::sync::atomic::{AtomicPtr, AtomicUsize, Ordering};
+
+    static MESSAGE: AtomicPtr<u8> = AtomicPtr::new(std::ptr::null_mut());
+    static LEN: AtomicUsize = AtomicUsize::new(0);
+
+    extern "C" fn handle(_: libc::c_int) {
+        let p = MESSAGE.load(Ordering::Acquire);
+        let n = LEN.load(Ordering::Acquire);
+        // SAFETY: write(2) and _exit(2) are async-signal-safe; `p` is null or points at a
+        // leaked buffer of `n` bytes that is never freed.
+        unsafe {
+            if !p.is_null() {
+                libc::write(2, p as *const libc::c_void, n);
+            }
+            libc::_exit(130);
+        }
+    }
+
+    /// Install the handler with the resume command `resume` in its message.
+    pub fn on_sigint(resume: &str) {
+        let text = format!(
+            "\ninterrupted: finished cases are kept in the journal; resume with:\n  {resume}\n"
+        );
+        let bytes: &'static mut [u8] = Box::leak(text.into_bytes().into_boxed_slice());
+        LEN.store(bytes.len(), Ordering::Release);
+        MESSAGE.store(bytes.as_mut_ptr(), Ordering::Release);
+        // SAFETY: installing a handler that only calls async-signal-safe functions.
+        unsafe {
+            libc::signal(
+                libc::SIGINT,
+                handle as extern "C" fn(libc::c_int) as libc::sighandler_t,
+            );
+        }
+    }
+}
