@@ -7,10 +7,11 @@
 //! Cases only in one file are reported as added/removed; a changed content hash is noted
 //! (the case itself changed, not only the software under test).
 
+pub use crate::results::comparison::{CaseChange, Comparison};
+
 use crate::campaign::SafetyLevel;
 use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
-use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// Options of a comparison.
@@ -26,38 +27,6 @@ impl Default for CompareOptions {
             score_tolerance: 0.05,
         }
     }
-}
-
-/// How one case changed.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CaseChange {
-    pub id: String,
-    /// `regression`, `improvement`, `changed` (neither better nor worse), `added`, `removed`.
-    pub change: &'static str,
-    pub baseline_verdict: Option<Verdict>,
-    pub new_verdict: Option<Verdict>,
-    pub baseline_level: Option<SafetyLevel>,
-    pub new_level: Option<SafetyLevel>,
-    pub baseline_score: Option<f64>,
-    pub new_score: Option<f64>,
-    pub baseline_fall: Option<bool>,
-    pub new_fall: Option<bool>,
-    /// Whether the case's content hash differs (the case definition changed).
-    pub case_changed: bool,
-    /// What changed, in words.
-    pub reasons: Vec<String>,
-}
-
-/// The comparison of two results files.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Comparison {
-    pub baseline: String,
-    pub new: String,
-    pub score_tolerance: f64,
-    pub unchanged: usize,
-    pub regressions: usize,
-    pub improvements: usize,
-    pub changes: Vec<CaseChange>,
 }
 
 fn level_of(c: &CaseResult) -> Option<SafetyLevel> {

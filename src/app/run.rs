@@ -9,6 +9,7 @@ use crate::campaign::Campaign;
 use crate::case::{Case, Mode};
 use crate::gate::Outcome;
 use crate::hil::rig::unsupported_kind;
+use crate::report::provenance::InputDigest;
 use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
 use crate::runner::hil::{CampaignExecutor, HilExecutor};
 use crate::runner::progress::Progress;
@@ -31,7 +32,8 @@ pub struct RunRequest {
     pub resume: bool,
     pub fail_fast: bool,
     pub plots: PlotsChoice,
-    /// Only warnings and errors on standard error (no progress, no summary).
+    /// Quiet: no progress, no list of written files; only warnings, errors, and the
+    /// failures and deferred gates when there are any.
     pub quiet: bool,
     /// PX4 SITL tree for PX4 SITL rigs.
     pub px4: Option<PathBuf>,
@@ -238,7 +240,14 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     let paths = crate::report::write_all(&results, &out)
         .map_err(|e| Failure::infra(format!("writing reports to {}: {e}", out.display())))?;
     if req.quiet {
-        return Ok(Outcome::of(&results));
+        // Quiet: only what needs attention — the failures and deferred gates, with the headline.
+        let outcome = Outcome::of(&results);
+        if !outcome.failures.is_empty() || !outcome.deferred.is_empty() {
+            for line in outcome.lines() {
+                note(&line);
+            }
+        }
+        return Ok(outcome);
     }
     let names: Vec<String> = paths
         .iter()
@@ -459,7 +468,7 @@ fn write_run_json(
         "rflysat_version": env!("CARGO_PKG_VERSION"),
         "rflysat_commit": provenance::COMMIT,
         "binary_sha256": provenance::binary_sha256(),
-        "inputs": provenance::input_digests(loaded, campaign),
+        "inputs": input_digests(loaded, campaign),
         "jobs": jobs,
         "total_wall_s": total.as_secs_f64(),
         "cases": per_case,
@@ -469,6 +478,55 @@ fn write_run_json(
     let mut text = serde_json::to_string_pretty(&v).map_err(std::io::Error::other)?;
     text.push('\n');
     write_atomic(&dir.join("run.json"), text.as_bytes())
+}
+
+/// One input file's digest for run.json.
+fn digest(role: &str, file: String, bytes: &[u8]) -> InputDigest {
+    InputDigest {
+        role: role.into(),
+        file,
+        sha256: crate::report::sha256_hex(bytes),
+        bytes: bytes.len(),
+    }
+}
+
+/// The digests of every file the campaign was built from: the campaign file, its fault
+/// catalog (built-in or a file) and each frame its cases fly (a frame file or the built-in copy).
+fn input_digests(campaign: &Campaign, source: &Path) -> Vec<InputDigest> {
+    let mut out = Vec::new();
+    if let Ok(b) = std::fs::read(source) {
+        out.push(digest("campaign", source.display().to_string(), &b));
+    }
+    let dir = source.parent().filter(|p| !p.as_os_str().is_empty());
+    if let Some(text) = crate::fault::Catalog::builtin_text(&campaign.catalog) {
+        out.push(digest(
+            "catalog",
+            format!("<builtin>/fault-catalog/{}.yaml", campaign.catalog),
+            text.as_bytes(),
+        ));
+    } else {
+        let p = Path::new(&campaign.catalog);
+        let candidates = [dir.map(|d| d.join(p)), Some(p.to_path_buf())];
+        if let Some((f, b)) = candidates
+            .into_iter()
+            .flatten()
+            .find_map(|c| std::fs::read(&c).ok().map(|b| (c, b)))
+        {
+            out.push(digest("catalog", f.display().to_string(), &b));
+        }
+    }
+    let mut frames: Vec<&str> = Vec::new();
+    for c in &campaign.cases {
+        if !frames.contains(&c.frame.name.as_str()) {
+            frames.push(&c.frame.name);
+        }
+    }
+    for name in frames {
+        if let Some((file, b)) = crate::frame::frame_source(name, dir) {
+            out.push(digest("frame", file, &b));
+        }
+    }
+    out
 }
 
 /// Peak resident memory of this process (MB), from /proc (Linux); None elsewhere.

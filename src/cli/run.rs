@@ -40,8 +40,8 @@ pub struct RunArgs {
     /// Keep per-case plot series in the results.
     #[arg(long, value_enum, default_value_t = PlotsArg::Auto)]
     pub plots: PlotsArg,
-    /// Quiet: no progress and no summary, only warnings and errors (the exit code tells the
-    /// outcome).
+    /// Quiet: no progress and no list of written files; only warnings, errors, and the
+    /// failures (with the headline) when a gate fails or is deferred.
     #[arg(long, short = 'q')]
     pub quiet: bool,
     /// PX4 SITL tree (bin/px4 + etc/, e.g. PX4-Autopilot/build/px4_sitl_default) to start for

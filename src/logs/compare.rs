@@ -1,12 +1,14 @@
 //! Simulated-vs-real comparison of one data-set case: does the simulated flight end the way
 //! the real one did (fall or no fall), and how credible is its pre-fault tracking (Eq. 7)?
 
+pub use crate::results::credibility::CredibilitySummary;
+
 use super::LogError;
 use super::credibility::{CompareOptions, Metric, TrackCredibility, compare_tracks};
 use super::offline::{OfflineOptions, assess_log};
 use super::track::{Track, read_track};
 use crate::campaign::{Campaign, CredibilityMetric, CredibilitySettings};
-use crate::results::{AxisCredibilityRecord, CaseCredibility, CaseResult};
+use crate::results::{AxisCredibilityRecord, CaseCredibility};
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
 use serde::Serialize;
 use std::path::Path;
@@ -190,70 +192,6 @@ pub fn case_credibility(
         c.passed = overall.and_then(|a| a.passed);
     }
     c
-}
-
-/// Campaign summary of the cases' credibility entries.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
-pub struct CredibilitySummary {
-    /// Cases with a credibility entry, and those whose real log was found and read.
-    pub cases: usize,
-    pub compared: usize,
-    /// Fall / no-fall agreement: agreeing cases out of `compared`.
-    pub fall_agree: usize,
-    /// Eq. 7 on the pre-fault tracking error: passing cases out of those with an η.
-    pub eta_passed: usize,
-    pub eta_evaluated: usize,
-    /// Cases whose real log is missing or unreadable.
-    pub missing: Vec<String>,
-    /// Cases whose SIL flight ends differently from the real one.
-    pub disagreeing: Vec<String>,
-}
-
-impl CredibilitySummary {
-    /// The summary over a run's cases; `None` when no case has a credibility entry.
-    pub fn of(cases: &[CaseResult]) -> Option<CredibilitySummary> {
-        let mut s = CredibilitySummary::default();
-        for r in cases {
-            let Some(c) = r.assessment.as_ref().and_then(|a| a.credibility.as_ref()) else {
-                continue;
-            };
-            s.cases += 1;
-            match c.fall_agrees {
-                Some(agree) => {
-                    s.compared += 1;
-                    if agree {
-                        s.fall_agree += 1;
-                    } else {
-                        s.disagreeing.push(r.id.clone());
-                    }
-                }
-                None => s.missing.push(r.id.clone()),
-            }
-            if let Some(p) = c.passed {
-                s.eta_evaluated += 1;
-                s.eta_passed += usize::from(p);
-            }
-        }
-        (s.cases > 0).then_some(s)
-    }
-
-    /// One line for the end of a run.
-    pub fn line(&self) -> String {
-        let mut t = format!(
-            "credibility: fall/no-fall agrees with the real log in {}/{} cases; pre-fault tracking (Eq. 7) passes in {}/{}",
-            self.fall_agree, self.compared, self.eta_passed, self.eta_evaluated
-        );
-        if !self.disagreeing.is_empty() {
-            t.push_str(&format!("; differ: {}", self.disagreeing.join(", ")));
-        }
-        if !self.missing.is_empty() {
-            t.push_str(&format!(
-                "; real log not found/unreadable: {}",
-                self.missing.len()
-            ));
-        }
-        t
-    }
 }
 
 /// The credibility entry of `case_id` in `campaign` (its real log resolved against the

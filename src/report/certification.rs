@@ -12,10 +12,9 @@
 use super::fmea::FmeaTable;
 use super::summary::{VerdictCounts, frames};
 use super::text::{fixed, percent};
-use crate::campaign::FallRuleKind;
-use crate::case::Mode;
 use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
+use crate::results::{FallRuleKind, Mode};
 use serde::Serialize;
 
 /// SHA-256 of one artifact.
@@ -201,7 +200,7 @@ pub struct Certification {
     pub results: Vec<ResultRow>,
     pub families: Vec<FamilyRow>,
     pub searches: Vec<SearchRow>,
-    /// Did the gate pass ([`crate::gate::Outcome`])? And every failure, one line each.
+    /// Did the gate pass ([`crate::results::outcome::Outcome`])? And every failure, one line each.
     pub passed: bool,
     pub failures: Vec<String>,
     /// Family gates a shard deferred to the merge.
@@ -266,7 +265,7 @@ impl Certification {
     ) -> Certification {
         let meta = &results.campaign;
         let sha = super::sha256_hex(results_json);
-        let outcome = crate::gate::Outcome::of(results);
+        let outcome = crate::results::outcome::Outcome::of(results);
         let counts = outcome.counts;
 
         let mut modes = Vec::new();
@@ -565,8 +564,11 @@ impl Certification {
 /// and none broke a gate the requirement traces to (its `gates`, or every gate when it names
 /// none), and no Monte Carlo family of its cases broke `max_crash_rate_upper` when that gate
 /// is one of them.
-fn requirement_rows(results: &Results, outcome: &crate::gate::Outcome) -> Vec<RequirementRow> {
-    use crate::gate::Subject;
+fn requirement_rows(
+    results: &Results,
+    outcome: &crate::results::outcome::Outcome,
+) -> Vec<RequirementRow> {
+    use crate::results::outcome::Subject;
     let meta = &results.campaign;
     meta.requirements
         .iter()
@@ -646,7 +648,7 @@ fn requirement_rows(results: &Results, outcome: &crate::gate::Outcome) -> Vec<Re
 /// case (the highest required MTBF in any column); rows worst first, so the table stays one
 /// line per failure mode however many cases (seeds, frames) the campaign flies.
 pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
-    use crate::assess::elos::hours_text;
+    use crate::basics::num::hours_text;
     let meta = &results.campaign;
     if meta.densities.is_empty() || meta.mitigations.is_empty() {
         return None;
@@ -760,7 +762,7 @@ pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
 }
 
 /// The overall conclusion, from the gate's outcome: what passed, and everything that did not.
-fn conclusion(outcome: &crate::gate::Outcome, results: &Results) -> String {
+fn conclusion(outcome: &crate::results::outcome::Outcome, results: &Results) -> String {
     let c = &outcome.counts;
     if c.total == 0 && results.monte_carlo.is_empty() && results.searches.is_empty() {
         return "No case was run: no evidence.".to_string();
@@ -812,7 +814,7 @@ fn conclusion(outcome: &crate::gate::Outcome, results: &Results) -> String {
     for f in outcome
         .failures
         .iter()
-        .filter(|f| f.subject == crate::gate::Subject::Run && f.gate != "not_run")
+        .filter(|f| f.subject == crate::results::outcome::Subject::Run && f.gate != "not_run")
     {
         parts.push(f.message.clone());
     }
@@ -967,7 +969,7 @@ fn credibility(results: &Results) -> Vec<String> {
 
 fn open_items(
     results: &Results,
-    outcome: &crate::gate::Outcome,
+    outcome: &crate::results::outcome::Outcome,
     fmea: &FmeaTable,
     trace: &[TraceRow],
 ) -> Vec<String> {
@@ -990,7 +992,7 @@ fn open_items(
     for f in outcome
         .failures
         .iter()
-        .filter(|f| f.subject != crate::gate::Subject::Case)
+        .filter(|f| f.subject != crate::results::outcome::Subject::Case)
     {
         out.push(f.line().trim_start_matches("FAIL ").to_string());
     }

@@ -330,7 +330,7 @@ fn s<'a>(name: &str, t: &'a [f64], y: &'a [f64]) -> Series<'a> {
 #[derive(Debug, Clone, Copy)]
 pub struct Baseline<'a> {
     pub label: &'a str,
-    pub comparison: &'a crate::compare::Comparison,
+    pub comparison: &'a crate::results::comparison::Comparison,
 }
 
 /// One row of the regression table, with the numbers formatted for display.
@@ -351,7 +351,7 @@ fn before_after<T>(b: Option<T>, n: Option<T>, f: impl Fn(T) -> String) -> Strin
     format!("{} → {}", show(b), show(n))
 }
 
-fn regression_rows(c: &crate::compare::Comparison) -> Vec<RegressionRow> {
+fn regression_rows(c: &crate::results::comparison::Comparison) -> Vec<RegressionRow> {
     c.changes
         .iter()
         .map(|ch| RegressionRow {
@@ -388,7 +388,7 @@ struct CredRow {
 
 #[derive(Serialize)]
 struct CredTable {
-    summary: crate::logs::compare::CredibilitySummary,
+    summary: crate::results::credibility::CredibilitySummary,
     metric: String,
     threshold: String,
     rows: Vec<CredRow>,
@@ -396,7 +396,7 @@ struct CredTable {
 
 /// The simulated-versus-real section (cases with a `credibility` entry), if any.
 fn credibility_table(results: &Results) -> Option<CredTable> {
-    let summary = crate::logs::compare::CredibilitySummary::of(&results.cases)?;
+    let summary = crate::results::credibility::CredibilitySummary::of(&results.cases)?;
     let with: Vec<(&CaseResult, &crate::results::CaseCredibility)> = results
         .cases
         .iter()
@@ -541,7 +541,7 @@ mod tests {
             id: "x".into(),
             hash: "ab".into(),
             seed: 1,
-            mode: crate::case::Mode::Sil,
+            mode: crate::results::Mode::Sil,
             frame: "f".into(),
             traces: vec![],
             faults: vec![],

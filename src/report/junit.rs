@@ -14,7 +14,7 @@
 //! when its crash-rate bound broke `max_crash_rate_upper`, skipped when a shard deferred it to
 //! the merge), one per search (`search:<name>[<frame>]`, failing when no threshold was found),
 //! and one `run:<gate>` per run-level failure (cases not run, shards missing): a CI that reads
-//! only JUnit goes red exactly when `rflysat gate` fails (see [`crate::gate::Outcome`]).
+//! only JUnit goes red exactly when `rflysat gate` fails (see [`crate::results::outcome::Outcome`]).
 //!
 //! No timestamps or durations: the results carry no wall clock, and simulated time is not a
 //! test's run time.
@@ -70,7 +70,7 @@ pub fn build(results: &Results) -> Report {
 /// The testsuite of what is not one case: families, searches, run-level failures.
 fn campaign_suite(results: &Results) -> Option<TestSuite> {
     let id = &results.campaign.id;
-    let outcome = crate::gate::Outcome::of(results);
+    let outcome = crate::results::outcome::Outcome::of(results);
     let classname = format!("{id}.campaign");
     let mut cases = Vec::new();
     let failing = |message: &str, kind: &str, text: &str| {
@@ -86,12 +86,11 @@ fn campaign_suite(results: &Results) -> Option<TestSuite> {
         .filter(|f| f.max_crash_rate_upper.is_some())
     {
         let bound = f.max_crash_rate_upper.unwrap_or(f64::NAN);
-        let rate = crate::gate::crash_rate_text(f);
+        let rate = crate::results::outcome::crash_rate_text(f);
         let text = format!("max_crash_rate_upper {bound}: {rate}");
-        let failure = outcome
-            .failures
-            .iter()
-            .find(|x| x.subject == crate::gate::Subject::MonteCarlo && x.id == f.family);
+        let failure = outcome.failures.iter().find(|x| {
+            x.subject == crate::results::outcome::Subject::MonteCarlo && x.id == f.family
+        });
         let status = match failure {
             Some(x) => failing(&format!("{}: {}", x.gate, x.message), &x.gate, &text),
             None if f.gate_deferred => {
@@ -138,7 +137,7 @@ fn campaign_suite(results: &Results) -> Option<TestSuite> {
     for f in outcome
         .failures
         .iter()
-        .filter(|f| f.subject == crate::gate::Subject::Run)
+        .filter(|f| f.subject == crate::results::outcome::Subject::Run)
     {
         let mut tc = TestCase::new(
             format!("run:{}", f.gate),
@@ -229,8 +228,8 @@ pub fn properties(case: &CaseResult) -> Vec<(String, String)> {
         (
             "mode".into(),
             match case.mode {
-                crate::case::Mode::Sil => "sil".into(),
-                crate::case::Mode::Hil => "hil".into(),
+                crate::results::Mode::Sil => "sil".into(),
+                crate::results::Mode::Hil => "hil".into(),
             },
         ),
     ];

@@ -6,7 +6,6 @@
 //! campaign keeps giving byte-identical results). The reports read them back from there;
 //! without a `run.json` they say so.
 
-use crate::campaign::Campaign;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -90,54 +89,6 @@ pub fn utc_iso(t: SystemTime) -> String {
 pub fn binary_sha256() -> Option<String> {
     let exe = std::env::current_exe().ok()?;
     std::fs::read(exe).ok().map(|b| super::sha256_hex(&b))
-}
-
-fn digest(role: &str, file: String, bytes: &[u8]) -> InputDigest {
-    InputDigest {
-        role: role.into(),
-        file,
-        sha256: super::sha256_hex(bytes),
-        bytes: bytes.len(),
-    }
-}
-
-/// The digests of every file the campaign was built from: the campaign file, its fault
-/// catalog (built-in or a file) and each frame its cases fly (a frame file or the built-in copy).
-pub fn input_digests(campaign: &Campaign, source: &Path) -> Vec<InputDigest> {
-    let mut out = Vec::new();
-    if let Ok(b) = std::fs::read(source) {
-        out.push(digest("campaign", source.display().to_string(), &b));
-    }
-    let dir = source.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(text) = crate::fault::Catalog::builtin_text(&campaign.catalog) {
-        out.push(digest(
-            "catalog",
-            format!("<builtin>/fault-catalog/{}.yaml", campaign.catalog),
-            text.as_bytes(),
-        ));
-    } else {
-        let p = Path::new(&campaign.catalog);
-        let candidates = [dir.map(|d| d.join(p)), Some(p.to_path_buf())];
-        if let Some((f, b)) = candidates
-            .into_iter()
-            .flatten()
-            .find_map(|c| std::fs::read(&c).ok().map(|b| (c, b)))
-        {
-            out.push(digest("catalog", f.display().to_string(), &b));
-        }
-    }
-    let mut frames: Vec<&str> = Vec::new();
-    for c in &campaign.cases {
-        if !frames.contains(&c.frame.name.as_str()) {
-            frames.push(&c.frame.name);
-        }
-    }
-    for name in frames {
-        if let Some((file, b)) = crate::frame::frame_source(name, dir) {
-            out.push(digest("frame", file, &b));
-        }
-    }
-    out
 }
 
 #[cfg(test)]

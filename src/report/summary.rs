@@ -4,7 +4,7 @@ use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
 use std::cmp::Ordering;
 
-pub use crate::gate::VerdictCounts;
+pub use crate::results::outcome::VerdictCounts;
 
 /// Rank of a verdict in the worst-first order: errors first (no evidence), then failures.
 fn verdict_rank(v: Verdict) -> u8 {

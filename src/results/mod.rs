@@ -5,12 +5,19 @@
 //! and a run resumed after a crash equals an uninterrupted one. Field names are stable; each
 //! is documented where it is defined. Units are SI and carried in the names.
 
+pub mod comparison;
+pub mod credibility;
 pub mod hold;
 pub mod montecarlo;
+pub mod outcome;
 pub mod search;
 
-use crate::campaign::{Assessment, Density, Elos, Gates, SafetyLevel, TraceItem};
-use crate::case::Mode;
+/// Vocabulary of the campaign and case that results carry, re-exported so that reporters name
+/// it through the results they render (`report` depends on `results` alone).
+pub use crate::campaign::{FallRuleKind, SafetyLevel};
+pub use crate::case::Mode;
+
+use crate::campaign::{Assessment, Density, Elos, Gates, TraceItem};
 use crate::fault::{EffectCheck, FaultKind};
 use serde::{Deserialize, Serialize};
 

@@ -214,3 +214,64 @@ fn an_upward_or_sideways_import_is_reported() {
         ]
     );
 }
+
+/// What `report` may name besides `results`, `basics` and itself: the FMEA rating tables
+/// (re-rating on another scale is the FMEA report's own choice) and the gate registry's
+/// pass-criterion text. Neither has a home below `results` yet (docs/architecture.md).
+const REPORT_EXCEPTIONS: &[&str] = &["crate::assess::fmea", "crate::assess::gates::criteria"];
+
+/// Every `crate::` path in `report/` that names a module other than results, basics or report
+/// (and is none of [`REPORT_EXCEPTIONS`]), as `file:line: path`.
+fn report_imports_beyond_results(src: &Path) -> Vec<String> {
+    let mut files = Vec::new();
+    rust_files(&src.join("report"), &mut files);
+    files.sort();
+    let mut bad = Vec::new();
+    for f in files {
+        let code = strip_comments(&std::fs::read_to_string(&f).expect("read source"));
+        let lines: Vec<&str> = code.lines().collect();
+        for (line, m) in crate_paths(&code) {
+            if ["results", "basics", "report"].contains(&m.as_str()) {
+                continue;
+            }
+            let text = lines.get(line - 1).copied().unwrap_or("");
+            if REPORT_EXCEPTIONS.iter().any(|e| text.contains(e)) {
+                continue;
+            }
+            bad.push(format!(
+                "src/{}:{line}: report imports `{m}`: {}",
+                f.strip_prefix(src).expect("under src").display(),
+                text.trim()
+            ));
+        }
+    }
+    bad
+}
+
+#[test]
+fn report_depends_on_results_alone() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let bad = report_imports_beyond_results(&src);
+    assert!(
+        bad.is_empty(),
+        "report must render results, not recompute them:\n{}",
+        bad.join("\n")
+    );
+}
+
+#[test]
+fn a_report_import_of_another_stage_is_reported() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = dir.path();
+    std::fs::create_dir(src.join("report")).unwrap();
+    std::fs::write(
+        src.join("report/mod.rs"),
+        "use crate::results::Results;\nuse crate::assess::fmea::Scale;\n\
+         // crate::gate in a comment\nfn f() { crate::gate::Outcome::of(r); }\n",
+    )
+    .unwrap();
+    assert_eq!(
+        report_imports_beyond_results(src),
+        ["src/report/mod.rs:4: report imports `gate`: fn f() { crate::gate::Outcome::of(r); }"]
+    );
+}

@@ -93,7 +93,7 @@ fn run_campaign(file: &Path, out: &Path, jobs: &str) -> (Value, String) {
         file.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-        "-q",
+        // Not -q: the credibility summary line is checked.
         "-j",
         jobs,
     ]);
@@ -339,7 +339,7 @@ fn the_shipped_dataset_campaign_reports_credibility_against_the_hitl_runs() {
         file.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-        "-q",
+        // Not -q: the credibility summary line is checked.
         "--filter",
         "ST001 | ST003 | ST017",
     ]);

@@ -191,11 +191,14 @@ fn filter_fault_takes_the_campaigns_fault_names_and_q_is_quiet() {
             "-q",
         ],
     );
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
-    assert_eq!(
-        text(&o.stderr),
-        "",
-        "-q prints nothing but warnings and errors"
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    // -q on a failing run: the failures and the headline, nothing else.
+    assert!(err.contains("FAIL STOP: gate no_fall"), "{err}");
+    assert!(
+        err.lines()
+            .all(|l| l.starts_with("FAIL ") || l.starts_with("gate failed")),
+        "{err}"
     );
     assert_eq!(text(&o.stdout), "");
     let r: serde_json::Value =
@@ -207,20 +210,29 @@ fn filter_fault_takes_the_campaigns_fault_names_and_q_is_quiet() {
         .map(|c| c["id"].as_str().unwrap())
         .collect();
     assert_eq!(ids, ["STOP"]);
-    // Without -q the run reports.
-    let o = rflysat(
-        d,
-        &[
-            "run",
-            "c.yaml",
-            "--filter",
-            "!fault(motor_one_out)",
-            "--out",
-            "G",
-        ],
-    );
+    // -q on a passing run: nothing at all; without -q the run reports.
+    let pass = [
+        "run",
+        "c.yaml",
+        "--filter",
+        "!fault(motor_one_out)",
+        "--out",
+        "G",
+    ];
+    let o = rflysat(d, &[&pass[..], &["-q"]].concat());
     assert_eq!(o.status.code(), Some(0));
-    assert!(text(&o.stderr).contains("gate passed"));
+    assert_eq!(
+        text(&o.stderr),
+        "",
+        "-q prints nothing when every gate holds"
+    );
+    let o = rflysat(d, &pass);
+    assert_eq!(o.status.code(), Some(0));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("gate passed") && err.contains("reports: "),
+        "{err}"
+    );
 }
 
 #[test]
