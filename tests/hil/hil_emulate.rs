@@ -5,11 +5,7 @@ use crate::hil_common;
 
 use rflysat::case::{Rates, Site};
 use rflysat::hil::emulator::EmulatorConfig;
-use rflysat::hil::link::{self, LinkOptions};
-use rflysat::hil::sim_plant::origin_of;
-use rflysat::hil::{
-    CommandOutcome, Commander, CommanderConfig, DriverConfig, HilDriver, Pacing, connection,
-};
+use rflysat::hil::{CommandOutcome, Commander, CommanderConfig};
 use rflysat::sim::Simulator;
 use rflysat::sim::reference_frames::rflysim_quadx;
 use std::net::TcpListener;
@@ -27,24 +23,7 @@ fn the_emulated_autopilot_arms_takes_off_and_hovers_through_the_link() {
     let listener = TcpListener::bind("127.0.0.1:0").expect("bind");
     let addr = listener.local_addr().expect("addr");
     let peer = hil_common::Emulator::spawn(addr, cfg, Duration::from_secs(10));
-    let stream = link::accept_within(&listener, Duration::from_secs(10)).expect("accept");
-    let opts = LinkOptions {
-        read_poll: Duration::from_millis(10),
-        ..LinkOptions::default()
-    };
-    let (r, w, c) = link::from_tcp(stream, &opts).expect("link");
-    let (port, cmd) = connection::start(r, w, c);
-    let mut d = HilDriver::new(
-        port,
-        DriverConfig {
-            pacing: Pacing::Lockstep,
-            motor_count: sim.motor_count(),
-            origin: origin_of(&sim),
-            heartbeat_timeout: Duration::from_secs(10),
-            ..DriverConfig::default()
-        },
-    );
-    d.wait_for_autopilot().expect("heartbeat");
+    let (mut d, cmd) = hil_common::accept_lockstep(&listener, &sim);
     let commanded = Arc::new(AtomicBool::new(false));
     let commander = {
         let commanded = Arc::clone(&commanded);

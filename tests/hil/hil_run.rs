@@ -190,6 +190,34 @@ fn run_with_emulators(campaign: &Path, out: &Path, rigs: &[&str], extra: &[&str]
     run.finish(out)
 }
 
+/// The hover case on rig `sitl-0` played by the pymavlink peer (`--tcp 127.0.0.1:PORT` then
+/// `peer_args`), started once the run announces the port: (temp dir, exit code, results.json,
+/// the peer). `None`, with a notice, when python3 with pymavlink is missing.
+fn hover_on_python_peer(
+    test: &str,
+    peer_args: &[&str],
+) -> Option<(tempfile::TempDir, i32, Value, hil_common::Peer)> {
+    if !hil_common::python_peer_available(test) {
+        return None;
+    }
+    let (dir, c) = hil_campaign(&["sitl-0"], ", connect_timeout_s: 10", HOVER_CASE);
+    let out = dir.path().join("out");
+    let mut run = start_run(&c, &out, &[]);
+    let addr = format!("127.0.0.1:{}", run.rig_port("sitl-0"));
+    let mut args = vec!["--tcp", addr.as_str()];
+    args.extend_from_slice(peer_args);
+    let peer = hil_common::Peer::spawn(&args);
+    let (code, r) = run.finish(&out);
+    Some((dir, code, r, peer))
+}
+
+/// A temp dir holding the [`campaign_yaml`] of `rigs`, `extra_rig` and `cases`, and its path.
+fn hil_campaign(rigs: &[&str], extra_rig: &str, cases: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let c = write_campaign(dir.path(), &campaign_yaml(rigs, extra_rig, cases));
+    (dir, c)
+}
+
 fn write_campaign(dir: &Path, yaml: &str) -> PathBuf {
     let p = dir.join("campaign.yaml");
     std::fs::write(&p, yaml).expect("write campaign");
@@ -213,11 +241,7 @@ fn attempts(case: &Value) -> Vec<String> {
 
 #[test]
 fn run_flies_a_hil_hover_through_an_emulated_rig_and_passes() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(&["emu-0"], ", connect_timeout_s: 30", HOVER_CASE),
-    );
+    let (dir, c) = hil_campaign(&["emu-0"], ", connect_timeout_s: 30", HOVER_CASE);
     let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["emu-0"], &[]);
     let case = case0(&r);
     assert_eq!(code, 0, "{case}");
@@ -296,15 +320,11 @@ fn trajectory_difference(a: &MemorySink, b: &MemorySink) -> (f64, f64, usize) {
 
 #[test]
 fn sil_and_the_emulated_rig_agree_on_hover_and_on_a_motor_fault() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(
-            &["emu-0"],
-            ", connect_timeout_s: 30",
-            "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
+    let (_dir, c) = hil_campaign(
+        &["emu-0"],
+        ", connect_timeout_s: 30",
+        "  - {id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
              \x20 - {id: MOTOR, frame: rflysim-quadx-default, faults: [motor1_dead], sequence: hover_inject}\n",
-        ),
     );
     let camp = campaign::load(&c).expect("campaign");
     let (sil, st, hil, ht) = sil_and_rig(&camp, "HOVER");
@@ -339,11 +359,7 @@ fn sil_and_the_emulated_rig_agree_on_hover_and_on_a_motor_fault() {
 
 /// One rig played by a misbehaving emulator: every attempt ends as a rig error.
 fn misbehaving_rig(misbehave: &str, extra_rig: &str) -> (i32, Value) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(&["sitl-0"], extra_rig, HOVER_CASE),
-    );
+    let (dir, c) = hil_campaign(&["sitl-0"], extra_rig, HOVER_CASE);
     let out = dir.path().join("out");
     let mut run = start_run(&c, &out, &[]);
     let _emu = emulator_process(&c, run.rig_port("sitl-0"), 3, Some(misbehave));
@@ -399,11 +415,7 @@ fn a_peer_too_slow_for_the_watchdog_is_a_rig_error() {
 
 #[test]
 fn a_rig_nobody_connects_to_is_a_rig_error_and_resume_retries_it() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(&["sitl-0"], ", connect_timeout_s: 0.5", HOVER_CASE),
-    );
+    let (dir, c) = hil_campaign(&["sitl-0"], ", connect_timeout_s: 0.5", HOVER_CASE);
     let out = dir.path().join("out");
     let (code, r) = start_run(&c, &out, &[]).finish(&out);
     assert_rig_error(code, &r, "no autopilot", "connect");
@@ -419,14 +431,10 @@ fn a_rig_nobody_connects_to_is_a_rig_error_and_resume_retries_it() {
 
 #[test]
 fn a_case_retries_on_the_healthy_rig_when_the_first_one_breaks() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(
-            &["broken", "healthy"],
-            ", connect_timeout_s: 20",
-            HOVER_CASE,
-        ),
+    let (dir, c) = hil_campaign(
+        &["broken", "healthy"],
+        ", connect_timeout_s: 20",
+        HOVER_CASE,
     );
     // One job, so the case first checks out the first rig (the broken one); the healthy rig
     // listens (and announces its port) when the case moves on to it.
@@ -447,14 +455,10 @@ fn a_case_retries_on_the_healthy_rig_when_the_first_one_breaks() {
 
 #[test]
 fn plan_time_checks_name_the_case_the_rig_and_the_fault_kind() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(
-            &["bench"],
-            ", supports: [gps_noise]",
-            "  - {id: WEAK, frame: rflysim-quadx-default, faults: [motor1_dead], sequence: hover_inject, rig: bench}\n",
-        ),
+    let (dir, c) = hil_campaign(
+        &["bench"],
+        ", supports: [gps_noise]",
+        "  - {id: WEAK, frame: rflysim-quadx-default, faults: [motor1_dead], sequence: hover_inject, rig: bench}\n",
     );
     let out = Command::new(BIN)
         .arg("run")
@@ -474,28 +478,14 @@ fn plan_time_checks_name_the_case_the_rig_and_the_fault_kind() {
 
 #[test]
 fn a_pymavlink_autopilot_that_hangs_up_is_a_rig_error() {
-    if !hil_common::python_peer_available("a_pymavlink_autopilot_that_hangs_up_is_a_rig_error") {
-        return;
-    }
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(&["sitl-0"], ", connect_timeout_s: 10", HOVER_CASE),
-    );
     // The independent MAVLink implementation answers 200 lockstep steps, then disconnects;
     // the retries find nobody connecting (connect time-out).
-    let out = dir.path().join("out");
-    let mut run = start_run(&c, &out, &[]);
-    let port = run.rig_port("sitl-0");
-    let peer = hil_common::Peer::spawn(&[
-        "--tcp",
-        &format!("127.0.0.1:{port}"),
-        "--mode",
-        "disconnect",
-        "--after",
-        "200",
-    ]);
-    let (code, r) = run.finish(&out);
+    let Some((_dir, code, r, peer)) = hover_on_python_peer(
+        "a_pymavlink_autopilot_that_hangs_up_is_a_rig_error",
+        &["--mode", "disconnect", "--after", "200"],
+    ) else {
+        return;
+    };
     let case = case0(&r);
     assert_eq!(code, 3, "{case}");
     assert_eq!(case["verdict"], "rig-error");
@@ -576,23 +566,13 @@ fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
 
 #[test]
 fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
-    if !hil_common::python_peer_available(
-        "an_autopilot_that_never_acknowledges_arming_is_a_rig_error",
-    ) {
-        return;
-    }
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(&["sitl-0"], ", connect_timeout_s: 10", HOVER_CASE),
-    );
     // pymavlink autopilot that answers every HIL_SENSOR but never acknowledges command 400.
-    let out = dir.path().join("out");
-    let mut run = start_run(&c, &out, &[]);
-    let port = run.rig_port("sitl-0");
-    let _peer =
-        hil_common::Peer::spawn(&["--tcp", &format!("127.0.0.1:{port}"), "--ignore", "400"]);
-    let (code, r) = run.finish(&out);
+    let Some((_dir, code, r, _peer)) = hover_on_python_peer(
+        "an_autopilot_that_never_acknowledges_arming_is_a_rig_error",
+        &["--ignore", "400"],
+    ) else {
+        return;
+    };
     let case = case0(&r);
     assert_eq!(code, 3, "{case}");
     let a = attempts(case);
@@ -604,15 +584,11 @@ fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
 
 #[test]
 fn one_campaign_mixes_sil_and_hil_cases() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let c = write_campaign(
-        dir.path(),
-        &campaign_yaml(
-            &["emu-0"],
-            ", connect_timeout_s: 30",
-            "  - {id: ON-RIG, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
+    let (dir, c) = hil_campaign(
+        &["emu-0"],
+        ", connect_timeout_s: 30",
+        "  - {id: ON-RIG, frame: rflysim-quadx-default, faults: [], sequence: hover}\n\
              \x20 - {id: IN-PROCESS, frame: rflysim-quadx-default, faults: [], sequence: hover, mode: sil}\n",
-        ),
     );
     let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["emu-0"], &[]);
     let cases = r["cases"].as_array().expect("cases");

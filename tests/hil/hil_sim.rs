@@ -1,16 +1,14 @@
 //! The full simulator flown through the HIL link (lockstep, in-process echo autopilot
 //! holding the simulator's own hover command).
 
+use crate::hil_common;
+
 use rflysat::case::{Rates, Site};
-use rflysat::hil::connection;
 use rflysat::hil::echo_peer::{EchoConfig, EchoPeer};
-use rflysat::hil::link::{self, LinkOptions, LinkSpec};
-use rflysat::hil::sim_plant::origin_of;
-use rflysat::hil::{DriverConfig, HilDriver, Pacing};
+use rflysat::hil::link::LinkSpec;
 use rflysat::sim::reference_frames::rflysim_quadx;
 use rflysat::sim::{InitialState, Simulator};
 use std::net::TcpListener;
-use std::time::Duration;
 
 #[test]
 fn the_simulator_hovers_in_lockstep_through_the_hil_link() {
@@ -31,24 +29,7 @@ fn the_simulator_hovers_in_lockstep_through_the_hil_link() {
             ..EchoConfig::default()
         },
     );
-    let stream = link::accept_within(&listener, Duration::from_secs(10)).expect("accept");
-    let opts = LinkOptions {
-        read_poll: Duration::from_millis(10),
-        ..LinkOptions::default()
-    };
-    let (r, w, c) = link::from_tcp(stream, &opts).expect("link");
-    let (port, _) = connection::start(r, w, c);
-    let mut d = HilDriver::new(
-        port,
-        DriverConfig {
-            pacing: Pacing::Lockstep,
-            motor_count: sim.motor_count(),
-            origin: origin_of(&sim),
-            heartbeat_timeout: Duration::from_secs(10),
-            ..DriverConfig::default()
-        },
-    );
-    d.wait_for_autopilot().expect("heartbeat");
+    let (mut d, _) = hil_common::accept_lockstep(&listener, &sim);
     let stats = d.run_for(&mut sim, 1_000_000).expect("1 s of lockstep");
     drop(d);
     let rep = peer.finish().expect("peer report");

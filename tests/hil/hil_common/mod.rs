@@ -4,6 +4,9 @@
 
 use rflysat::hil::connection::{self, CommandPort, SimPort};
 use rflysat::hil::link::{self, LinkOptions};
+use rflysat::hil::sim_plant::origin_of;
+use rflysat::hil::{DriverConfig, HilDriver, Pacing};
+use rflysat::sim::Simulator;
 use serde_json::Value;
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -98,6 +101,31 @@ pub fn test_options() -> LinkOptions {
         read_poll: Duration::from_millis(10),
         ..LinkOptions::default()
     }
+}
+
+/// The simulator side of a lockstep rig: accept the autopilot that connects to `listener`
+/// (within 10 s), start the connection and a lockstep driver for `sim`, and wait for the
+/// autopilot's HEARTBEAT. Returns the driver and the command port.
+pub fn accept_lockstep(listener: &TcpListener, sim: &Simulator) -> (HilDriver, CommandPort) {
+    let stream = link::accept_within(listener, Duration::from_secs(10)).expect("accept");
+    let opts = LinkOptions {
+        read_poll: Duration::from_millis(10),
+        ..LinkOptions::default()
+    };
+    let (r, w, c) = link::from_tcp(stream, &opts).expect("link");
+    let (port, cmd) = connection::start(r, w, c);
+    let d = HilDriver::new(
+        port,
+        DriverConfig {
+            pacing: Pacing::Lockstep,
+            motor_count: sim.motor_count(),
+            origin: origin_of(sim),
+            heartbeat_timeout: Duration::from_secs(10),
+            ..DriverConfig::default()
+        },
+    );
+    d.wait_for_autopilot().expect("heartbeat");
+    (d, cmd)
 }
 
 /// Listen on a loopback port, start the peer against it, accept, start the connection.
