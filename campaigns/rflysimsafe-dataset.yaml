@@ -28,6 +28,12 @@ defaults:
   catalog: rflysim-default
   seed: 1
   max_time_s: 60
+  # The HITL rig's sensor rate: in the HITL ULogs the Pixhawk received one HIL sensor sample
+  # every 15.2 ms (65.7 Hz, median over the 10 s after the injection; 27 of the 29 flights
+  # ran at this rate then, docs/sensor-faults.md) and PX4 ran its rate and attitude loops on
+  # each sample. Each sample carries one noise draw, so the loops see the noise faults as the
+  # rig's autopilot did.
+  rates: {physics_hz: 1000, rate_loop_hz: 65.7, attitude_loop_hz: 65.7, position_loop_hz: 50, trace_hz: 100}
 
 frames: [rflysim-classic-f450]
 

@@ -1,0 +1,115 @@
+//! The shipped data-set campaign against the real flights (docs/sensor-faults.md): the
+//! faulted channel's noise std of each SIL sensor-noise case against its HITL ULog, the
+//! vehicle's response, and the safety level of all 29 cases against the data set's README
+//! (§5, the reference's strict-rule levels of the HITL and SITL runs). Each figure is
+//! printed; the assertions pin what is reached so it cannot regress.
+
+use crate::logs_common::{dataset, rflysat};
+use rflysat::logs::stats;
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+/// Level agreement reached by the shipped campaign (seed 1): with the SIL (HITL rig) and with
+/// the SITL runs, and fall / no fall with HITL.
+const MIN_LEVELS_HITL: usize = 18;
+const MIN_LEVELS_SITL: usize = 18;
+const MIN_FALLS_HITL: usize = 27;
+
+/// README §5 rows: (set, case) → (level of the strict rule, ended by fall).
+fn readme_levels(readme: &str) -> BTreeMap<(String, String), (String, bool)> {
+    let mut m = BTreeMap::new();
+    for line in readme.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() < 15 || !(cells[1] == "HITL" || cells[1] == "SITL") {
+            continue;
+        }
+        if !cells[2].starts_with("ST") {
+            continue;
+        }
+        // "0.586 Serious": the strict column is the second but last.
+        let strict = cells[cells.len() - 3];
+        let level = strict.split_whitespace().last().unwrap().to_lowercase();
+        m.insert(
+            (cells[1].to_string(), cells[2].to_string()),
+            (level, cells[10] == "yes"),
+        );
+    }
+    m
+}
+
+#[test]
+fn sil_levels_and_falls_agree_with_the_real_runs_as_far_as_reached() {
+    let Some(ds) = dataset() else { return };
+    let readme = std::fs::read_to_string(ds.join("README.md")).unwrap();
+    let real = readme_levels(&readme);
+    assert_eq!(real.len(), 58, "README §5 has 58 rows");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, err) = rflysat(&[
+        "run",
+        "campaigns/rflysimsafe-dataset.yaml",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let cases = r["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 29);
+    let (mut hitl, mut sitl, mut falls) = (0, 0, 0);
+    for c in cases {
+        let id = c["id"].as_str().unwrap().to_string();
+        let level = c["safety_level"].as_str().unwrap().to_lowercase();
+        let (h, h_fell) = &real[&("HITL".to_string(), id.clone())];
+        let (s, _) = &real[&("SITL".to_string(), id.clone())];
+        hitl += usize::from(&level == h);
+        sitl += usize::from(&level == s);
+        falls += usize::from(c["is_fall"].as_bool().unwrap() == *h_fell);
+        eprintln!("{id}: SIL {level}, HITL {h}, SITL {s}");
+    }
+    eprintln!("levels: {hitl}/29 with HITL, {sitl}/29 with SITL; falls {falls}/29 with HITL");
+    assert!(hitl >= MIN_LEVELS_HITL, "{hitl}/29 levels agree with HITL");
+    assert!(sitl >= MIN_LEVELS_SITL, "{sitl}/29 levels agree with SITL");
+    assert!(falls >= MIN_FALLS_HITL, "{falls}/29 falls agree with HITL");
+}
+
+#[test]
+fn sil_noise_std_is_within_20_percent_of_the_hitl_ulog_for_st022_to_st027() {
+    let Some(ds) = dataset() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    for (id, channel) in [
+        ("ST022", "accel_x"),
+        ("ST023", "accel_x"),
+        ("ST024", "accel_x"),
+        ("ST025", "gyro_z"),
+        ("ST026", "gyro_z"),
+        ("ST027", "gyro_z"),
+    ] {
+        let trace = tmp.path().join(format!("{id}.csv"));
+        let (code, _, err) = rflysat(&[
+            "fly",
+            "campaigns/rflysimsafe-dataset.yaml",
+            "--case",
+            id,
+            "--trace",
+            trace.to_str().unwrap(),
+        ]);
+        assert!(code == 0 || code == 1, "{id}: {err}");
+        let sil = stats::stats_of(&trace, None, 10.0, Some(channel)).unwrap();
+        let real = stats::stats_of(&ds.join("HITL").join(id), None, 10.0, Some(channel)).unwrap();
+        let (a, b) = (
+            sil.faulted_channel().unwrap().post_std,
+            real.faulted_channel().unwrap().post_std,
+        );
+        let ratio_rates = sil.response.rate_rms_radps / real.response.rate_rms_radps;
+        eprintln!(
+            "{id} {channel}: noise std SIL {a:.4} HITL {b:.4} ({:+.1} %); body-rate RMS SIL {:.3} \
+             HITL {:.3} rad/s (SIL/HITL {ratio_rates:.2})",
+            100.0 * (a / b - 1.0),
+            sil.response.rate_rms_radps,
+            real.response.rate_rms_radps
+        );
+        assert!((a / b - 1.0).abs() <= 0.2, "{id}: {a} vs {b}");
+    }
+}
