@@ -522,6 +522,7 @@ fn the_shipped_px4_sitl_campaign_flies_on_the_emulated_autopilot() {
 }
 
 #[test]
+#[ignore = "broken by the PX4 merge (a10a2b5): a PX4 rig now sets SYS_FAILURE_EN over MAVLink before arming and `rig emulate` has no parameter protocol yet; rewritten on branch px4 (4fd0d66), to land with the emulator's PARAM_* support"]
 fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
     let dir = tempfile::tempdir().expect("temp dir");
     // Battery power off (123453) maps to MAV_CMD_INJECT_FAILURE battery/off; the emulated
