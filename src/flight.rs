@@ -580,6 +580,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         let tr = lp.plant.truth();
         lp.t_s = tr.t_s;
         let landing = lp.mission.landing() || st.mode == ApMode::Land;
+        lp.acc.set_command(lp.mission.commanded());
         if let Some(rule) = lp.acc.tick(&tr, lp.mission.position_setpoint(), landing) {
             lp.emit(EventKind::FallDetected { rule });
         }

@@ -127,8 +127,40 @@ pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<
             "warning: no gate configured: every flown case will pass (see `gates:` in campaigns/README.md)",
         ));
     }
+    // A density above 1 person per m² (10⁶ per km²; the densest city districts are about
+    // 0.05 /m²) is almost surely a per-km² figure given as `people_per_m2`.
+    for d in &campaign.densities {
+        if d.people_per_m2 > 1.0 {
+            let (line, col) = density_at(text, &d.name);
+            warnings.push(Diagnostic::new(
+                file,
+                line,
+                col,
+                format!(
+                    "warning: population `{}`: {} people per m² is implausible (more than 1 per m², the densest districts are about 0.05): did you mean people_per_km2?",
+                    d.name, d.people_per_m2
+                ),
+            ));
+        }
+    }
     errors.sort_by_key(|e| (e.line, e.col));
     (errors, warnings)
+}
+
+/// Where the population entry `name` is: the first line of the `population:` block naming it,
+/// else the block.
+fn density_at(text: &str, name: &str) -> (usize, usize) {
+    let Some((start, col)) = block(text, "population") else {
+        return (1, 1);
+    };
+    text.lines()
+        .enumerate()
+        .skip(start.saturating_sub(1))
+        .find_map(|(i, l)| {
+            let c = l.find(&format!("name: {name}"))?;
+            Some((i + 1, l[..c].chars().count() + 1))
+        })
+        .unwrap_or((start, col))
 }
 
 /// Where the requirement `id` is defined: the first line with `id: ID` in the

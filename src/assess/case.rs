@@ -23,7 +23,7 @@ use crate::assess::elos::{self, ElosQuery, GroundRisk};
 use crate::assess::fmea::{self, FailureMode, Scale};
 use crate::assess::outcome::FlightOutcome;
 use crate::assess::profust::{self, ProfustInput};
-use crate::campaign::{Assessment, Density, Elos, Quantity};
+use crate::campaign::{Assessment, Density, Elos, Quantity, Reference};
 use crate::case::{Case, CaseFault};
 use crate::results::{CaseAssessment, DetectionRecord, EventRecord, FmeaRecord, PlotSeries};
 
@@ -98,9 +98,9 @@ pub fn assess_faults(
 
     let mut plots = plots;
     if let Some(p) = plots.as_mut()
-        && let Some(h) = pf.realtime.first()
+        && let Some(h) = weighted_health(&pf.realtime, &ctx.assessment.indicators)
     {
-        let (t, v) = realtime_times(outcome, h);
+        let (t, v) = realtime_times(outcome, &h);
         p.profust_t_s = t;
         p.profust_h = v;
     }
@@ -187,10 +187,12 @@ fn profust_of(outcome: &FlightOutcome, a: &Assessment) -> Result<profust::Profus
             axis: ind.axis as usize,
             weight: ind.weight,
             target: ind.target,
-            samples: match ind.quantity {
-                Quantity::Ang => s.ang.clone(),
-                Quantity::Vel => s.vel.clone(),
-                Quantity::Pos => s.pos.clone(),
+            samples: match (ind.quantity, ind.reference) {
+                (Quantity::Ang, _) => s.ang.clone(),
+                (Quantity::Vel, Reference::Target) => s.vel.clone(),
+                (Quantity::Pos, Reference::Target) => s.pos.clone(),
+                (Quantity::Vel, Reference::Mission) => s.vel_dev.clone(),
+                (Quantity::Pos, Reference::Mission) => s.pos_dev.clone(),
             },
         })
         .collect();
@@ -219,6 +221,36 @@ fn profust_of(outcome: &FlightOutcome, a: &Assessment) -> Result<profust::Profus
         }
         Err(e) => Err(format!("profust on the recorded data: {e}")),
     }
+}
+
+/// The health series the score is made of, combined as the score combines indicators: at
+/// each visited point Σ wᵢ hᵢ / Σ wᵢ (one indicator: its own series). `None` without series.
+fn weighted_health(
+    realtime: &[Vec<f64>],
+    indicators: &[crate::campaign::Indicator],
+) -> Option<Vec<f64>> {
+    let first = realtime.first()?;
+    if realtime.len() == 1 {
+        return Some(first.clone());
+    }
+    let total: f64 = indicators.iter().map(|i| i.weight).sum();
+    let n = realtime.iter().map(Vec::len).min().unwrap_or(0);
+    Some(
+        (0..n)
+            .map(|k| {
+                if total > 0.0 {
+                    realtime
+                        .iter()
+                        .zip(indicators)
+                        .map(|(h, i)| i.weight * h[k])
+                        .sum::<f64>()
+                        / total
+                } else {
+                    realtime.iter().map(|h| h[k]).sum::<f64>() / realtime.len() as f64
+                }
+            })
+            .collect(),
+    )
 }
 
 /// Times of the profust real-time series: the visited points are every Num-th error value

@@ -9,6 +9,8 @@
 //! * [`credibility`]: simulation credibility against real flight (Eq. 7, Table V).
 //! * [`outcome`]: what happened in one SIL flight (fall, fall velocity/energy, status after the
 //!   fault, detection) and the profust indicator series, computed from the streamed trace.
+//! * [`reference`]: what the mission commanded at each instant and the flight's deviation from
+//!   it (what the default indicators score).
 
 pub mod case;
 pub mod credibility;
@@ -18,3 +20,4 @@ pub mod gates;
 pub mod outcome;
 pub mod plots;
 pub mod profust;
+pub mod reference;

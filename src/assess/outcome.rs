@@ -29,8 +29,8 @@
 //!   `shakes` (RMS of the true body-rate jitter — rates minus their 0.5 s running mean, so
 //!   commanded manoeuvres do not count — > `shake_rms_radps` and > `shake_ratio` × the same
 //!   RMS over the last 5 s before the injection); `drifts_off_track` (true position ever more than
-//!   `drift_m` from the mission's position setpoint while that setpoint lies within 5 m of
-//!   where the vehicle was at injection, i.e. while holding station); otherwise `stable`.
+//!   `drift_m` from the mission's commanded path after the injection, see
+//!   `crate::assess::reference`: a leg flown as commanded is no drift); otherwise `stable`.
 //! * **hold profile** ([`HoldProfile`]) from the first injection to the fall or the end, in
 //!   bins of [`HOLD_BIN_S`]: per bin the largest position error (m) from the hold point (the
 //!   mission setpoint while it lies within 5 m of the injection position, else the injection
@@ -43,7 +43,10 @@
 //!   arm; index 0 is an artificial zero row; `inject_index` = the last row recorded before
 //!   the first fault acts; `exit_index` = the last row; `fall_index` = the row recorded when
 //!   the fall was detected (0 = none). Recording stops at the fall, as on the platform.
+//!   Beside them, the deviation of the true position and velocity from the mission's command
+//!   at that instant (`pos_dev`, `vel_dev`), which the default indicators score.
 
+use crate::assess::reference::{Commanded, Deviation, PathReference};
 use crate::basics::num::round_np;
 use crate::campaign::{FallRule, FallRuleKind};
 use crate::fault::EffectCheck;
@@ -166,6 +169,11 @@ pub struct ProfustSeries {
     pub pos: Vec<[f64; 3]>,
     /// True body rates (rad/s); row 0 = zeros.
     pub ang: Vec<[f64; 3]>,
+    /// True position minus the mission's commanded path (m, NED; `crate::assess::reference`);
+    /// row 0 = zeros.
+    pub pos_dev: Vec<[f64; 3]>,
+    /// True velocity minus the mission's commanded motion (m/s, NED); row 0 = zeros.
+    pub vel_dev: Vec<[f64; 3]>,
     pub inject_index: usize,
     pub exit_index: usize,
     /// 0 = no fall.
@@ -179,7 +187,8 @@ pub struct ProfustSeries {
 pub struct PostFaultMetrics {
     pub rate_rms_radps: f64,
     pub pre_rate_rms_radps: f64,
-    pub max_hold_error_m: f64,
+    /// Largest distance from the mission's commanded path after the injection (m).
+    pub max_path_deviation_m: f64,
     pub max_tilt_deg: f64,
     /// Station and heading keeping per bin after the injection (empty without injection).
     pub hold: HoldProfile,
@@ -246,7 +255,6 @@ pub struct OutcomeAccumulator {
     pre_ring: Box<[f64]>,
     pre_i: usize,
     pre_n: usize,
-    max_hold_err: f64,
     /// Least cos(tilt) after the injection: the largest tilt is its acos, taken once at the end.
     min_tilt_cos: f64,
     failsafes: Vec<(String, f64)>,
@@ -257,6 +265,12 @@ pub struct OutcomeAccumulator {
     rate_mean: Vector3<f64>,
     /// Record a row at every tick (real logs) instead of at `recording_hz`.
     every_tick: bool,
+    /// The mission's command in force (set by the flight loop before each tick).
+    commanded: Commanded,
+    reference: PathReference,
+    deviation: Deviation,
+    /// Largest distance from the commanded path after the injection (m).
+    max_path_dev: f64,
 }
 
 impl OutcomeAccumulator {
@@ -269,6 +283,8 @@ impl OutcomeAccumulator {
                 vel: vec![[0.0; 3]],
                 pos: vec![[0.0; 3]],
                 ang: vec![[0.0; 3]],
+                pos_dev: vec![[0.0; 3]],
+                vel_dev: vec![[0.0; 3]],
                 ..Default::default()
             },
             prm,
@@ -296,7 +312,6 @@ impl OutcomeAccumulator {
             pre_ring: vec![0.0; (5.0 * rate) as usize + 1].into_boxed_slice(),
             pre_i: 0,
             pre_n: 0,
-            max_hold_err: 0.0,
             min_tilt_cos: 1.0,
             failsafes: Vec::new(),
             detections: Vec::new(),
@@ -305,6 +320,10 @@ impl OutcomeAccumulator {
             prev_t: 0.0,
             rate_mean: Vector3::zeros(),
             every_tick: false,
+            commanded: Commanded::Nothing,
+            reference: PathReference::default(),
+            deviation: Deviation::default(),
+            max_path_dev: 0.0,
         }
     }
 
@@ -334,6 +353,12 @@ impl OutcomeAccumulator {
         self.airborne
     }
 
+    /// The mission's command in force from now on: the reference the default indicators and
+    /// the drift rule measure the flight against (`crate::assess::reference`).
+    pub fn set_command(&mut self, c: Commanded) {
+        self.commanded = c;
+    }
+
     fn record(&mut self, tr: &TruthState) {
         let v = tr.vel_ned_mps;
         let p = tr.pos_ned_m;
@@ -341,6 +366,9 @@ impl OutcomeAccumulator {
         self.series.vel.push([v.x, v.y, v.z]);
         self.series.pos.push([p.x, p.y, p.z]);
         self.series.ang.push([w.x, w.y, w.z]);
+        let (dp, dv) = (self.deviation.pos_m, self.deviation.vel_mps);
+        self.series.pos_dev.push([dp.x, dp.y, dp.z]);
+        self.series.vel_dev.push([dv.x, dv.y, dv.z]);
     }
 
     /// One physics step of truth. `mission_sp` = the mission's position setpoint, if any;
@@ -371,6 +399,11 @@ impl OutcomeAccumulator {
         self.prev_t = t;
         self.rate_mean += (tr.rates_radps - self.rate_mean) * (dt / 0.5).min(1.0);
         let jitter = (tr.rates_radps - self.rate_mean).norm();
+        if self.recording {
+            self.deviation =
+                self.reference
+                    .update(t, self.commanded, &tr.pos_ned_m, &tr.vel_ned_mps);
+        }
         let mut fired = None;
         // Recording at the fixed rate, from the first tick after the arm.
         let rec_tick = self.recording && (self.every_tick || t + 1e-9 >= self.next_rec_t);
@@ -447,14 +480,12 @@ impl OutcomeAccumulator {
         if let Some(ti) = self.injection_t
             && self.fall.is_none()
         {
+            self.max_path_dev = self.max_path_dev.max(self.deviation.pos_m.norm());
             if let Some(p0) = self.inject_pos {
                 // The mission setpoint is the hold point while it lies within 5 m of where the
                 // fault struck; otherwise (a new leg) the injection position is.
                 let held_sp = mission_sp
                     .filter(|sp| sp.iter().all(|v| v.is_finite()) && (sp - p0).norm() < 5.0);
-                if let Some(sp) = held_sp {
-                    self.max_hold_err = self.max_hold_err.max((tr.pos_ned_m - sp).norm());
-                }
                 let d_heading = angle_diff_rad(heading_rad(&tr.att), self.inject_heading_rad);
                 let k = ((t - ti).max(0.0) / HOLD_BIN_S) as usize;
                 self.hold.push_max(
@@ -536,7 +567,7 @@ impl OutcomeAccumulator {
                 && post_rms > self.prm.shake_ratio * pre_rms
             {
                 StatusAfterFault::Shakes
-            } else if self.max_hold_err > self.prm.drift_m {
+            } else if self.max_path_dev > self.prm.drift_m {
                 StatusAfterFault::DriftsOffTrack
             } else {
                 StatusAfterFault::Stable
@@ -579,7 +610,7 @@ impl OutcomeAccumulator {
             post_fault: PostFaultMetrics {
                 rate_rms_radps: post_rms,
                 pre_rate_rms_radps: pre_rms,
-                max_hold_error_m: self.max_hold_err,
+                max_path_deviation_m: self.max_path_dev,
                 max_tilt_deg: self.min_tilt_cos.acos().to_degrees(),
                 hold: std::mem::take(&mut self.hold).rounded(),
             },

@@ -149,10 +149,29 @@ fn polish_message(raw: &str) -> String {
         ("expected mapping start", "wrong type: expected a mapping"),
         ("invalid floating point", "wrong type: expected a number"),
         ("invalid integer", "wrong type: expected a whole number"),
+        (
+            "invalid u64",
+            "expected a whole number, zero or more (seeds, counts and indices cannot be negative)",
+        ),
+        (
+            "invalid u32",
+            "expected a whole number, zero or more (counts cannot be negative)",
+        ),
+        (
+            "invalid u8",
+            "expected a whole number from 0 to 255 (ratings, axes and indices cannot be negative)",
+        ),
     ] {
         if msg.starts_with(lib) {
             msg = format!("{ours} ({lib})");
         }
+    }
+    if msg.starts_with("tabs disallowed") {
+        msg = format!("a tab in the indentation: use spaces to indent YAML ({msg})");
+    }
+    if let Some(rest) = msg.strip_prefix("duplicate mapping key: ") {
+        let key = rest.split(',').next().unwrap_or(rest).trim();
+        msg = format!("duplicate key `{key}`: each key may appear only once in a mapping");
     }
     for what in ["unknown field `", "unknown variant `"] {
         if let Some(start) = msg.find(what) {

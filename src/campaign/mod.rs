@@ -17,7 +17,7 @@ pub use hash::{HASH_HEX_LEN, canonical_flight_json, case_hash};
 pub use model::{
     Assessment, Autopilot, CampaignCredibility, CredibilityMetric, CredibilitySettings, Criterion,
     Density, Elos, FallRule, FallRuleKind, Gates, HoverLimits, Indicator, MonteCarlo, Quantity,
-    Rig, SafetyLevel, SearchSpec, TraceItem, Transport,
+    Reference, Rig, SafetyLevel, SearchSpec, TraceItem, Transport,
 };
 
 use crate::basics::diag::Diagnostic;

@@ -2,6 +2,7 @@
 //! ELOS parameters, assessment settings, gates and HIL rigs. These types are also the YAML
 //! form (with defaults), so the schema and the documentation describe one thing.
 
+use crate::basics::num::round_np;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -87,7 +88,26 @@ pub enum Quantity {
     Pos,
 }
 
-/// One profust indicator: a quantity, the axis (column 0, 1, 2), a weight, a target value.
+/// What an indicator's error is measured against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Reference {
+    /// The constant `target` (the reference platform's way: East velocity against 0).
+    #[default]
+    Target,
+    /// What the mission commanded at that instant: the deviation of the true position (or
+    /// velocity) from the commanded path (`rflysat::assess::reference`); vel and pos only.
+    Mission,
+}
+
+impl Reference {
+    fn is_target(&self) -> bool {
+        *self == Reference::Target
+    }
+}
+
+/// One profust indicator: a quantity, the axis (column 0, 1, 2), a weight, and what the
+/// error is measured against (a constant `target`, or the mission's command).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Indicator {
@@ -95,9 +115,66 @@ pub struct Indicator {
     pub axis: u8,
     #[serde(default = "one")]
     pub weight: f64,
-    /// Commanded value for vel/pos (unused for ang).
+    /// Commanded value for vel/pos with `reference: target` (unused for ang).
     #[serde(default)]
     pub target: f64,
+    /// `target` (default for a written indicator) or `mission`.
+    #[serde(default, skip_serializing_if = "Reference::is_target")]
+    pub reference: Reference,
+}
+
+impl Indicator {
+    /// The default indicators: the reference's quantity (velocity, with its error standard)
+    /// measured against the mission's command instead of a fixed 0, one per NED axis, weights
+    /// summing to 1 (so the score stays in [0, 1]).
+    pub fn mission_defaults() -> Vec<Indicator> {
+        (0..3)
+            .map(|axis| Indicator {
+                quantity: Quantity::Vel,
+                axis,
+                weight: 1.0 / 3.0,
+                target: 0.0,
+                reference: Reference::Mission,
+            })
+            .collect()
+    }
+
+    /// What the error is measured against, in words (`target 0`, `reference mission`).
+    pub fn against_text(&self) -> String {
+        match self.reference {
+            Reference::Target => format!("target {}", self.target),
+            Reference::Mission => "reference mission".to_string(),
+        }
+    }
+
+    /// What this indicator measures, in words (`East velocity against 0 m/s`).
+    pub fn describe(&self) -> String {
+        let axis = ["North", "East", "Down"]
+            .get(self.axis as usize)
+            .copied()
+            .unwrap_or("?");
+        match (self.quantity, self.reference) {
+            (Quantity::Ang, _) => {
+                let axis = ["roll", "pitch", "yaw"]
+                    .get(self.axis as usize)
+                    .copied()
+                    .unwrap_or("?");
+                format!("{axis} rate change")
+            }
+            (Quantity::Vel, Reference::Target) => {
+                format!("{axis} velocity against {} m/s", self.target)
+            }
+            (Quantity::Pos, Reference::Target) => {
+                format!("{axis} position against {} m", self.target)
+            }
+            (Quantity::Vel, Reference::Mission) => {
+                format!("{axis} velocity off the mission's command")
+            }
+            (Quantity::Pos, Reference::Mission) => {
+                format!("{axis} distance from the mission's path")
+            }
+        }
+    }
 }
 
 fn one() -> f64 {
@@ -144,7 +221,8 @@ impl Default for FallRule {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Assessment {
-    /// Profust indicators; default the reference's East velocity (vel, axis 1, weight 1, target 0).
+    /// Profust indicators; default [`Indicator::mission_defaults`] (velocity off the
+    /// mission's command, N/E/D, weights 1/3).
     pub indicators: Vec<Indicator>,
     /// Adjustment coefficient η of Eq. 5 (5 reproduces the paper).
     pub eta: f64,
@@ -154,12 +232,7 @@ pub struct Assessment {
 impl Default for Assessment {
     fn default() -> Self {
         Assessment {
-            indicators: vec![Indicator {
-                quantity: Quantity::Vel,
-                axis: 1,
-                weight: 1.0,
-                target: 0.0,
-            }],
+            indicators: Indicator::mission_defaults(),
             eta: 5.0,
             fall: FallRule::default(),
         }
@@ -167,6 +240,21 @@ impl Default for Assessment {
 }
 
 impl Assessment {
+    /// What the safety score and level measure, in words, with the weights and η:
+    /// `profust over North velocity off the mission's command (weight 0.333), …; P_crash (Eq. 5) with η 5`.
+    pub fn measured_text(&self) -> String {
+        let parts: Vec<String> = self
+            .indicators
+            .iter()
+            .map(|i| format!("{} (weight {})", i.describe(), round_np(i.weight, 3)))
+            .collect();
+        format!(
+            "profust over {}; P_crash (Eq. 5) with η {} and each case's penalty k",
+            parts.join(", "),
+            self.eta
+        )
+    }
+
     /// What is out of range, one message each (empty: every value is in range).
     pub fn range_problems(&self) -> Vec<String> {
         let mut out = Vec::new();
@@ -178,6 +266,17 @@ impl Assessment {
                 out.push(format!(
                     "assessment.indicators[{i}].axis {} out of range: expected 0, 1 or 2",
                     ind.axis
+                ));
+            }
+            if ind.reference == Reference::Mission && ind.quantity == Quantity::Ang {
+                out.push(format!(
+                    "assessment.indicators[{i}]: `reference: mission` applies to vel and pos, not ang (a mission commands no body rates)"
+                ));
+            }
+            if ind.reference == Reference::Mission && ind.target != 0.0 {
+                out.push(format!(
+                    "assessment.indicators[{i}]: `target` {} has no meaning with `reference: mission` (the mission's command is the target)",
+                    ind.target
                 ));
             }
             if !(ind.weight.is_finite() && ind.weight >= 0.0 && ind.target.is_finite()) {

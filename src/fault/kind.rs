@@ -279,6 +279,94 @@ impl FaultKind {
         }
     }
 
+    /// What is out of range in the kind's parameters, one message each (empty: all in
+    /// range). The ranges are the kinds' definitions: factors and ratios are fractions of
+    /// nominal (0–1); rates, speeds, gains, variances and durations are finite and not negative.
+    pub fn range_problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut frac = |name: &str, v: f64| {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                out.push(format!(
+                    "{name} = {v} is out of range: expected 0 to 1 (a fraction of nominal)"
+                ));
+            }
+        };
+        match self {
+            FaultKind::MotorEfficiency { efficiency: l }
+            | FaultKind::PropDamage { factor: l, .. } => {
+                let name = if matches!(self, FaultKind::MotorEfficiency { .. }) {
+                    "efficiency"
+                } else {
+                    "factor"
+                };
+                for (i, v) in l.iter().enumerate() {
+                    frac(&format!("{name}[{i}] (motor {})", i + 1), *v);
+                }
+            }
+            FaultKind::MotorStuck { command, .. } => frac("command", *command),
+            FaultKind::BatteryLowVoltage { ratio } | FaultKind::BatteryLowCapacity { ratio } => {
+                frac("ratio", *ratio)
+            }
+            FaultKind::LoadDrop { fraction }
+            | FaultKind::LoadShift { fraction, .. }
+            | FaultKind::LoadLeak { fraction, .. } => frac("fraction", *fraction),
+            _ => {}
+        }
+        let mut nonneg = |name: &str, v: f64| {
+            if !(v.is_finite() && v >= 0.0) {
+                out.push(format!(
+                    "{name} = {v} is out of range: expected a finite number, zero or more"
+                ));
+            }
+        };
+        match self {
+            FaultKind::MotorStuck { motor, .. } if *motor == 0 => {
+                out.push("motor = 0 is out of range: motors are numbered from 1".into())
+            }
+            FaultKind::BatteryCustomHoverTime { minutes } => nonneg("minutes", *minutes),
+            FaultKind::LoadLeak { rate_per_s, .. } => nonneg("rate_per_s", *rate_per_s),
+            FaultKind::WindGust {
+                peak_mps,
+                gusts_per_min,
+            } => {
+                nonneg("peak_mps", *peak_mps);
+                nonneg("gusts_per_min", *gusts_per_min);
+            }
+            FaultKind::WindTurbulence { scale } => nonneg("scale", *scale),
+            FaultKind::WindShear { w6_mps, scale, .. } => {
+                nonneg("w6_mps", *w6_mps);
+                nonneg("scale", *scale);
+            }
+            FaultKind::AirspeedNoise { gain }
+            | FaultKind::MagNoise { gain }
+            | FaultKind::GpsNoise { gain } => nonneg("gain", *gain),
+            FaultKind::AccelNoise { noise } | FaultKind::GyroNoise { noise } => match noise {
+                NoiseModel::Gain { gain } => nonneg("gain", *gain),
+                NoiseModel::Gaussian { variance, .. } => {
+                    for (i, v) in variance.iter().enumerate() {
+                        nonneg(&format!("variance[{i}]"), *v);
+                    }
+                }
+            },
+            FaultKind::BaroNoise {
+                fault: BaroFault::Noise { amplitude_m },
+            } => nonneg("amplitude_m", *amplitude_m),
+            FaultKind::GpsDegraded { fix_type, .. } if *fix_type > 3 => out.push(format!(
+                "fix_type = {fix_type} is out of range: expected 0 to 3 (0/1 no fix, 2 2D, 3 3D)"
+            )),
+            FaultKind::SensorDropout {
+                duration_s: Some(d),
+                ..
+            }
+            | FaultKind::LinkLoss {
+                duration_s: Some(d),
+            } => nonneg("duration_s", *d),
+            _ => {}
+        }
+        out.dedup();
+        out
+    }
+
     /// The sensor this kind acts on, if it is a sensor fault.
     pub fn sensor(&self) -> Option<Sensor> {
         match self {
@@ -399,6 +487,31 @@ mod tests {
             },
             FaultKind::LinkLoss { duration_s: None },
         ]
+    }
+
+    #[test]
+    fn parameters_out_of_their_range_are_named() {
+        let p = FaultKind::MotorEfficiency {
+            efficiency: vec![1.0, 1.5],
+        }
+        .range_problems();
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(p[0].contains("efficiency[1] (motor 2) = 1.5"), "{p:?}");
+        assert!(
+            FaultKind::WindGust {
+                peak_mps: -1.0,
+                gusts_per_min: 3.0
+            }
+            .range_problems()[0]
+                .contains("peak_mps = -1")
+        );
+        for k in sample_of_every_kind() {
+            assert!(
+                k.range_problems().is_empty(),
+                "{k:?}: {:?}",
+                k.range_problems()
+            );
+        }
     }
 
     #[test]

@@ -33,6 +33,17 @@ impl FaultKind {
             Some(_) => return Err(KindError::NotAMapping),
         };
         let given: Vec<String> = obj.keys().cloned().collect();
+        // A misspelt name is reported as unknown (with the closest the kind has) before the
+        // kind is built, which would only say that the right name is missing.
+        let names = parameter_names(kind);
+        if let Some(g) = given.iter().find(|g| !names.contains(g)) {
+            let hint = crate::basics::yaml::closest(g, names.iter().map(String::as_str))
+                .map(str::to_string);
+            return Err(KindError::UnknownParameter {
+                name: g.clone(),
+                hint,
+            });
+        }
         obj.insert("kind".into(), Value::String(kind.to_string()));
         let built = serde_json::from_value::<FaultKind>(Value::Object(obj))
             .map_err(|e| KindError::Bad(e.to_string()))?;
@@ -49,6 +60,54 @@ impl FaultKind {
             return Err(KindError::UnknownParameter { name: g, hint });
         }
         Ok(built)
+    }
+}
+
+/// Every parameter name kind `kind` can take (all its alternative forms), from the kinds'
+/// JSON Schema, so the list cannot drift from the definitions.
+pub fn parameter_names(kind: &str) -> Vec<String> {
+    let schema = serde_json::to_value(schemars::schema_for!(FaultKind)).unwrap_or(Value::Null);
+    let defs = schema.get("$defs").cloned().unwrap_or(Value::Null);
+    let mut out = Vec::new();
+    let variants = ["oneOf", "anyOf"]
+        .iter()
+        .filter_map(|k| schema.get(*k).and_then(Value::as_array))
+        .flatten();
+    for v in variants {
+        let tag = v.pointer("/properties/kind");
+        let is_kind = tag.is_some_and(|t| {
+            t.get("const").and_then(Value::as_str) == Some(kind)
+                || t.get("enum")
+                    .and_then(Value::as_array)
+                    .is_some_and(|e| e.iter().any(|x| x.as_str() == Some(kind)))
+        });
+        if is_kind {
+            collect_properties(v, &defs, &mut out, 0);
+        }
+    }
+    out.retain(|n| n != "kind");
+    out.sort();
+    out.dedup();
+    out
+}
+
+fn collect_properties(v: &Value, defs: &Value, out: &mut Vec<String>, depth: usize) {
+    if depth > 8 {
+        return;
+    }
+    if let Some(props) = v.get("properties").and_then(Value::as_object) {
+        out.extend(props.keys().cloned());
+    }
+    if let Some(r) = v.get("$ref").and_then(Value::as_str)
+        && let Some(name) = r.strip_prefix("#/$defs/")
+        && let Some(d) = defs.get(name)
+    {
+        collect_properties(d, defs, out, depth + 1);
+    }
+    for key in ["allOf", "anyOf", "oneOf"] {
+        for sub in v.get(key).and_then(Value::as_array).into_iter().flatten() {
+            collect_properties(sub, defs, out, depth + 1);
+        }
     }
 }
 
@@ -157,6 +216,22 @@ mod tests {
             FaultKind::from_named("mag_noise", None),
             Err(KindError::Bad(_))
         ));
+    }
+
+    #[test]
+    fn a_misspelt_parameter_is_unknown_not_missing() {
+        assert_eq!(
+            FaultKind::from_named("motor_efficiency", Some(&json!({"efficency": [0.5]}))),
+            Err(KindError::UnknownParameter {
+                name: "efficency".into(),
+                hint: Some("efficiency".into())
+            })
+        );
+        // Every form of a kind counts (noise: gain, or mean + variance).
+        assert_eq!(
+            parameter_names("accel_noise"),
+            vec!["gain".to_string(), "mean".into(), "variance".into()]
+        );
     }
 
     #[test]

@@ -372,6 +372,11 @@ pub fn assess_flight(
             wind_ned_mps: Vector3::zeros(),
             on_ground: -x.pos_ned_m[2] < GROUND_CONTACT_ALT_M,
         };
+        acc.set_command(match mission_sp {
+            _ if landing => crate::assess::reference::Commanded::Land,
+            Some(sp) => crate::assess::reference::Commanded::Position(sp),
+            None => crate::assess::reference::Commanded::Nothing,
+        });
         acc.tick(&truth, mission_sp, landing);
     }
     let mut outcome = acc.finish("log", 0, "log_end", Vec::new());

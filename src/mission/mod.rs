@@ -21,6 +21,20 @@ use crate::autopilot::{ApCommand, ApReject, ApStatus};
 use crate::case::{Condition, Step};
 use nalgebra::Vector3;
 
+/// The mission's command at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Commanded {
+    /// Nothing commanded (before the first setpoint, after a disarm).
+    #[default]
+    Nothing,
+    /// Go to and hold this NED position (m).
+    Position(Vector3<f64>),
+    /// Fly this NED velocity (m/s).
+    Velocity(Vector3<f64>),
+    /// Land where the vehicle is.
+    Land,
+}
+
 /// What the executor asks the flight loop to do in a tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum MissionAction {
@@ -96,7 +110,7 @@ pub struct MissionExecutor {
     idx: usize,
     started_t: Option<f64>,
     done: bool,
-    mission_sp: Option<Vector3<f64>>,
+    commanded: Commanded,
     landing: bool,
 }
 
@@ -141,7 +155,7 @@ impl MissionExecutor {
             idx: 0,
             started_t: None,
             done: false,
-            mission_sp: None,
+            commanded: Commanded::Nothing,
             landing: false,
         }
     }
@@ -152,7 +166,15 @@ impl MissionExecutor {
 
     /// The mission's current position setpoint (NED, m), if it commands one.
     pub fn position_setpoint(&self) -> Option<Vector3<f64>> {
-        self.mission_sp
+        match self.commanded {
+            Commanded::Position(p) => Some(p),
+            _ => None,
+        }
+    }
+
+    /// What the mission commands now (the reference of the default profust indicators).
+    pub fn commanded(&self) -> Commanded {
+        self.commanded
     }
 
     /// A landing has been commanded.
@@ -222,12 +244,13 @@ impl MissionExecutor {
                 },
                 Step::Disarm => {
                     let _ = Self::send(ap, ApCommand::Disarm { force: false }, out);
+                    self.commanded = Commanded::Nothing;
                     true
                 }
                 Step::Takeoff { alt_m } => {
                     if Self::send(ap, ApCommand::Takeoff { alt_m: *alt_m }, out).is_ok() {
                         let p = st.estimate.pos_ned_m;
-                        self.mission_sp = Some(Vector3::new(p.x, p.y, -alt_m));
+                        self.commanded = Commanded::Position(Vector3::new(p.x, p.y, -alt_m));
                         self.landing = false;
                     }
                     true
@@ -241,13 +264,13 @@ impl MissionExecutor {
                         yaw_rad: f64::NAN,
                     };
                     let _ = Self::send(ap, c, out);
-                    self.mission_sp = Some(Vector3::from(*ned_m));
+                    self.commanded = Commanded::Position(Vector3::from(*ned_m));
                     self.landing = false;
                     true
                 }
                 Step::Velocity { ned_mps } => {
                     let _ = Self::send(ap, ApCommand::SetpointVelocity { ned_mps: *ned_mps }, out);
-                    self.mission_sp = None;
+                    self.commanded = Commanded::Velocity(Vector3::from(*ned_mps));
                     self.landing = false;
                     true
                 }
@@ -276,7 +299,7 @@ impl MissionExecutor {
                 Step::Land => {
                     if first {
                         let _ = Self::send(ap, ApCommand::Land, out);
-                        self.mission_sp = None;
+                        self.commanded = Commanded::Land;
                         self.landing = true;
                     }
                     st.landed || !st.armed
@@ -296,7 +319,7 @@ impl MissionExecutor {
             Condition::AltitudeAbove { alt_m } => -e.pos_ned_m.z >= *alt_m,
             Condition::AltitudeBelow { alt_m } => -e.pos_ned_m.z <= *alt_m,
             Condition::AtSetpoint { tolerance_m } => self
-                .mission_sp
+                .position_setpoint()
                 .is_some_and(|sp| (sp - e.pos_ned_m).norm() <= *tolerance_m),
             Condition::SpeedBelow { speed_mps } => e.vel_ned_mps.norm() < *speed_mps,
             Condition::Landed => st.landed || !st.armed,

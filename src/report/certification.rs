@@ -81,6 +81,8 @@ pub struct ResultRow {
     pub score: String,
     pub level: String,
     pub p_crash: String,
+    /// The penalty k P_crash used.
+    pub k: String,
     pub status: String,
     pub detail: String,
 }
@@ -196,6 +198,8 @@ pub struct Certification {
     pub excluded: Vec<Excluded>,
     pub gates: Vec<String>,
     pub fall_rule: String,
+    /// What score, level and P_crash measure (indicators, weights, η, k).
+    pub measured: String,
     pub counts: VerdictCounts,
     pub results: Vec<ResultRow>,
     pub families: Vec<FamilyRow>,
@@ -382,7 +386,7 @@ impl Certification {
             .cases
             .iter()
             .map(|c| {
-                let (fall, score, level, p_crash, status) = match &c.assessment {
+                let (fall, score, level, p_crash, k, status) = match &c.assessment {
                     Some(a) => (
                         if a.is_fall {
                             match a.fall_time_since_injection_s {
@@ -395,9 +399,17 @@ impl Certification {
                         fixed(a.safety_score, 3),
                         a.safety_level.to_string(),
                         percent(a.p_crash),
+                        a.penalty_k.to_string(),
                         a.status_after_fault.clone().unwrap_or_else(|| "–".into()),
                     ),
-                    None => ("–".into(), "–".into(), "–".into(), "–".into(), "–".into()),
+                    None => (
+                        "–".into(),
+                        "–".into(),
+                        "–".into(),
+                        "–".into(),
+                        "–".into(),
+                        "–".into(),
+                    ),
                 };
                 let detail = match c.verdict {
                     Verdict::Pass => "all gates hold".to_string(),
@@ -418,6 +430,7 @@ impl Certification {
                     score,
                     level,
                     p_crash,
+                    k,
                     status,
                     detail,
                 }
@@ -525,11 +538,13 @@ impl Certification {
                 .indicators
                 .iter()
                 .map(|i| {
+                    let against = i.against_text();
                     format!(
-                        "{:?} axis {} weight {} target {}",
-                        i.quantity, i.axis, i.weight, i.target
+                        "{} axis {} weight {} {against}",
+                        format!("{:?}", i.quantity).to_lowercase(),
+                        i.axis,
+                        i.weight
                     )
-                    .to_lowercase()
                 })
                 .collect(),
             traceability,
@@ -538,6 +553,7 @@ impl Certification {
             excluded,
             gates,
             fall_rule,
+            measured: meta.assessment.measured_text(),
             counts,
             results: results_rows,
             families,

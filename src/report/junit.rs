@@ -263,6 +263,8 @@ pub fn properties(case: &CaseResult) -> Vec<(String, String)> {
         p.push(("safety_score".into(), a.safety_score.to_string()));
         p.push(("safety_level".into(), a.safety_level.to_string()));
         p.push(("p_crash".into(), a.p_crash.to_string()));
+        p.push(("penalty_k".into(), a.penalty_k.to_string()));
+        p.push(("eta".into(), a.eta.to_string()));
         p.push(("is_fall".into(), a.is_fall.to_string()));
         p.push(("fall_vel_mps".into(), a.fall_vel_mps.to_string()));
         if let Some(t) = a.fall_time_s {

@@ -46,8 +46,10 @@ impl Verdict {
     }
 }
 
-/// Version of the results format.
-pub const RESULTS_FORMAT: u32 = 1;
+/// Version of the results format. 2: an indicator may carry `reference: mission` (the default
+/// indicators measure deviation from the mission's command; the health plot is weighted over
+/// every indicator).
+pub const RESULTS_FORMAT: u32 = 2;
 
 /// The whole results file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -194,7 +196,8 @@ pub struct PlotSeries {
     pub yaw_deg: Vec<f64>,
     /// Rotor speeds per motor, rad/s.
     pub rotor_speed_radps: Vec<Vec<f64>>,
-    /// The profust real-time health series of the first indicator, with its times.
+    /// The profust real-time health series the score measured (its indicators combined with
+    /// the score's weights), with its times.
     pub profust_t_s: Vec<f64>,
     pub profust_h: Vec<f64>,
 }

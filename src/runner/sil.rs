@@ -199,8 +199,8 @@ pub fn summary_line(r: &CaseResult) -> String {
         "no fall ".to_string()
     };
     s.push_str(&format!(
-        "score {:.3} {}  P_crash {:.3}",
-        a.safety_score, a.safety_level, a.p_crash
+        "score {:.3} {}  P_crash {:.3} (k {})",
+        a.safety_score, a.safety_level, a.p_crash, a.penalty_k
     ));
     if !r.gate_failures.is_empty() {
         let g: Vec<&str> = r.gate_failures.iter().map(|g| g.gate.as_str()).collect();

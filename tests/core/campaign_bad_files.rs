@@ -129,3 +129,53 @@ fn the_shipped_campaigns_validate_with_a_one_line_summary() {
         );
     }
 }
+
+/// Every problem past the YAML parse is reported in one pass, each located.
+#[test]
+fn all_problems_of_a_file_are_reported_in_one_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("many.yaml");
+    std::fs::write(
+        &f,
+        "name: b\nid: b\nfaults:\n  w: {kind: motor_efficiency, with: {efficiency: [1.5]}}\n  g: {kind: wind_gust, with: {peak_mps: 5, gust_per_min: 3}}\nsequences:\n  s: [arm, {inject: {fault: w}}, {wait: {s: 5}}]\ncases:\n  - {id: C1, frame: nope, faults: [w], sequence: s}\nmitigations: [1.5]\n",
+    )
+    .unwrap();
+    let cwd = tempfile::tempdir().unwrap();
+    let out = validate(&f, cwd.path());
+    let stderr = assert_rejected_cleanly(&out, cwd.path());
+    for want in [
+        "many.yaml:4:37: fault `w` (kind `motor_efficiency`): efficiency[0] (motor 1) = 1.5 is out of range",
+        "many.yaml:5:30: fault `g`: unknown parameter `gust_per_min` for kind `wind_gust` (did you mean `gusts_per_min`?)",
+        "many.yaml:9:21: unknown frame `nope`",
+        "many.yaml:10:15: mitigation 1.5 out of range",
+    ] {
+        assert!(
+            stderr.lines().any(|l| l.contains(want)),
+            "expected `{want}` in\n{stderr}"
+        );
+    }
+}
+
+/// A density above 1 person per m² is a warning (almost surely a per-km² figure), located at
+/// its entry; the campaign stays valid.
+#[test]
+fn an_implausible_density_is_a_located_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("dense.yaml");
+    std::fs::write(
+        &f,
+        "name: b\nid: b\nsequences:\n  s: [arm, {wait: {s: 5}}]\ncases:\n  - {id: C1, frame: feisi-fs-x200, sequence: s}\npopulation:\n  - {name: town, people_per_m2: 1500}\n  - {name: city, people_per_km2: 1500}\ngates: {no_fall: true}\n",
+    )
+    .unwrap();
+    let out = validate(&f, dir.path());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.contains("warning")).collect();
+    assert_eq!(warnings.len(), 1, "{stderr}");
+    assert!(
+        warnings[0].contains(
+            "dense.yaml:8:6: warning: population `town`: 1500 people per m² is implausible"
+        ) && warnings[0].contains("did you mean people_per_km2?"),
+        "{stderr}"
+    );
+}

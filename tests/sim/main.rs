@@ -7,6 +7,7 @@ mod autopilot_failsafes;
 mod flight_dataset;
 mod flight_hover;
 mod flight_paper_cases;
+mod mission_reference_defaults;
 mod sim_analytic;
 mod sim_faults;
 mod sim_reference;

@@ -212,7 +212,17 @@ pub(super) fn build_kind(
 ) -> Option<FaultKind> {
     let at_line = with.map(|w| (w.line, w.col)).unwrap_or((k.line, k.col));
     match FaultKind::from_named(&k.value, with.map(|w| &w.value)) {
-        Ok(kind) => Some(kind),
+        Ok(kind) => {
+            let problems = kind.range_problems();
+            for p in &problems {
+                cx.err_at(
+                    at_line.0,
+                    at_line.1,
+                    format!("fault `{name}` (kind `{}`): {p}", k.value),
+                );
+            }
+            problems.is_empty().then_some(kind)
+        }
         Err(KindError::UnknownKind { .. }) => {
             cx.err(
                 k,
