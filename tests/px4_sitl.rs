@@ -386,7 +386,12 @@ fn motor_1_stopped_on_px4_falls_and_px4s_own_failsafe_is_recorded() {
     assert_eq!(code, 1, "the no_fall gate fails");
     // A simulator-side fault: its effect is checked on the simulated motor.
     assert_eq!(m["fault_effective"], true, "{}", m["effect_checks"]);
-    // What PX4 itself made of it, in its words.
+    // What PX4 itself made of it, in its words. Deterministic: with motor 1 stopped at 5 m the
+    // quad rolls past PX4's FD_FAIL_R (60°) and stays there (it lands upside down), so PX4's
+    // failure detector trips once FD_FAIL_R_TTRI (0.3 s) has passed and, still armed, PX4 says
+    // "Failsafe activated" (CBRK_FLIGHTTERM keeps it a warning). Measured on this build in 9 of 9
+    // runs: 0.76–0.77 s after injection, before the ground impact (1.15 s); the flight goes
+    // on until the vehicle has rested 0.5 s.
     let failsafes = m["failsafes"].as_array().expect("failsafes");
     assert!(!failsafes.is_empty(), "PX4's failsafe not recorded: {m}");
     assert!(

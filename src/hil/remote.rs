@@ -39,16 +39,31 @@ use super::messages::{
 const FAILURE_UNIT_MOTOR: u16 = 101;
 /// FAILURE_UNIT of the GPS.
 const FAILURE_UNIT_GPS: u16 = 4;
+/// FAILURE_UNIT of the battery.
+const FAILURE_UNIT_BATTERY: u16 = 100;
 /// FAILURE_TYPE "off".
 const FAILURE_TYPE_OFF: u16 = 1;
 
 /// Does the catalog's PX4 failure mapping of `fault` say what the fault does? A GPS "off"
 /// stands for a GPS with no usable fix (no satellites or fix type below 2D), never for GPS
 /// noise or a weaker but usable fix (the catalog maps the RflySim GPS fault as a whole).
+/// PX4's battery failure only makes PX4's own battery reading read empty (its simulated
+/// battery), while the motors keep their power: a fault that acts on the battery's power
+/// (RflySim's battery faults cut or weaken the motors' supply) goes to the simulator's battery
+/// model instead, so on PX4 the vehicle loses power as in both real runs of the data set.
 pub fn px4_failure_applies(fault: &CaseFault) -> bool {
     use crate::fault::FaultKind;
     match fault.px4_failure {
         None => false,
+        Some([FAILURE_UNIT_BATTERY, _, _]) => !fault.effects.iter().any(|k| {
+            matches!(
+                k,
+                FaultKind::BatteryPowerOff
+                    | FaultKind::BatteryLowVoltage { .. }
+                    | FaultKind::BatteryLowCapacity { .. }
+                    | FaultKind::BatteryCustomHoverTime { .. }
+            )
+        }),
         Some([FAILURE_UNIT_GPS, FAILURE_TYPE_OFF, _]) => fault.effects.iter().any(|k| {
             matches!(k, FaultKind::GpsDegraded { fix_type, satellites } if *satellites == 0 || *fix_type < 2)
         }),
@@ -1120,5 +1135,51 @@ impl RemotePilot {
     #[doc(hidden)]
     pub fn target(&self) -> (u8, u8) {
         self.target
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fault::FaultKind;
+
+    fn mapped(kind: FaultKind, px4: [u16; 3]) -> CaseFault {
+        CaseFault {
+            px4_failure: Some(px4),
+            ..CaseFault::of_kind(kind)
+        }
+    }
+
+    #[test]
+    fn battery_faults_act_on_the_simulated_battery_not_on_px4s_reading() {
+        // PX4's battery "off" only fakes an empty reading; the motors would keep their power.
+        let off = [FAILURE_UNIT_BATTERY, FAILURE_TYPE_OFF, 0];
+        for k in [
+            FaultKind::BatteryPowerOff,
+            FaultKind::BatteryLowVoltage { ratio: 0.5 },
+            FaultKind::BatteryLowCapacity { ratio: 0.5 },
+            FaultKind::BatteryCustomHoverTime { minutes: 3.0 },
+        ] {
+            assert!(!px4_failure_applies(&mapped(k.clone(), off)), "{k:?}");
+        }
+        // Mappings that do say what the fault does still go to PX4.
+        let motor = mapped(
+            FaultKind::MotorEfficiency {
+                efficiency: vec![0.0, 1.0, 1.0, 1.0],
+            },
+            [FAILURE_UNIT_MOTOR, FAILURE_TYPE_OFF, 1],
+        );
+        assert!(px4_failure_applies(&motor));
+        let no_fix = mapped(
+            FaultKind::GpsDegraded {
+                fix_type: 0,
+                satellites: 0,
+            },
+            [FAILURE_UNIT_GPS, FAILURE_TYPE_OFF, 0],
+        );
+        assert!(px4_failure_applies(&no_fix));
+        assert!(!px4_failure_applies(&CaseFault::of_kind(
+            FaultKind::BatteryPowerOff
+        )));
     }
 }

@@ -534,43 +534,68 @@ fn the_shipped_px4_sitl_campaign_flies_on_the_emulated_autopilot() {
 #[test]
 fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
     let dir = tempfile::tempdir().expect("temp dir");
-    // Battery power off (123453) maps to MAV_CMD_INJECT_FAILURE battery/off; the emulated
-    // autopilot answers UNSUPPORTED (as PX4 does with SYS_FAILURE_EN=0).
+    // GPS with no satellites (123548, params [0, 3, 0]) maps to MAV_CMD_INJECT_FAILURE
+    // GPS/off; the emulated autopilot answers UNSUPPORTED (as PX4 does with
+    // SYS_FAILURE_EN=0). Battery power off (123453) has a PX4 mapping too (battery/off), but
+    // PX4's only fakes its battery reading: it goes to the simulated battery, never to PX4.
     let yaml = campaign_yaml(
-        &["px4-0"],
+        &["px4-0", "px4-1"],
         ", connect_timeout_s: 30",
-        "  - {id: BATT, frame: rflysim-quadx-default, faults: [battery_off], sequence: hover_batt}\n",
+        "  - {id: GPS, frame: rflysim-quadx-default, faults: [gps_no_fix], sequence: hover_gps}\n\
+         \x20 - {id: BATT, frame: rflysim-quadx-default, faults: [battery_off], sequence: hover_batt}\n",
     )
     .replace("autopilot: builtin", "autopilot: px4")
     .replace(
         "faults:\n",
-        "faults:\n  battery_off: {id: 123453}\n",
+        "faults:\n  battery_off: {id: 123453}\n  gps_no_fix: {id: 123548, params: [0, 3, 0]}\n",
     )
     .replace(
         "sequences:\n",
-        "sequences:\n  hover_batt:\n    - arm\n    - takeoff: {alt_m: 3}\n    - wait: {s: 5}\n    - inject: {fault: battery_off}\n    - wait: {s: 8}\n",
+        "sequences:\n  hover_batt:\n    - arm\n    - takeoff: {alt_m: 3}\n    - wait: {s: 5}\n    - inject: {fault: battery_off}\n    - wait: {s: 8}\n\
+         \x20 hover_gps:\n    - arm\n    - takeoff: {alt_m: 3}\n    - wait: {s: 5}\n    - inject: {fault: gps_no_fix}\n    - wait: {s: 3}\n",
     );
     let c = write_campaign(dir.path(), &yaml);
-    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["px4-0"], &[]);
-    let case = case0(&r);
-    assert_eq!(case["rig"], "px4-0", "{case}");
-    let rejected: Vec<&Value> = case["events"]
-        .as_array()
-        .expect("events")
-        .iter()
-        .filter(|e| e["event"] == "command_rejected")
-        .collect();
+    // One emulator per rig, one flight each: the two cases fly on the two rigs.
+    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["px4-0", "px4-1"], &[]);
+    let cases = r["cases"].as_array().expect("cases");
+    let case = |id: &str| {
+        cases
+            .iter()
+            .find(|c| c["id"] == id)
+            .unwrap_or_else(|| panic!("no case {id}"))
+    };
+    let events = |c: &Value, kind: &str| -> Vec<String> {
+        c["events"]
+            .as_array()
+            .expect("events")
+            .iter()
+            .filter(|e| e["event"] == kind)
+            .map(|e| e["detail"].as_str().unwrap_or("").to_string())
+            .collect()
+    };
+    let gps = case("GPS");
+    let rejected = events(gps, "command_rejected");
     assert!(
-        rejected.iter().any(|e| {
-            let d = e["detail"].as_str().unwrap_or("");
+        rejected.iter().any(|d| {
             d.contains("inject_failure")
                 && d.contains("unsupported")
                 && d.contains("simulator side")
         }),
         "{rejected:?}"
     );
-    // Injected on the simulator instead: with no battery the quad falls, as in SIL.
-    assert_eq!(case["is_fall"], true, "{case}");
+    // Injected on the simulator instead: the simulated GPS lost its fix.
+    assert_eq!(gps["fault_effective"], true, "{}", gps["effect_checks"]);
+    let batt = case("BATT");
+    // Never sent to the autopilot: no injection answered, none refused.
+    assert!(events(batt, "autopilot_injection").is_empty(), "{batt}");
+    assert!(
+        !events(batt, "command_rejected")
+            .iter()
+            .any(|d| d.contains("inject_failure")),
+        "{batt}"
+    );
+    // The simulated battery lost its power: the quad falls, as in SIL.
+    assert_eq!(batt["is_fall"], true, "{batt}");
     assert_eq!(code, 1, "the no_fall gate fails");
 }
 
