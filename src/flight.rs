@@ -16,16 +16,17 @@
 //! sequence, the simulator-side fault injection, the outcome accumulator and the trace are
 //! the same code either way.
 
+pub mod outcome;
 #[cfg(test)]
 mod testplant;
 
-use crate::assess::outcome::{
-    FlightOutcome, MissionCompletion, MissionProblem, OutcomeAccumulator, OutcomeParams,
-};
 use crate::autopilot::{ApMode, ApStatus, Autopilot, AutopilotParams};
 use crate::case::{Case, CaseFault, Trigger};
 use crate::fault::EffectCheck;
 use crate::fault::{FaultKind, Sensor};
+use crate::flight::outcome::{
+    FlightOutcome, MissionCompletion, MissionProblem, OutcomeAccumulator, OutcomeParams,
+};
 use crate::mission::{Actions, CommandTarget, MissionAction, MissionExecutor};
 use crate::signals::{ActuatorCommand, MAX_MOTORS, TruthState};
 use crate::sim::Plant;

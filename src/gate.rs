@@ -31,14 +31,14 @@ pub fn load_campaign(path: &std::path::Path) -> Result<Checked, Vec<Diagnostic>>
 }
 
 /// Evidence settings that cannot produce a verdict on this campaign: a switched-on gate that
-/// cannot fail (see [`crate::assess::gates::GateDef::cannot_fail`]), ELOS parameters or a
+/// cannot fail (see [`crate::results::gates::GateDef::cannot_fail`]), ELOS parameters or a
 /// claimed MTBF with no population to weigh them. Returns (errors, warnings); the one warning
 /// is a campaign with no gate at all, whose every flown case passes. `text` is the campaign
 /// file's text, to locate each problem at its key.
 pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<Diagnostic>) {
     let file = &campaign.source;
     let mut errors = Vec::new();
-    for (gate, why) in crate::assess::gates::cannot_fail(campaign) {
+    for (gate, why) in crate::results::gates::cannot_fail(campaign) {
         let (line, col) = locate(text, "gates", Some(gate));
         errors.push(Diagnostic::new(
             file,
@@ -76,15 +76,15 @@ pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<
     for r in &campaign.requirements {
         let (line, col) = requirement_at(text, &r.id);
         for g in &r.gates {
-            let known = crate::assess::gates::REGISTRY
+            let known = crate::results::gates::REGISTRY
                 .iter()
                 .any(|d| d.name == g.as_str());
-            let on = crate::assess::gates::enabled(&campaign.gates).any(|d| d.name == g.as_str());
+            let on = crate::results::gates::enabled(&campaign.gates).any(|d| d.name == g.as_str());
             if !on {
                 let why = if known {
                     "which the campaign does not switch on under `gates:`".to_string()
                 } else {
-                    let names: Vec<&str> = crate::assess::gates::REGISTRY
+                    let names: Vec<&str> = crate::results::gates::REGISTRY
                         .iter()
                         .map(|d| d.name)
                         .collect();
@@ -115,7 +115,7 @@ pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<
         }
     }
     let mut warnings = Vec::new();
-    if crate::assess::gates::enabled(&campaign.gates)
+    if crate::results::gates::enabled(&campaign.gates)
         .next()
         .is_none()
     {

@@ -25,9 +25,9 @@
 //! layer  4: results
 //! layer  5: sim autopilot
 //! layer  6: mission
-//! layer  7: assess
-//! layer  8: flight
-//! layer  9: hil
+//! layer  7: flight
+//! layer  8: hil
+//! layer  9: assess
 //! layer 10: logs montecarlo search compare
 //! layer 11: runner merge gate
 //! layer 12: report

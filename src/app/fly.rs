@@ -2,7 +2,7 @@
 //! (same flight options, assessment and gates), printed in detail, with the gate's outcome.
 
 use super::{Failure, outln};
-use crate::assess::outcome::FlightOutcome;
+use crate::flight::outcome::FlightOutcome;
 use crate::gate::Outcome;
 use crate::results::{CaseResult, Results};
 use crate::runner::sil::SilExecutor;

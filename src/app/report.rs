@@ -2,10 +2,10 @@
 //! regression section against a baseline; the exit code is the gate's (as `rflysat gate`).
 
 use super::{Failure, note, outln, read_results};
-use crate::assess::fmea::Scale;
 use crate::basics::diag::{Diagnostic, EXIT_GATE_FAILED, EXIT_OK};
 use crate::report::{self, ReportOptions};
 use crate::results::Results;
+use crate::results::fmea::Scale;
 use std::path::PathBuf;
 
 /// What to report.

@@ -20,11 +20,11 @@
 //!   catalog/campaign rating, else from the autopilot's detection (detected → 1, not → 5).
 
 use crate::assess::elos::{self, ElosQuery, GroundRisk};
-use crate::assess::fmea::{self, FailureMode, Scale};
-use crate::assess::outcome::FlightOutcome;
 use crate::assess::profust::{self, ProfustInput};
 use crate::campaign::{Assessment, Density, Elos, Quantity, Reference};
 use crate::case::{Case, CaseFault};
+use crate::flight::outcome::FlightOutcome;
+use crate::results::fmea::{self, FailureMode, Scale};
 use crate::results::{CaseAssessment, DetectionRecord, EventRecord, FmeaRecord, PlotSeries};
 
 /// Campaign-level settings the assessment needs.
@@ -156,8 +156,8 @@ pub fn assess_faults(
 }
 
 /// Snake-case name of a status, as in results.json.
-pub fn status_name(s: crate::assess::outcome::StatusAfterFault) -> &'static str {
-    use crate::assess::outcome::StatusAfterFault::*;
+pub fn status_name(s: crate::flight::outcome::StatusAfterFault) -> &'static str {
+    use crate::flight::outcome::StatusAfterFault::*;
     match s {
         Stable => "stable",
         Shakes => "shakes",
@@ -369,7 +369,7 @@ pub fn occurrence_from_mtbf(mtbf_h: f64) -> u8 {
 
 /// What the simulation showed, in words, for the FMEA "effect" column.
 pub fn effect_text(o: &FlightOutcome) -> String {
-    use crate::assess::outcome::StatusAfterFault::*;
+    use crate::flight::outcome::StatusAfterFault::*;
     let incomplete = o
         .mission
         .as_ref()

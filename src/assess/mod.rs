@@ -4,20 +4,16 @@
 //!   bit-exact with RflySim's reference implementation (`shared/spec/profust.md`).
 //! * [`elos`]: crash probability (Eq. 5) and the equivalent level of safety / required MTBF
 //!   (Eq. 6, Table VI).
-//! * [`fmea`]: RPN, risk level and action priority of failure modes (Tables II–IV, VIII), on the
-//!   paper's 1–5 scale or the AIAG-VDA 1–10 scale.
+//! * [`case`]: the assessment of one flown case (fault effect checks, FMEA ratings from
+//!   `crate::results::fmea`, P_crash, required MTBF) from its trace and outcome.
 //! * [`credibility`]: simulation credibility against real flight (Eq. 7, Table V).
-//! * [`outcome`]: what happened in one SIL flight (fall, fall velocity/energy, status after the
-//!   fault, detection) and the profust indicator series, computed from the streamed trace.
-//! * [`reference`]: what the mission commanded at each instant and the flight's deviation from
-//!   it (what the default indicators score).
+//!
+//! What happened in one flight (fall, status after the fault, mission completion) is computed
+//! online by the flight stage (`crate::flight::outcome`); what the mission commanded at each
+//! instant, which the default indicators score against, is `crate::mission::reference`.
 
 pub mod case;
 pub mod credibility;
 pub mod elos;
-pub mod fmea;
-pub mod gates;
-pub mod outcome;
 pub mod plots;
 pub mod profust;
-pub mod reference;

@@ -96,7 +96,7 @@ pub enum Reference {
     #[default]
     Target,
     /// What the mission commanded at that instant: the deviation of the true position (or
-    /// velocity) from the commanded path (`rflysat::assess::reference`); vel and pos only.
+    /// velocity) from the commanded path (`rflysat::mission::reference`); vel and pos only.
     Mission,
 }
 
@@ -574,7 +574,7 @@ pub enum Criterion {
 /// * `max_hold_error_m` 1.0: half the `drifts_off_track` distance (2 m); settled vehicles
 ///   held their setpoint within 0.25 m, spinning ones wandered 1.0–1.4 m.
 ///
-/// [`HoldProfile`]: crate::assess::outcome::HoldProfile
+/// [`HoldProfile`]: crate::flight::outcome::HoldProfile
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct HoverLimits {

@@ -1,7 +1,7 @@
 //! `rflysat fmea`: RPN, risk level and action priority of the failure modes in a CSV file.
 
-use crate::assess::fmea::{self, FmeaRow, Scale};
 use crate::basics::diag::{Diagnostic, EXIT_INFRA, EXIT_INVALID_INPUT};
+use crate::results::fmea::{self, FmeaRow, Scale};
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 use std::path::PathBuf;

@@ -5,8 +5,8 @@
 //! baseline of another campaign. The work is [`crate::app::report`].
 
 use crate::app::report::ReportRequest;
-use crate::assess::fmea::Scale;
 use crate::cli::fmea::ScaleArg;
+use crate::results::fmea::Scale;
 use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -26,8 +26,8 @@ use super::dataset;
 use super::truedata::read_truedata;
 use super::ulog::read_ulog;
 use crate::assess::case::{AssessContext, assess_faults};
-use crate::assess::outcome::{OutcomeAccumulator, OutcomeParams};
 use crate::campaign::{Assessment, Density, Elos};
+use crate::flight::outcome::{OutcomeAccumulator, OutcomeParams};
 use crate::results::CaseAssessment;
 use crate::signals::{MAX_MOTORS, TruthState};
 use crate::trace::{EventKind, TraceEvent, TraceSink};
@@ -373,9 +373,9 @@ pub fn assess_flight(
             on_ground: -x.pos_ned_m[2] < GROUND_CONTACT_ALT_M,
         };
         acc.set_command(match mission_sp {
-            _ if landing => crate::assess::reference::Commanded::Land,
-            Some(sp) => crate::assess::reference::Commanded::Position(sp),
-            None => crate::assess::reference::Commanded::Nothing,
+            _ if landing => crate::mission::reference::Commanded::Land,
+            Some(sp) => crate::mission::reference::Commanded::Position(sp),
+            None => crate::mission::reference::Commanded::Nothing,
         });
         acc.tick(&truth, mission_sp, landing);
     }

@@ -17,6 +17,8 @@
 //! Conditions are evaluated on what the autopilot reports (its estimate), as a ground
 //! station would, never on ground truth.
 
+pub mod reference;
+
 use crate::autopilot::{ApCommand, ApReject, ApStatus};
 use crate::case::{Condition, Step};
 use nalgebra::Vector3;

@@ -369,7 +369,7 @@ impl Certification {
             });
         }
 
-        let gates = crate::assess::gates::criteria(&meta.gates);
+        let gates = crate::results::gates::criteria(&meta.gates);
         let fr = &meta.assessment.fall;
         let fall_rule = format!(
             "A fall is the first sample below {} m above ground descending faster than {} m/s{}.",

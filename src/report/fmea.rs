@@ -23,9 +23,9 @@
 //! test cannot show. RPN is computed on the mapped ratings; RL stays the paper's Table III
 //! on the original 1–5 ratings (the handbook has no risk-level table).
 
-use crate::assess::fmea::{self, ActionPriority, FailureMode, Scale, action_priority_aiag_vda};
 use crate::results::Results;
 use crate::results::Verdict;
+use crate::results::fmea::{self, ActionPriority, FailureMode, Scale, action_priority_aiag_vda};
 use serde::Serialize;
 
 use super::text::{csv_field, md_cell};

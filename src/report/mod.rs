@@ -20,9 +20,9 @@ pub mod svg;
 mod templates;
 mod text;
 
-use crate::assess::fmea::Scale;
 use crate::basics::fs::write_atomic;
 use crate::results::Results;
+use crate::results::fmea::Scale;
 use sha2::{Digest, Sha256};
 use std::io;
 use std::path::{Path, PathBuf};

@@ -7,6 +7,8 @@
 
 pub mod comparison;
 pub mod credibility;
+pub mod fmea;
+pub mod gates;
 pub mod hold;
 pub mod montecarlo;
 pub mod outcome;
@@ -210,7 +212,7 @@ pub struct CaseAssessment {
     /// End of the flight (s) and why it ended (`sequence_end`, `max_time`, `at_rest_after_crash`).
     pub end_time_s: f64,
     pub end_reason: String,
-    /// Did the vehicle fall (crash)? Rule: see `crate::assess::outcome`.
+    /// Did the vehicle fall (crash)? Rule: see `crate::flight::outcome`.
     pub is_fall: bool,
     /// Which fall rule fired (`descent`, `impact`, `loss_of_control`).
     pub fall_rule: Option<String>,

@@ -2,14 +2,14 @@
 
 use super::CaseExecutor;
 use crate::assess::case::{AssessContext, assess};
-use crate::assess::gates;
-use crate::assess::outcome::FlightOutcome;
 use crate::assess::plots::{PlotPolicy, ReportSink};
 use crate::campaign::Campaign;
 use crate::case::Case;
+use crate::flight::outcome::FlightOutcome;
 use crate::flight::{self, FlightOptions};
 use crate::logs::compare::{self, TrackSink};
 use crate::results::Verdict;
+use crate::results::gates;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
 use crate::trace::{Tee, TraceSink};
 use std::collections::HashMap;

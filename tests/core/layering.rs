@@ -215,13 +215,8 @@ fn an_upward_or_sideways_import_is_reported() {
     );
 }
 
-/// What `report` may name besides `results`, `basics` and itself: the FMEA rating tables
-/// (re-rating on another scale is the FMEA report's own choice) and the gate registry's
-/// pass-criterion text. Neither has a home below `results` yet (docs/architecture.md).
-const REPORT_EXCEPTIONS: &[&str] = &["crate::assess::fmea", "crate::assess::gates::criteria"];
-
-/// Every `crate::` path in `report/` that names a module other than results, basics or report
-/// (and is none of [`REPORT_EXCEPTIONS`]), as `file:line: path`.
+/// Every `crate::` path in `report/` that names a module other than results, basics or report,
+/// as `file:line: path`.
 fn report_imports_beyond_results(src: &Path) -> Vec<String> {
     let mut files = Vec::new();
     rust_files(&src.join("report"), &mut files);
@@ -235,9 +230,6 @@ fn report_imports_beyond_results(src: &Path) -> Vec<String> {
                 continue;
             }
             let text = lines.get(line - 1).copied().unwrap_or("");
-            if REPORT_EXCEPTIONS.iter().any(|e| text.contains(e)) {
-                continue;
-            }
             bad.push(format!(
                 "src/{}:{line}: report imports `{m}`: {}",
                 f.strip_prefix(src).expect("under src").display(),
@@ -266,7 +258,7 @@ fn a_report_import_of_another_stage_is_reported() {
     std::fs::create_dir(src.join("report")).unwrap();
     std::fs::write(
         src.join("report/mod.rs"),
-        "use crate::results::Results;\nuse crate::assess::fmea::Scale;\n\
+        "use crate::results::Results;\nuse crate::results::fmea::Scale;\n\
          // crate::gate in a comment\nfn f() { crate::gate::Outcome::of(r); }\n",
     )
     .unwrap();

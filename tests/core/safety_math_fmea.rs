@@ -1,6 +1,6 @@
 //! FMEA ratings against the paper's Table VIII (FS-X450), and the AIAG-VDA action priority.
 
-use rflysat::assess::fmea::{
+use rflysat::results::fmea::{
     self, ActionPriority, FlightOutcome, RiskLevel, Scale, action_priority_aiag_vda,
     action_priority_paper, detection_from_autopilot, severity_from_outcome,
 };

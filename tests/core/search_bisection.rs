@@ -183,7 +183,7 @@ fn hover_criterion_without_a_hold_profile_is_an_error_not_a_verdict() {
 
 #[test]
 fn hover_limits_are_checked_after_the_settling_time_only() {
-    use rflysat::assess::outcome::HoldProfile;
+    use rflysat::flight::outcome::HoldProfile;
     let limits = campaign::HoverLimits::default();
     // 30 bins: a spin (2 rad/s, heading swept) for 10 s, then held.
     let n = 30;

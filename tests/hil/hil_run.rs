@@ -7,9 +7,9 @@
 
 use crate::hil_common;
 
-use rflysat::assess::outcome::FlightOutcome;
 use rflysat::campaign::{self, Campaign};
 use rflysat::case::{Case, Mode};
+use rflysat::flight::outcome::FlightOutcome;
 use rflysat::flight::{self, FlightOptions};
 use rflysat::hil::emulator::EmulatorConfig;
 use rflysat::hil::rig::fly_on_rig_via;

@@ -2,7 +2,7 @@
 //! exit 2 at the offending key. A campaign with no gate at all is allowed, with a warning.
 //! One registry names every gate the campaign format has.
 
-use rflysat::assess::gates::{REGISTRY, Scope};
+use rflysat::results::gates::{REGISTRY, Scope};
 use std::path::Path;
 use std::process::{Command, Output};
 

@@ -4,9 +4,9 @@
 use crate::report_fixture;
 
 use quick_junit::{NonSuccessKind, Report, TestCaseStatus};
-use rflysat::assess::fmea::Scale;
 use rflysat::report::fmea::FmeaTable;
 use rflysat::report::{self, ReportOptions};
+use rflysat::results::fmea::Scale;
 
 fn rendered(opts: &ReportOptions) -> Vec<(&'static str, String)> {
     let results = report_fixture::results();

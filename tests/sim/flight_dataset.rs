@@ -1,8 +1,8 @@
 //! Data-set cases (classic F450, m = 1.515 kg) from the shipped campaign: motor 2 at 80 %
 //! holds, at 40 % falls; battery power-off at 15 m is a free fall hitting at ≈ 13.4 m/s.
 
-use rflysat::assess::outcome::FlightOutcome;
 use rflysat::flight::fly;
+use rflysat::flight::outcome::FlightOutcome;
 use rflysat::trace::NullSink;
 use std::path::Path;
 

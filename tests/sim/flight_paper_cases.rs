@@ -3,8 +3,8 @@
 //! RT003 (gyroscope Gaussian noise) and RT004 (motor 1 stop) must fall. The outcomes come
 //! from physics + estimator + controller, not from the fault or case names.
 
-use rflysat::assess::outcome::{FlightOutcome, StatusAfterFault};
 use rflysat::flight::fly;
+use rflysat::flight::outcome::{FlightOutcome, StatusAfterFault};
 use rflysat::trace::NullSink;
 use std::path::Path;
 

@@ -34,7 +34,7 @@ use nalgebra::Vector3;
 /// built-in autopilot's velocity-setpoint slew also uses.
 pub const REF_ACCEL_MPS2: f64 = 3.0;
 
-pub use crate::mission::Commanded;
+pub use super::Commanded;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Leg {

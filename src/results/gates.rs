@@ -159,7 +159,7 @@ pub const REGISTRY: &[GateDef] = &[
             (worst.hours > claimed).then(|| {
                 format!(
                     "required MTBF {} h ({}, P_mit {}) > claimed {claimed} h",
-                    crate::assess::elos::hours_text(worst.hours),
+                    crate::basics::num::hours_text(worst.hours),
                     worst.district,
                     worst.mitigation
                 )

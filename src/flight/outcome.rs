@@ -30,7 +30,7 @@
 //!   commanded manoeuvres do not count — > `shake_rms_radps` and > `shake_ratio` × the same
 //!   RMS over the last 5 s before the injection); `drifts_off_track` (true position ever more than
 //!   `drift_m` from the mission's commanded path after the injection, see
-//!   `crate::assess::reference`: a leg flown as commanded is no drift); otherwise `stable`.
+//!   `crate::mission::reference`: a leg flown as commanded is no drift); otherwise `stable`.
 //! * **hold profile** ([`HoldProfile`]) from the first injection to the fall or the end, in
 //!   bins of [`HOLD_BIN_S`]: per bin the largest position error (m) from the hold point (the
 //!   mission setpoint while it lies within 5 m of the injection position, else the injection
@@ -46,10 +46,10 @@
 //!   Beside them, the deviation of the true position and velocity from the mission's command
 //!   at that instant (`pos_dev`, `vel_dev`), which the default indicators score.
 
-use crate::assess::reference::{Commanded, Deviation, PathReference};
 use crate::basics::num::round_np;
 use crate::campaign::{FallRule, FallRuleKind};
 use crate::fault::EffectCheck;
+use crate::mission::reference::{Commanded, Deviation, PathReference};
 pub use crate::results::hold::{HOLD_BIN_S, HoldProfile};
 use crate::signals::TruthState;
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
@@ -169,7 +169,7 @@ pub struct ProfustSeries {
     pub pos: Vec<[f64; 3]>,
     /// True body rates (rad/s); row 0 = zeros.
     pub ang: Vec<[f64; 3]>,
-    /// True position minus the mission's commanded path (m, NED; `crate::assess::reference`);
+    /// True position minus the mission's commanded path (m, NED; `crate::mission::reference`);
     /// row 0 = zeros.
     pub pos_dev: Vec<[f64; 3]>,
     /// True velocity minus the mission's commanded motion (m/s, NED); row 0 = zeros.
@@ -354,7 +354,7 @@ impl OutcomeAccumulator {
     }
 
     /// The mission's command in force from now on: the reference the default indicators and
-    /// the drift rule measure the flight against (`crate::assess::reference`).
+    /// the drift rule measure the flight against (`crate::mission::reference`).
     pub fn set_command(&mut self, c: Commanded) {
         self.commanded = c;
     }
