@@ -407,6 +407,7 @@ impl<P: Plant, A: Pilot> Loop<'_, P, A> {
             battery_v: tr.battery_v,
             battery_soc: tr.battery_soc,
             mass_kg: tr.mass_kg,
+            on_ground: tr.on_ground,
             fault_mask: self.fault_mask(),
             mode: st.mode.code(),
             failsafe: st.failsafe.map_or(0, |f| f.code()),

@@ -27,6 +27,8 @@ pub struct TraceRow {
     pub battery_v: f64,
     pub battery_soc: f64,
     pub mass_kg: f64,
+    /// The vehicle touches the ground (the simulator's contact model).
+    pub on_ground: bool,
     /// Bit i set = fault slot i active.
     pub fault_mask: u32,
     /// [`crate::autopilot::ApMode::code`].
@@ -381,6 +383,7 @@ mod tests {
             battery_v: 16.8,
             battery_soc: 1.0,
             mass_kg: 1.5,
+            on_ground: false,
             fault_mask: 1,
             mode: 3,
             failsafe: 0,

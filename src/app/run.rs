@@ -37,6 +37,8 @@ pub struct RunRequest {
     pub quiet: bool,
     /// PX4 SITL tree for PX4 SITL rigs.
     pub px4: Option<PathBuf>,
+    /// Write no per-case ULog (`OUT/flights/CASE.ulg`).
+    pub no_ulog: bool,
 }
 
 /// Which cases keep their plot series.
@@ -164,6 +166,10 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     exec.sil.plots = plots;
     exec.hil.plots = plots;
     exec.hil.out_dir = Some(out.clone());
+    if !req.no_ulog {
+        exec.sil.flights_dir = Some(out.join("flights"));
+        exec.hil.flights_dir = Some(out.join("flights"));
+    }
     if selected.iter().any(|c| c.mode == Mode::Hil) {
         exec.hil
             .find_px4(req.px4.as_deref())

@@ -40,6 +40,9 @@ pub struct RunArgs {
     /// Keep per-case plot series in the results.
     #[arg(long, value_enum, default_value_t = PlotsArg::Auto)]
     pub plots: PlotsArg,
+    /// Write no per-case ULog (`OUT/flights/CASE.ulg`).
+    #[arg(long)]
+    pub no_ulog: bool,
     /// Quiet: no progress and no list of written files; only warnings, errors, and the
     /// failures (with the headline) when a gate fails or is deferred.
     #[arg(long, short = 'q')]
@@ -68,6 +71,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         },
         quiet: args.quiet,
         px4: args.px4,
+        no_ulog: args.no_ulog,
     };
     super::exit(crate::app::run::run(&req).map(|o| o.code))
 }

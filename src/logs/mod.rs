@@ -13,15 +13,19 @@
 //! * [`compare`]: a simulated flight against its real log ([`compare_outcome`]).
 //! * [`stats`]: post-injection sensor noise, spectrum and response of a log or a trace
 //!   (`rflysat stats LOG`), one definition for real and simulated flights.
+//! * [`ulog_write`]: a small ULog writer (PX4's container format); [`flight_ulog`]: a
+//!   flight's trace as a PX4-shaped ULog (`OUT/flights/CASE.ulg`).
 
 pub mod compare;
 pub mod credibility;
 pub mod dataset;
+pub mod flight_ulog;
 pub mod offline;
 pub mod stats;
 pub mod track;
 pub mod truedata;
 pub mod ulog;
+pub mod ulog_write;
 
 pub use compare::{OutcomeComparison, compare_outcome};
 

@@ -12,7 +12,11 @@
 //!
 //! What a log cannot tell is supplied conservatively, and documented here:
 //! * **Ground contact** (for the `impact` and `loss_of_control` rules): the vehicle counts as
-//!   on the ground when it is less than [`GROUND_CONTACT_ALT_M`] above its take-off point.
+//!   on the ground when it is less than [`GROUND_CONTACT_ALT_M`] above its take-off point
+//!   (a log written by rflysat states it: `rflysat_ground_contact`).
+//! * **rflysat's own ULogs** (`OUT/flights/CASE.ulg`) also state the truth
+//!   (`*_groundtruth` topics, preferred over the estimate), the injection (`rflysat_fault`)
+//!   and the failsafes (`rflysat_failsafe`); a landing mode there is a commanded landing.
 //! * **Attitude** (tilt at contact, max tilt): the ULog's `vehicle_attitude`; a truth folder
 //!   has none, so its tilt is taken as level and only the speed rules can fire at contact.
 //! * **Commanded landing**: a ULog `vehicle_status` landing/descend/RTL mode entered before
@@ -55,6 +59,9 @@ pub struct LogSample {
     pub att_q: Option<[f64; 4]>,
     /// Mission position setpoint, NED from the take-off point (m); NaN where unknown.
     pub sp_ned_m: [f64; 3],
+    /// Ground contact as the log states it (rflysat's own logs); `None`: judged from the
+    /// height ([`GROUND_CONTACT_ALT_M`]).
+    pub on_ground: Option<bool>,
 }
 
 /// A log reduced to what the assessment needs.
@@ -68,6 +75,10 @@ pub struct LogFlight {
     pub arm_t_s: Option<f64>,
     /// Autopilot failsafe/landing mode entries (name, t_s) — ULog `vehicle_status` only.
     pub failsafes: Vec<(&'static str, f64)>,
+    /// For a log that states its own failsafes (written by rflysat): when a landing was
+    /// commanded (PX4 AUTO_LAND / DESCEND entered: true, left: false). Empty otherwise, and
+    /// then the failsafe entries above say when a landing began.
+    pub landing: Vec<(f64, bool)>,
 }
 
 /// PX4 `nav_state` values that mean a failsafe reaction (hold, RTL, land, descend,
@@ -127,6 +138,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
                         .as_ref()
                         .and_then(|c| c.sequence.position_setpoint_at(t[r] - t[0]))
                         .unwrap_or([f64::NAN; 3]),
+                    on_ground: None,
                 }
             })
             .collect();
@@ -136,6 +148,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
             fault_marker_t_s: None,
             arm_t_s: Some(t[0]),
             failsafes: Vec::new(),
+            landing: Vec::new(),
         });
     }
     let u = read_ulog(path)?;
@@ -175,18 +188,33 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
                     .unwrap_or([0.0; 3]),
                 att_q: held(&u.attitude, s.t_s),
                 sp_ned_m: sp,
+                on_ground: held(&u.ground_contact, s.t_s),
             }
         })
         .collect();
     let mut failsafes = Vec::new();
+    let mut landing = Vec::new();
     let mut prev = None;
-    for st in &u.status {
-        if prev != Some(st.nav_state)
-            && let Some(name) = failsafe_nav_state(st.nav_state)
-        {
-            failsafes.push((name, st.t_s));
+    if u.states_own_events() {
+        // rflysat's own log: failsafes as it recorded them; a landing mode is a commanded
+        // landing, not a failsafe by itself.
+        failsafes.extend(u.failsafe_events.iter().map(|t| ("failsafe", *t)));
+        for st in &u.status {
+            let lands = matches!(st.nav_state, 12 | 18);
+            if prev.is_none_or(|p| matches!(p, 12 | 18) != lands) {
+                landing.push((st.t_s, lands));
+            }
+            prev = Some(st.nav_state);
         }
-        prev = Some(st.nav_state);
+    } else {
+        for st in &u.status {
+            if prev != Some(st.nav_state)
+                && let Some(name) = failsafe_nav_state(st.nav_state)
+            {
+                failsafes.push((name, st.t_s));
+            }
+            prev = Some(st.nav_state);
+        }
     }
     Ok(LogFlight {
         kind: "ulog",
@@ -194,6 +222,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
         fault_marker_t_s: u.fault_marker_t_s(),
         arm_t_s: arm,
         failsafes,
+        landing,
     })
 }
 
@@ -317,8 +346,16 @@ pub fn assess_flight(
     let mut injected = false;
     let mut failsafes = flight.failsafes.iter().peekable();
     let mut landing = false;
+    let mut landing_changes = flight.landing.iter().peekable();
     let mut hold: Option<Vector3<f64>> = None;
     for x in s {
+        while let Some(&&(tl, on)) = landing_changes.peek() {
+            if tl > x.t_s {
+                break;
+            }
+            landing = on;
+            landing_changes.next();
+        }
         while let Some(&&(kind, tf)) = failsafes.peek() {
             if tf > x.t_s {
                 break;
@@ -370,7 +407,9 @@ pub fn assess_flight(
             battery_soc: 0.0,
             mass_kg: opt.mass_kg,
             wind_ned_mps: Vector3::zeros(),
-            on_ground: -x.pos_ned_m[2] < GROUND_CONTACT_ALT_M,
+            on_ground: x
+                .on_ground
+                .unwrap_or(-x.pos_ned_m[2] < GROUND_CONTACT_ALT_M),
         };
         acc.set_command(match mission_sp {
             _ if landing => crate::assess::reference::Commanded::Land,

@@ -62,6 +62,8 @@ pub struct Status {
     pub arming_state: u8,
     /// PX4 `nav_state` (e.g. 14 offboard, 18 land, 5 hold after a failsafe).
     pub nav_state: u8,
+    /// PX4 `failsafe` flag (false where the log has no such field).
+    pub failsafe: bool,
 }
 
 /// A three-component sample on the log's time axis.
@@ -113,17 +115,37 @@ pub struct UlogFlight {
     pub battery: Vec<Battery>,
     pub commands: Vec<Command>,
     pub status: Vec<Status>,
+    /// Where position, attitude and rates came from: `groundtruth` (the
+    /// `*_groundtruth` topics of a simulated flight, preferred when logged) or `estimate`.
+    pub truth_source: &'static str,
+    /// Injections a log written by rflysat states (`rflysat_fault` with `active`), s.
+    pub fault_injections: Vec<f64>,
+    /// Failsafes a log written by rflysat states (`rflysat_failsafe`), s.
+    pub failsafe_events: Vec<f64>,
+    /// Ground contact changes a log written by rflysat states (`rflysat_ground_contact`).
+    pub ground_contact: Vec<(f64, bool)>,
     /// `None` for a complete file; otherwise what broke (the data above is what preceded it).
     pub damage: Option<String>,
 }
 
 impl UlogFlight {
-    /// The first fault-injection marker (`vehicle_command` 183, param1 999).
+    /// The first injection: rflysat's own `rflysat_fault` record if the log has one, else
+    /// the first fault-injection marker (`vehicle_command` 183, param1 999).
     pub fn fault_marker_t_s(&self) -> Option<f64> {
-        self.commands
+        self.fault_injections.first().copied().or_else(|| {
+            self.commands
+                .iter()
+                .find(|c| c.is_fault_marker())
+                .map(|c| c.t_s)
+        })
+    }
+
+    /// Whether the log was written by rflysat (it states its injections and failsafes in
+    /// `rflysat_fault` / `rflysat_failsafe`).
+    pub fn states_own_events(&self) -> bool {
+        self.topics
             .iter()
-            .find(|c| c.is_fault_marker())
-            .map(|c| c.t_s)
+            .any(|t| t == "rflysat_fault" || t == "rflysat_failsafe")
     }
 
     /// The first arm command.
@@ -169,6 +191,12 @@ impl UlogFlight {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Sink {
     LocalPosition,
+    LocalPositionGt,
+    AttitudeGt,
+    AngularVelocityGt,
+    RflysatFault,
+    RflysatFailsafe,
+    RflysatGround,
     LocalPositionSetpoint,
     TrajectorySetpoint,
     Attitude,
@@ -187,6 +215,16 @@ fn topic_fields(topic: &str) -> Option<(Sink, Vec<&'static str>)> {
     let f = |s: &[&'static str]| s.to_vec();
     Some(match topic {
         "vehicle_local_position" => (Sink::LocalPosition, f(&["x", "y", "z", "vx", "vy", "vz"])),
+        "vehicle_local_position_groundtruth" => {
+            (Sink::LocalPositionGt, f(&["x", "y", "z", "vx", "vy", "vz"]))
+        }
+        "vehicle_attitude_groundtruth" => (Sink::AttitudeGt, f(&["q[0]", "q[1]", "q[2]", "q[3]"])),
+        "vehicle_angular_velocity_groundtruth" => {
+            (Sink::AngularVelocityGt, f(&["xyz[0]", "xyz[1]", "xyz[2]"]))
+        }
+        "rflysat_fault" => (Sink::RflysatFault, f(&["active"])),
+        "rflysat_failsafe" => (Sink::RflysatFailsafe, f(&["count"])),
+        "rflysat_ground_contact" => (Sink::RflysatGround, f(&["on_ground"])),
         "vehicle_local_position_setpoint" => (Sink::LocalPositionSetpoint, f(&["x", "y", "z"])),
         "trajectory_setpoint" => (
             Sink::TrajectorySetpoint,
@@ -225,7 +263,7 @@ fn topic_fields(topic: &str) -> Option<(Sink, Vec<&'static str>)> {
                 "command", "param1", "param2", "param3", "param4", "param5", "param6", "param7",
             ]),
         ),
-        "vehicle_status" => (Sink::Status, f(&["arming_state", "nav_state"])),
+        "vehicle_status" => (Sink::Status, f(&["arming_state", "nav_state", "failsafe"])),
         _ => return None,
     })
 }
@@ -350,7 +388,17 @@ fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
             t_s,
             arming_state: v[0] as u8,
             nav_state: v[1] as u8,
+            failsafe: v[2] == 1.0,
         }),
+        Sink::RflysatFault => {
+            if v[0] == 1.0 {
+                flight.fault_injections.push(t_s)
+            }
+        }
+        Sink::RflysatFailsafe => flight.failsafe_events.push(t_s),
+        Sink::RflysatGround => flight.ground_contact.push((t_s, v[0] == 1.0)),
+        // Collected separately by the reader (they replace the estimate when present).
+        Sink::LocalPositionGt | Sink::AttitudeGt | Sink::AngularVelocityGt => {}
     }
 }
 
@@ -393,6 +441,9 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     let mut gyro_rates: Vec<Sample3> = Vec::new();
     let mut angvel_rates: Vec<Sample3> = Vec::new();
     let mut trajectory_sp: Vec<Sample3> = Vec::new();
+    let mut gt_position: Vec<LocalPosition> = Vec::new();
+    let mut gt_attitude: Vec<(f64, [f64; 4])> = Vec::new();
+    let mut gt_rates: Vec<Sample3> = Vec::new();
     let mut values = Vec::with_capacity(17);
     let result = read_file_with_simple_callback(path_str, &mut |msg| {
         if let Message::Data(d) = msg {
@@ -434,6 +485,21 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
                         v: [values[0], values[1], values[2]],
                     }),
                     Sink::AngularVelocity | Sink::SensorCombined => {}
+                    Sink::LocalPositionGt if plan.multi_id == 0 => {
+                        gt_position.push(LocalPosition {
+                            t_s,
+                            pos_ned_m: [values[0], values[1], values[2]],
+                            vel_ned_mps: [values[3], values[4], values[5]],
+                        })
+                    }
+                    Sink::AttitudeGt if plan.multi_id == 0 => {
+                        gt_attitude.push((t_s, [values[0], values[1], values[2], values[3]]))
+                    }
+                    Sink::AngularVelocityGt if plan.multi_id == 0 => gt_rates.push(Sample3 {
+                        t_s,
+                        v: [values[0], values[1], values[2]],
+                    }),
+                    Sink::LocalPositionGt | Sink::AttitudeGt | Sink::AngularVelocityGt => {}
                     _ => push(&mut flight, plan, t_s, &values),
                 }
             }
@@ -473,6 +539,19 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     }
     if flight.position_setpoint.is_empty() {
         flight.position_setpoint = trajectory_sp;
+    }
+    flight.truth_source = "estimate";
+    // A simulated flight's ground truth is what happened to the vehicle: prefer it.
+    if !gt_position.is_empty() {
+        flight.local_position = gt_position;
+        flight.truth_source = "groundtruth";
+        if !gt_attitude.is_empty() {
+            flight.attitude = gt_attitude;
+        }
+        if !gt_rates.is_empty() {
+            flight.rates = gt_rates;
+            flight.rates_source = Some("vehicle_angular_velocity_groundtruth");
+        }
     }
     flight.topics = topics.into_iter().collect();
     Ok(flight)

@@ -14,8 +14,8 @@
 
 use super::CaseExecutor;
 use super::sil::{
-    SilExecutor, assess_context, case_indices, result_shell, summary_line, with_assessment,
-    with_error,
+    SilExecutor, assess_context, case_indices, flight_ulog_sink, result_shell, summary_line,
+    with_assessment, with_error,
 };
 use crate::assess::case::{AssessContext, assess};
 use crate::assess::plots::{PlotPolicy, ReportSink};
@@ -25,6 +25,7 @@ use crate::flight::{FlightError, FlightOptions};
 use crate::hil::px4::Px4Tree;
 use crate::hil::rig::{AttemptEnv, RigPool, compatible_rigs, fly_attempt, starts_px4};
 use crate::results::{CaseResult, Verdict};
+use crate::trace::{Tee, TraceSink};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -44,6 +45,8 @@ pub struct HilExecutor<'a> {
     px4: Vec<Option<Px4Tree>>,
     /// Where attempts keep their files (PX4 console, ULog): `OUT/artifacts/`.
     pub out_dir: Option<PathBuf>,
+    /// Where each flown case's own ULog goes (`OUT/flights/`); `None` writes none.
+    pub flights_dir: Option<PathBuf>,
 }
 
 impl<'a> HilExecutor<'a> {
@@ -57,6 +60,7 @@ impl<'a> HilExecutor<'a> {
             max_attempts: DEFAULT_MAX_ATTEMPTS,
             px4: vec![None; campaign.rigs.len()],
             out_dir: None,
+            flights_dir: None,
         }
     }
 
@@ -156,7 +160,17 @@ impl CaseExecutor for HilExecutor<'_> {
                 attempt: shell.attempts.len() + 1,
                 listener: listener.as_ref(),
             };
-            let (flown, rig_run) = fly_attempt(case, &rig, &env, &self.options, &mut sink);
+            // Each attempt writes the case's ULog afresh: the last attempt's stays.
+            let mut ulog = match flight_ulog_sink(self.flights_dir.as_deref(), case) {
+                Ok(u) => u,
+                Err(e) => return with_error(shell, Verdict::Error, e),
+            };
+            let mut sinks: Vec<&mut dyn TraceSink> = vec![&mut sink];
+            if let Some(u) = ulog.as_mut() {
+                sinks.push(u);
+            }
+            let (flown, rig_run) = fly_attempt(case, &rig, &env, &self.options, &mut Tee { sinks });
+            drop(ulog);
             drop(listener);
             drop(lease);
             shell.rig = Some(rig.name.clone());

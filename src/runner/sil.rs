@@ -9,10 +9,12 @@ use crate::campaign::Campaign;
 use crate::case::Case;
 use crate::flight::{self, FlightOptions};
 use crate::logs::compare::{self, TrackSink};
+use crate::logs::flight_ulog::FlightUlogSink;
 use crate::results::Verdict;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
 use crate::trace::{Tee, TraceSink};
 use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 
 /// Flies SIL cases of one campaign.
 pub struct SilExecutor<'a> {
@@ -21,6 +23,22 @@ pub struct SilExecutor<'a> {
     index_of: HashMap<String, usize>,
     pub plots: PlotPolicy,
     pub options: FlightOptions,
+    /// Where each flown case's ULog goes (`OUT/flights/`); `None` writes none.
+    pub flights_dir: Option<PathBuf>,
+}
+
+/// The ULog of case `id` in `dir`: `dir/ID.ulg` with the id made file-safe.
+pub fn flight_ulog_path(dir: &Path, id: &str) -> PathBuf {
+    dir.join(format!("{}.ulg", crate::basics::ids::sanitize(id)))
+}
+
+/// Starts the ULog of `case` when `dir` is given; an error names the file.
+pub fn flight_ulog_sink(dir: Option<&Path>, case: &Case) -> Result<Option<FlightUlogSink>, String> {
+    let Some(dir) = dir else { return Ok(None) };
+    let path = flight_ulog_path(dir, &case.id);
+    FlightUlogSink::create(&path, &case.id)
+        .map(Some)
+        .map_err(|e| format!("flight log {}: {e}", path.display()))
 }
 
 impl<'a> SilExecutor<'a> {
@@ -30,6 +48,7 @@ impl<'a> SilExecutor<'a> {
             index_of: case_indices(campaign),
             plots: PlotPolicy::auto(selected_cases),
             options: FlightOptions::for_campaign(campaign),
+            flights_dir: None,
         }
     }
 
@@ -51,12 +70,19 @@ impl SilExecutor<'_> {
         let mut sink = ReportSink::new(self.plots);
         // The flown track, only for cases compared with a real log (`credibility:`).
         let mut track = compare::wants_track(self.campaign, &case.id).then(TrackSink::default);
-        let flown = if track.is_none() && extra.is_none() {
+        let mut ulog = match flight_ulog_sink(self.flights_dir.as_deref(), case) {
+            Ok(u) => u,
+            Err(e) => return (with_error(shell, Verdict::Error, e), None),
+        };
+        let flown = if track.is_none() && extra.is_none() && ulog.is_none() {
             flight::fly_with(case, &self.options, &mut sink)
         } else {
             let mut sinks: Vec<&mut dyn TraceSink> = vec![&mut sink];
             if let Some(t) = track.as_mut() {
                 sinks.push(t);
+            }
+            if let Some(u) = ulog.as_mut() {
+                sinks.push(u);
             }
             if let Some(x) = extra {
                 sinks.push(x);

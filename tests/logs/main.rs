@@ -8,6 +8,7 @@ mod logs_campaign;
 mod logs_common;
 mod logs_credibility;
 mod logs_dataset;
+mod logs_flight_ulog;
 mod logs_sensor_agreement;
 mod logs_stats;
 mod logs_ulog;
