@@ -103,6 +103,131 @@ pub fn parse<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<
     serde_saphyr::from_str::<T>(text).map_err(|e| saphyr_diag(&e, file))
 }
 
+/// Largest file [`parse_all`] splits to find more than one type error.
+const MAX_SPLIT_BYTES: usize = 1024 * 1024;
+/// Most items [`parse_all`] parses one at a time.
+const MAX_SPLIT_ITEMS: usize = 200;
+
+/// [`parse`], reporting every type error of a file whose YAML is well formed, one per item.
+///
+/// serde stops at the first error, so after a type error (unknown key, wrong type, missing
+/// field) each top-level entry of the file — each list item, and each entry of the mappings
+/// named in `collections`, on a line of its own — is parsed again alone: the file with every
+/// other entry blanked (lines kept, so locations stay those of the file) and the top-level keys
+/// in `keep` (required scalars such as `name`) left in. A syntax error is reported alone, as
+/// the YAML after it cannot be trusted.
+pub fn parse_all<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &Path,
+    keep: &[&str],
+    collections: &[&str],
+) -> Result<T, Vec<Diagnostic>> {
+    let first = match parse::<T>(text, file) {
+        Ok(v) => return Ok(v),
+        Err(d) => d,
+    };
+    let well_formed = serde_saphyr::from_str::<serde::de::IgnoredAny>(text).is_ok();
+    if !well_formed || text.len() > MAX_SPLIT_BYTES {
+        return Err(vec![first]);
+    }
+    let mut all = vec![first];
+    for masked in item_texts(text, keep, collections) {
+        if let Err(d) = parse::<T>(&masked, file) {
+            let artefact = d.message.contains("alias")
+                || d.message.contains("anchor")
+                || keep
+                    .iter()
+                    .any(|k| d.message.starts_with(&format!("missing field `{k}`")));
+            if !artefact {
+                all.push(d);
+            }
+        }
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    all.retain(|d| seen.insert((d.line, d.col, d.message.clone())));
+    all.sort_by_key(|d| (d.line, d.col));
+    Err(all)
+}
+
+/// The texts [`parse_all`] parses: one per item, every other item's lines blanked.
+fn item_texts(text: &str, keep: &[&str], collections: &[&str]) -> Vec<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let indent = |l: &str| l.len() - l.trim_start_matches(' ').len();
+    let content = |l: &str| {
+        let t = l.trim_start_matches(' ');
+        !t.is_empty() && !t.starts_with('#')
+    };
+    let top: Vec<usize> = (0..lines.len())
+        .filter(|&i| {
+            let l = lines[i];
+            content(l)
+                && indent(l) == 0
+                && !l.starts_with('-')
+                && !l.starts_with("...")
+                && !l.starts_with('%')
+        })
+        .collect();
+    // (section header line, item start, item end); a whole section starts at its header.
+    let mut units: Vec<(usize, usize, usize)> = Vec::new();
+    let mut kept = vec![false; lines.len()];
+    for (k, &h) in top.iter().enumerate() {
+        let end = top.get(k + 1).copied().unwrap_or(lines.len());
+        let key = lines[h].split(':').next().unwrap_or("").trim();
+        if keep.contains(&key) {
+            kept[h..end].iter_mut().for_each(|x| *x = true);
+            continue;
+        }
+        let value_inline = lines[h]
+            .split_once(':')
+            .is_some_and(|(_, v)| content(v.trim_start()));
+        let body: Vec<usize> = (h + 1..end).filter(|&i| content(lines[i])).collect();
+        let mut starts = Vec::new();
+        if !value_inline && let Some(&f) = body.first() {
+            let c = indent(lines[f]);
+            let list = lines[f][c..].starts_with('-');
+            if list || (c > 0 && collections.contains(&key)) {
+                let mut ok = true;
+                for &i in &body {
+                    let ci = indent(lines[i]);
+                    if ci < c || (ci == c && list != lines[i][c..].starts_with('-')) {
+                        ok = false;
+                    }
+                    if ci == c {
+                        starts.push(i);
+                    }
+                }
+                if !ok {
+                    starts.clear();
+                }
+            }
+        }
+        if starts.len() < 2 {
+            units.push((h, h, end));
+        } else {
+            for (j, &st) in starts.iter().enumerate() {
+                units.push((h, st, starts.get(j + 1).copied().unwrap_or(end)));
+            }
+        }
+    }
+    if let Some(&f) = top.first() {
+        kept[..f].iter_mut().for_each(|x| *x = true);
+    }
+    units.truncate(MAX_SPLIT_ITEMS);
+    units
+        .iter()
+        .map(|&(h, a, b)| {
+            let mut out = String::with_capacity(text.len());
+            for (i, l) in lines.iter().enumerate() {
+                if kept[i] || i == h || (a..b).contains(&i) {
+                    out.push_str(l);
+                }
+                out.push('\n');
+            }
+            out
+        })
+        .collect()
+}
+
 /// Read a file as UTF-8 text; the error says what was expected.
 pub fn read_text(path: &Path) -> Result<String, Diagnostic> {
     let bytes = std::fs::read(path)

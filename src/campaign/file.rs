@@ -297,10 +297,59 @@ pub enum StepDef {
     Land,
 }
 
+/// One written step: a named step, or a bare `inject`, which injects the case's own faults
+/// (those that start at their inject step and no step of the sequence injects by name).
+#[derive(Debug, Clone)]
+pub enum StepItem {
+    Step(StepDef),
+    InjectCaseFaults,
+}
+
+impl<'de> Deserialize<'de> for StepItem {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = StepItem;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a step: `arm`, `inject`, `{wait: {s: 5}}`, ...")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<StepItem, E> {
+                if v == "inject" {
+                    return Ok(StepItem::InjectCaseFaults);
+                }
+                StepDef::deserialize(de::value::StrDeserializer::<E>::new(v)).map(StepItem::Step)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<StepItem, A::Error> {
+                let step = StepDef::deserialize(de::value::MapAccessDeserializer::new(&mut m))?;
+                if m.next_key::<de::IgnoredAny>()?.is_some() {
+                    return Err(de::Error::custom(
+                        "a step is one key (`- wait: {s: 5}`); put each step in its own list item",
+                    ));
+                }
+                Ok(StepItem::Step(step))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl JsonSchema for StepItem {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "StepItem".into()
+    }
+    fn json_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let step = g.subschema_for::<StepDef>();
+        schemars::json_schema!({
+            "description": "A step; a bare `inject` injects the case's own faults.",
+            "anyOf": [step, {"const": "inject"}]
+        })
+    }
+}
+
 /// A sequence: structured steps, or a legacy RflySim control-sequence string.
 #[derive(Debug)]
 pub enum SequenceDef {
-    Steps(Vec<At<StepDef>>),
+    Steps(Vec<At<StepItem>>),
     Legacy(String),
 }
 
@@ -316,7 +365,7 @@ impl<'de> Deserialize<'de> for SequenceDef {
                 Ok(SequenceDef::Legacy(v.to_string()))
             }
             fn visit_seq<A: SeqAccess<'de>>(self, s: A) -> Result<SequenceDef, A::Error> {
-                Vec::<At<StepDef>>::deserialize(de::value::SeqAccessDeserializer::new(s))
+                Vec::<At<StepItem>>::deserialize(de::value::SeqAccessDeserializer::new(s))
                     .map(SequenceDef::Steps)
             }
         }
@@ -329,7 +378,7 @@ impl JsonSchema for SequenceDef {
         "SequenceDef".into()
     }
     fn json_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
-        let steps = g.subschema_for::<Vec<StepDef>>();
+        let steps = g.subschema_for::<Vec<StepItem>>();
         schemars::json_schema!({
             "description": "Structured steps, or a legacy RflySim control sequence (\"2,1;1,1,5;2,3,0,0,-15;...\").",
             "anyOf": [{"type": "string"}, steps]

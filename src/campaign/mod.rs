@@ -62,7 +62,8 @@ pub struct Campaign {
 }
 
 /// Load, validate and expand a campaign file. Every problem found is returned, each located
-/// as `FILE:LINE:COL`; a YAML syntax or type error stops parsing at the first one.
+/// as `FILE:LINE:COL`. A YAML syntax error stops at the first one; type errors (unknown keys,
+/// wrong types) are reported one per item, and the checks after them run once there are none.
 pub fn load(path: &Path) -> Result<Campaign, Vec<Diagnostic>> {
     let text = yaml::read_text(path).map_err(|d| vec![d])?;
     parse_str(&text, path)
@@ -71,7 +72,8 @@ pub fn load(path: &Path) -> Result<Campaign, Vec<Diagnostic>> {
 /// [`load`] on text already read; `path` names the file in diagnostics and locates sibling
 /// `frames/` and relative catalog paths.
 pub fn parse_str(text: &str, path: &Path) -> Result<Campaign, Vec<Diagnostic>> {
-    let file: CampaignFile = yaml::parse(text, path).map_err(|d| vec![d])?;
+    let file: CampaignFile =
+        yaml::parse_all(text, path, &["name", "id"], &["faults", "sequences"])?;
     expand::resolve(file, text, path)
 }
 

@@ -901,10 +901,21 @@ fn trace_rows(results: &Results) -> Vec<TraceRow> {
             kind,
             id: t.id.clone(),
             text: t.text.clone(),
+            // A hazard is tested by the cases tracing to it and by those tracing to a
+            // requirement that mitigates it (`hazards:` of the requirement).
             links: results
                 .cases
                 .iter()
-                .filter(|c| c.traces.iter().any(|x| x == &t.id))
+                .filter(|c| {
+                    c.traces.iter().any(|x| {
+                        x == &t.id
+                            || (kind == "hazard"
+                                && meta
+                                    .requirements
+                                    .iter()
+                                    .any(|r| &r.id == x && r.hazards.contains(&t.id)))
+                    })
+                })
                 .map(|c| TraceLink {
                     case: c.id.clone(),
                     faults: fault_list(c),

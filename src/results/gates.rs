@@ -129,8 +129,8 @@ pub const REGISTRY: &[GateDef] = &[
         cannot_fail: |_, c| {
             if c.densities.is_empty() || c.mitigations.is_empty() {
                 Some(
-                    "mtbf_required_le_claimed cannot fail: the campaign has no `population` \
-                     and `mitigations`, so no required MTBF (Eq. 6) is computed"
+                    "mtbf_required_le_claimed cannot fail: the campaign has no `population`, \
+                     so no required MTBF (Eq. 6) is computed"
                         .into(),
                 )
             } else if !c

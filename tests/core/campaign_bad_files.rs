@@ -179,3 +179,57 @@ fn an_implausible_density_is_a_located_warning() {
         "{stderr}"
     );
 }
+
+/// A file whose YAML is well formed but has type errors in several items (an unknown top-level
+/// key, a misspelt key in a fault, in a case and in a step, a wrong type in another case) gets
+/// every one of them in one pass, each located, not only the first serde meets.
+#[test]
+fn every_type_error_of_a_well_formed_file_is_reported_in_one_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("typos.yaml");
+    std::fs::write(
+        &f,
+        "name: b
+id: b
+faults:
+  w: {kind: motor_efficiency, with: {efficiency: [0.5]}, onsett: step}
+  g: {kind: wind_gust, with: {peak_mps: 5, gusts_per_min: 3}}
+sequences:
+  s: [arm, {wiat: {s: 5}}]
+  t: [arm, {wait: {s: 5}}]
+cases:
+- {id: C1, frame: feisi-fs-x200, faults: [w], sequenc: s}
+- {id: C2, frame: feisi-fs-x200, sequence: t, seed: -3}
+- {id: C3, frame: feisi-fs-x200, sequence: t}
+gate: {no_fall: true}
+",
+    )
+    .unwrap();
+    let cwd = tempfile::tempdir().unwrap();
+    let out = validate(&f, cwd.path());
+    let stderr = assert_rejected_cleanly(&out, cwd.path());
+    for (at, want) in [
+        ("4:", "unknown field `onsett`"),
+        ("7:", "unknown variant `wiat`"),
+        ("10:", "unknown field `sequenc`"),
+        ("11:", "expected a whole number, zero or more"),
+        ("13:1:", "unknown field `gate`"),
+    ] {
+        let prefix = format!("{}:{at}", f.display());
+        assert!(
+            stderr
+                .lines()
+                .any(|l| l.starts_with(&prefix) && l.contains(want)),
+            "expected `{prefix}… {want}` in\n{stderr}"
+        );
+    }
+    assert!(!stderr.contains(":12:"), "C3 is fine:\n{stderr}");
+    // A syntax error is reported alone.
+    std::fs::write(&f, "name: b\nid: b\ncases: [\ngate: {no_fall: true}\n").unwrap();
+    let stderr = assert_rejected_cleanly(&validate(&f, cwd.path()), cwd.path());
+    assert_eq!(
+        stderr.lines().filter(|l| l.contains("typos.yaml:")).count(),
+        1,
+        "{stderr}"
+    );
+}

@@ -473,3 +473,118 @@ fn the_case_limit_counts_monte_carlo_seeds_the_matrix_and_searches_together_befo
     // Under the limit, the same shapes expand: 11 cases × 100 seeds.
     assert_eq!(parse(&seeded_cases(11, 100, "")).cases.len(), 1100);
 }
+
+/// Three faults × one sequence with a bare `inject`: each case injects its own faults at that
+/// step, as the same sequence with named injects would (same hash); the faults listed after a
+/// named inject or with their own onset are left to it.
+const BARE: &str = "
+name: t
+id: t
+faults:
+  noise: {id: 1E298, params: [5]}
+  bias: {id: 1E297, params: [40]}
+  late: {id: 1E297, params: [20], onset: {at_s: 4}}
+sequences:
+  bare: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 3}}, inject, {wait: {s: 3}}]
+  named: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 3}}, {inject: {fault: noise}}, {inject: {fault: bias}}, {wait: {s: 3}}]
+matrix:
+  frames: [feisi-fs-x200]
+  faults: [noise, bias, [noise, bias], [bias, late]]
+  sequences: [bare]
+";
+
+#[test]
+fn a_bare_inject_injects_the_cases_own_faults() {
+    let c = parse(BARE);
+    let ids: Vec<&str> = c.cases.iter().map(|k| k.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        [
+            "feisi-fs-x200-noise-bare-s1",
+            "feisi-fs-x200-bias-bare-s1",
+            "feisi-fs-x200-noise+bias-bare-s1",
+            "feisi-fs-x200-bias+late-bare-s1",
+        ]
+    );
+    assert_eq!(c.cases[0].sequence[3], Step::Inject { fault: 0 });
+    assert_eq!(c.cases[1].sequence[3], Step::Inject { fault: 0 });
+    assert_eq!(c.cases[2].sequence[3], Step::Inject { fault: 0 });
+    assert_eq!(c.cases[2].sequence[4], Step::Inject { fault: 1 });
+    assert!(matches!(c.cases[2].sequence[5], Step::Wait { .. }));
+    // `late` keeps its own onset; the bare inject takes only `bias`.
+    let bl = &c.cases[3];
+    assert_eq!(bl.sequence[3], Step::Inject { fault: 0 });
+    assert!(matches!(bl.sequence[4], Step::Wait { .. }));
+    assert_eq!(bl.faults[0].onset, Trigger::AtStep);
+    assert_eq!(bl.faults[1].onset, Trigger::AtTime { t_s: 4.0 });
+    // The same flight written with named injects has the same hash.
+    let named = parse(
+        &BARE
+            .replace("  sequences: [bare]", "  sequences: [named]")
+            .replace(
+                "  faults: [noise, bias, [noise, bias], [bias, late]]",
+                "  faults: [[noise, bias]]",
+            ),
+    );
+    assert_eq!(named.cases[0].hash, c.cases[2].hash);
+    assert_eq!(named.cases[0].sequence, c.cases[2].sequence);
+}
+
+#[test]
+fn a_bare_inject_with_a_named_one_takes_the_rest() {
+    let text = BARE
+        .replace(
+            "  bare: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 3}}, inject, {wait: {s: 3}}]",
+            "  bare: [arm, {inject: {fault: bias}}, {wait: {s: 3}}, inject, {wait: {s: 3}}]",
+        )
+        .replace(
+            "  faults: [noise, bias, [noise, bias], [bias, late]]",
+            "  faults: [[noise, bias]]",
+        );
+    let c = parse(&text);
+    assert_eq!(
+        c.cases[0].sequence,
+        [
+            Step::Arm,
+            Step::Inject { fault: 1 },
+            Step::Wait { s: 3.0 },
+            Step::Inject { fault: 0 },
+            Step::Wait { s: 3.0 }
+        ]
+    );
+}
+
+#[test]
+fn a_bare_inject_in_a_case_without_faults_is_a_located_error() {
+    let text = BARE.replace(
+        "  faults: [noise, bias, [noise, bias], [bias, late]]",
+        "  faults: [noise, []]",
+    );
+    let e = errors(&text);
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].starts_with("test.yaml:9:54: sequence `bare`: a bare `inject` injects the case's own faults, but case `feisi-fs-x200-nofault-bare-s1` has no faults"),
+        "{e:?}"
+    );
+    // Only faults with their own onset: nothing is left for the bare inject.
+    let text = BARE.replace(
+        "  faults: [noise, bias, [noise, bias], [bias, late]]",
+        "  faults: [late]",
+    );
+    let e = errors(&text);
+    assert!(
+        e.iter().any(
+            |m| m.starts_with("test.yaml:9:54:") && m.contains("has none left to inject: late")
+        ),
+        "{e:?}"
+    );
+    // A fault the case lists and the sequence never injects stays an error.
+    let text = BARE
+        .replace(
+            "  faults: [noise, bias, [noise, bias], [bias, late]]",
+            "  faults: [noise]",
+        )
+        .replace("{wait: {s: 3}}, inject,", "{wait: {s: 3}},");
+    let e = errors(&text);
+    assert!(e.iter().any(|m| m.contains("never injects it")), "{e:?}");
+}

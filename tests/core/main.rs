@@ -11,6 +11,7 @@ mod frames_files;
 mod layering;
 mod montecarlo_families;
 mod montecarlo_wilson;
+mod options_act;
 mod profust_cli;
 mod profust_golden;
 mod profust_reference;

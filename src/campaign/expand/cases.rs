@@ -253,9 +253,55 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
     let mut sequence = Vec::new();
     let mut injected = vec![false; n_named];
     let mut cleared = vec![false; n_named];
+    // A bare `inject` takes the case's faults that start at their inject step and that no
+    // step injects by name.
+    let by_name: BTreeSet<&str> = seq
+        .steps
+        .iter()
+        .filter_map(|s| match s {
+            SeqStep::InjectNamed(n, ..) => Some(n.as_str()),
+            _ => None,
+        })
+        .collect();
+    let case_own: Vec<usize> = templates
+        .iter()
+        .enumerate()
+        .filter(|(_, (n, t))| {
+            matches!(
+                t.onset.as_ref().map(|o| &o.value),
+                None | Some(OnsetDef::Step)
+            ) && !by_name.contains(n)
+        })
+        .map(|(i, _)| i)
+        .collect();
     for s in &seq.steps {
         match s {
             SeqStep::Plain(p) => sequence.push(p.clone()),
+            SeqStep::InjectCase(l, c) => {
+                if case_own.is_empty() {
+                    let why = if n_named == 0 {
+                        "has no faults (fly a no-fault baseline with a sequence without `inject`)"
+                            .to_string()
+                    } else {
+                        format!(
+                            "has none left to inject: {} (a bare `inject` takes the faults that start at their inject step and no step injects by name)",
+                            named.join(", ")
+                        )
+                    };
+                    cx.err_at(
+                        *l,
+                        *c,
+                        format!(
+                            "sequence `{}`: a bare `inject` injects the case's own faults, but case `{}` {why}",
+                            spec.sequence.value, spec.id
+                        ),
+                    );
+                }
+                for &i in &case_own {
+                    injected[i] = true;
+                    sequence.push(Step::Inject { fault: i });
+                }
+            }
             SeqStep::InjectImplicit(k) => sequence.push(Step::Inject { fault: n_named + k }),
             SeqStep::InjectNamed(n, l, c) | SeqStep::ClearNamed(n, l, c) => {
                 let is_inject = matches!(s, SeqStep::InjectNamed(..));

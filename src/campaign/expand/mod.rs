@@ -12,6 +12,7 @@ mod sequences;
 
 use super::file::{
     CampaignFile, CaseDef, ClearDef, FaultDef, FrameRef, OnsetDef, SeedsDef, SequenceDef, StepDef,
+    StepItem,
 };
 use super::legacy::{self, LegacyCmd};
 use super::model::{
@@ -275,6 +276,11 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
             );
         }
         mitigations.push(m.value);
+    }
+    // A population without `mitigations` is flown unmitigated (P_mit = 0), so the required MTBF
+    // (Eq. 6) and the ELOS verdict come of it rather than an empty table read as a pass.
+    if mitigations.is_empty() && !densities.is_empty() {
+        mitigations.push(0.0);
     }
     let elos = match &file.elos {
         Some(e) => {

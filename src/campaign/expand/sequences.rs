@@ -8,6 +8,8 @@ pub(super) enum SeqStep {
     InjectNamed(String, usize, usize),
     ClearNamed(String, usize, usize),
     InjectImplicit(usize),
+    /// A bare `inject`: the case's own faults, at this line and column.
+    InjectCase(usize, usize),
 }
 
 pub(super) struct SequenceTemplate {
@@ -35,7 +37,14 @@ pub(super) fn resolve_sequence(
             for s in list {
                 let bad = |cx: &mut Ctx, m: String| cx.err(s, m);
                 let finite3 = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
-                let step = match &s.value {
+                let def = match &s.value {
+                    StepItem::Step(d) => d,
+                    StepItem::InjectCaseFaults => {
+                        steps.push(SeqStep::InjectCase(s.line, s.col));
+                        continue;
+                    }
+                };
+                let step = match def {
                     StepDef::Arm => Step::Arm,
                     StepDef::Disarm => Step::Disarm,
                     StepDef::Land => Step::Land,
