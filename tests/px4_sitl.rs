@@ -573,3 +573,178 @@ fn a_catalog_fault_mapped_to_px4s_failure_injection_goes_to_px4_and_its_reaction
         "{g}"
     );
 }
+
+/// A seeded xorshift64 generator: the kill schedule is the same on every run.
+struct Seeded(u64);
+
+impl Seeded {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+
+    /// Uniform in [lo, hi).
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// PX4 working directories of the run under `out` that have a live process, as
+/// (directory, its PIDs), in name order.
+fn live_px4_workdirs(out: &Path) -> Vec<(PathBuf, Vec<u32>)> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(out.join("artifacts/.px4-work"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    dirs.sort();
+    dirs.into_iter()
+        .filter_map(|d| {
+            let pids = processes_mentioning(&d.display().to_string());
+            (!pids.is_empty()).then_some((d, pids))
+        })
+        .collect()
+}
+
+/// The case id in a PX4 working directory's name (`CASE-iN-aN-PID`).
+fn workdir_case(dir: &Path) -> String {
+    let name = dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    name.rsplitn(4, '-').nth(3).unwrap_or("").to_string()
+}
+
+#[test]
+fn px4_killed_at_random_moments_loses_no_case_and_leaves_no_process() {
+    // Issue 16 item 3 with PX4 rigs: five hover cases on two PX4 instances; PX4 is killed
+    // (SIGKILL) at seeded random moments of its attempts — from start-up to the landing —
+    // three times, at most once per case (a case has three attempts). Each hit attempt must
+    // be a rig error retried on a fresh PX4, and the run must lose nothing.
+    let ids = ["K1", "K2", "K3", "K4", "K5"];
+    let cases: String = ids
+        .iter()
+        .map(|id| {
+            format!("  - {{id: {id}, frame: rflysim-quadx-default, faults: [], sequence: hover}}\n")
+        })
+        .collect();
+    let Some(t) = Setup::new("px4_killed_at_random_moments", &[0, 5], &cases, "") else {
+        return;
+    };
+    let out = &t.out;
+    let started = Instant::now();
+    let run = start_run(&t.campaign, out, &t.px4, &[]);
+    let mut rng = Seeded(0x5EED_1603);
+    const KILLS: usize = 3;
+    // (case hit, seconds into the run when its PX4 was killed)
+    let mut hits: Vec<(String, f64)> = Vec::new();
+    let mut misses = 0usize;
+    // The next victim: (directory, when to kill it).
+    let mut aim: Option<(PathBuf, Instant)> = None;
+    let mut seen: Vec<PathBuf> = Vec::new();
+    let mut run = run;
+    let deadline = Instant::now() + RUN_WATCHDOG;
+    while hits.len() < KILLS {
+        assert!(Instant::now() < deadline, "run did not finish");
+        if run.0.try_wait().expect("wait").is_some() {
+            break; // the run ended first: fewer kills
+        }
+        let live = live_px4_workdirs(out);
+        if aim.is_none() {
+            // The next PX4 attempt not aimed at yet, of a case not hit yet.
+            if let Some((d, _)) = live.iter().find(|(d, _)| {
+                !seen.contains(d) && !hits.iter().any(|(c, _)| *c == workdir_case(d))
+            }) {
+                seen.push(d.clone());
+                // A moment in its attempt: PX4's start-up, pre-roll, the estimator's wait,
+                // take-off or the hover (wall seconds after its process was first seen).
+                let after = Duration::from_secs_f64(rng.uniform(0.0, 3.0));
+                aim = Some((d.clone(), Instant::now() + after));
+            }
+        }
+        if let Some((d, at)) = aim.clone()
+            && Instant::now() >= at
+        {
+            aim = None;
+            let console = std::fs::read_to_string(d.join("px4-console.txt")).unwrap_or_default();
+            let pids = live
+                .iter()
+                .find(|(l, _)| *l == d)
+                .map(|(_, p)| p.clone())
+                .unwrap_or_default();
+            // Gone already, or landing: too late to be sure the attempt is still flying.
+            if pids.is_empty() || console.contains("Landing detected") {
+                misses += 1;
+                continue;
+            }
+            for pid in &pids {
+                let _ = Command::new("kill")
+                    .arg("-KILL")
+                    .arg(pid.to_string())
+                    .status();
+            }
+            hits.push((workdir_case(&d), started.elapsed().as_secs_f64()));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (code, r) = finish_run(run, out); // also: no PX4 process of the run left
+    let wall_s = started.elapsed().as_secs_f64();
+    eprintln!(
+        "PX4 killed {} times ({misses} aimed too late), at {hits:?}; run {wall_s:.1} s",
+        hits.len()
+    );
+    let summary: Vec<String> = r["cases"]
+        .as_array()
+        .expect("cases")
+        .iter()
+        .map(|c| {
+            format!(
+                "{} {} attempts={} {}",
+                c["id"],
+                c["verdict"],
+                c["attempts"].as_array().map_or(0, Vec::len),
+                c["error"].as_str().unwrap_or("")
+            )
+        })
+        .collect();
+    eprintln!("{summary:#?}");
+    assert!(!hits.is_empty(), "no PX4 attempt could be hit");
+    assert_eq!(code, 0, "every case passes on its retry: {summary:#?}");
+    // results.json complete: every case, flown, passed.
+    let mut retried = 0usize;
+    let all = r["cases"].as_array().expect("cases");
+    assert_eq!(all.len(), ids.len(), "{r}");
+    for id in ids {
+        let c = case(&r, id);
+        assert_eq!(c["verdict"], "pass", "{id}: {summary:#?}");
+        assert!(
+            c["rig_run"]["sim_s"].as_f64().is_some_and(|s| s > 10.0),
+            "{id}: {}",
+            c["rig_run"]
+        );
+        let failed: Vec<&str> = c["attempts"]
+            .as_array()
+            .map(|a| a.iter().filter_map(Value::as_str).collect())
+            .unwrap_or_default();
+        // Every failed attempt is a rig error naming the rig and what ended it; a hit case
+        // has at least one. (A loaded machine can add a rig error of its own, e.g. an
+        // unacknowledged command: retried like the others, so not counted against the run.)
+        for a in &failed {
+            assert!(a.starts_with("rig px4-"), "{id}: {a}");
+        }
+        if hits.iter().any(|(h, _)| h == id) {
+            assert!(
+                failed
+                    .iter()
+                    .any(|a| a.contains("PX4 exited") || a.contains("link lost")),
+                "{id}: hit, but no attempt ended by PX4's end: {failed:?}"
+            );
+        }
+        retried += failed.len();
+    }
+    assert!(
+        retried >= hits.len(),
+        "{retried} retries for {} kills",
+        hits.len()
+    );
+}

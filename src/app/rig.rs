@@ -128,8 +128,8 @@ pub fn emulate(req: &EmulateRequest) -> Result<(), Failure> {
     let opts = LinkOptions {
         connect_timeout: timeout,
         read_poll: Duration::from_millis(10),
-        system_id: 1,
-        component_id: 1,
+        system_id: crate::hil::emulator::SYSTEM_ID,
+        component_id: crate::hil::emulator::COMPONENT_ID,
         ..LinkOptions::default()
     };
     let stop = std::sync::atomic::AtomicBool::new(false);

@@ -2,8 +2,10 @@
 //! behind the MAVLink HIL link, answering like PX4 does. HIL_SENSOR (+ HIL_GPS) in →
 //! `Autopilot::update` → HIL_ACTUATOR_CONTROLS out (time echoed, lockstep flag); 1 Hz
 //! HEARTBEAT (autopilot 12); COMMAND_LONG answered with COMMAND_ACK through
-//! `Autopilot::command`; SET_POSITION_TARGET_LOCAL_NED followed in OFFBOARD. The whole HIL
-//! path can then be exercised without PX4.
+//! `Autopilot::command`; SET_POSITION_TARGET_LOCAL_NED followed in OFFBOARD; PX4's parameter
+//! protocol on a small table of its own ([`PARAMS`]) and MAV_CMD_INJECT_FAILURE answered the
+//! way PX4 answers it (DENIED while `SYS_FAILURE_EN` is 0; motor failures acted on). The whole HIL path can then be
+//! exercised without PX4.
 //!
 //! Like PX4 SITL it ignores HIL_SENSOR stamped 0 (PX4's lockstep clock starts at the first
 //! nonzero sensor time) and answers only from the [`PREROLL_STEPS`]-th stamped one on, so
@@ -21,8 +23,8 @@ use mavlink::dialects::common::{
     ATTITUDE_DATA, COMMAND_ACK_DATA, COMMAND_LONG_DATA, EXTENDED_SYS_STATE_DATA, HEARTBEAT_DATA,
     HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA, HilActuatorControlsFlags,
     LOCAL_POSITION_NED_DATA, MavAutopilot, MavCmd, MavLandedState, MavMessage, MavModeFlag,
-    MavResult, MavState, MavType, MavVtolState, PositionTargetTypemask,
-    SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavParamType, MavResult, MavState, MavType, MavVtolState, PARAM_VALUE_DATA,
+    PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use nalgebra::Vector3;
 use std::sync::Arc;
@@ -39,8 +41,48 @@ use super::messages::{
 /// was seen to answer from the 9th–14th.
 pub const PREROLL_STEPS: u64 = 10;
 
-/// PX4's default take-off height (MIS_TAKEOFF_ALT), m.
-const DEFAULT_TAKEOFF_ALT_M: f64 = 2.5;
+/// MAVLink system id the emulator sends as and answers to (PX4 SITL instance 0's MAV_SYS_ID).
+pub const SYSTEM_ID: u8 = 1;
+/// MAVLink component id the emulator sends as and answers to (PX4's autopilot component).
+pub const COMPONENT_ID: u8 = 1;
+
+/// One parameter of the emulated autopilot: PX4's name, its MAVLink type (INT32 or REAL32,
+/// as PX4 has it) and its default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamDef {
+    pub name: &'static str,
+    pub int: bool,
+    pub default: f64,
+    /// What it does in the emulator.
+    pub effect: &'static str,
+}
+
+/// The emulator's parameters, in index order (PARAM_VALUE's `param_index`). Each one acts on
+/// the emulator as PX4's parameter of that name acts on PX4; PX4's defaults.
+pub const PARAMS: [ParamDef; 2] = [
+    ParamDef {
+        name: "SYS_FAILURE_EN",
+        int: true,
+        default: 0.0,
+        effect: "1 enables MAV_CMD_INJECT_FAILURE handling; with 0 every injection is DENIED",
+    },
+    ParamDef {
+        name: "MIS_TAKEOFF_ALT",
+        int: false,
+        default: 2.5,
+        effect: "take-off height above home, m, when MAV_CMD_NAV_TAKEOFF gives no altitude (NaN) or AUTO.TAKEOFF is selected",
+    },
+];
+const PARAM_SYS_FAILURE_EN: usize = 0;
+const PARAM_MIS_TAKEOFF_ALT: usize = 1;
+
+/// FAILURE_UNIT of a motor (MAV_CMD_INJECT_FAILURE param1): the only unit the emulator acts on.
+const FAILURE_UNIT_MOTOR: u8 = 101;
+/// FAILURE_TYPE "ok" (clears the failure) and "off".
+const FAILURE_TYPE_OK: u8 = 0;
+const FAILURE_TYPE_OFF: u8 = 1;
+/// Motor instances PX4's failure injector addresses (1-based; 0 = all).
+const MAX_MOTOR_INSTANCE: u8 = 8;
 
 /// What the emulated autopilot needs to know about the vehicle and the site.
 #[derive(Debug, Clone)]
@@ -181,6 +223,8 @@ pub fn serve_with_command_link(
     };
     let mut em = Emulator {
         cmd,
+        params: PARAMS.iter().map(|p| p.default).collect(),
+        motors_off: 0,
         stamped_sensors: 0,
         next_cmd_heartbeat_us: 0,
         ap: Autopilot::new(&cfg.frame, cfg.params.clone()),
@@ -230,6 +274,10 @@ impl CommandLink {
 
 struct Emulator {
     cmd: Option<CommandLink>,
+    /// Current values of [`PARAMS`], same order.
+    params: Vec<f64>,
+    /// Motors stopped by an accepted MAV_CMD_INJECT_FAILURE (bit i = motor i + 1).
+    motors_off: u16,
     /// HIL_SENSOR messages stamped > 0 received so far.
     stamped_sensors: u64,
     /// Simulated time of the next HEARTBEAT on the command link, µs.
@@ -339,8 +387,14 @@ impl Emulator {
                     }
                     self.telemetry(&mut w, s.time_usec)?;
                     let mut controls = [0.0f32; 16];
-                    for (c, m) in controls.iter_mut().zip(cmd.as_slice()) {
-                        *c = *m as f32;
+                    for (i, (c, m)) in controls.iter_mut().zip(cmd.as_slice()).enumerate() {
+                        // A motor failed by injection outputs nothing, whatever the controller
+                        // asks (as PX4's failure injector does to its motor outputs).
+                        *c = if self.motors_off & (1 << i) != 0 {
+                            0.0
+                        } else {
+                            *m as f32
+                        };
                     }
                     let mode = if cmd.armed {
                         MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED
@@ -399,6 +453,50 @@ impl Emulator {
                     ..COMMAND_ACK_DATA::default()
                 });
                 self.send_gcs(w, &ack)
+            }
+            MavMessage::PARAM_REQUEST_READ(q) if addressed(q.target_system, q.target_component) => {
+                let i = if q.param_index >= 0 {
+                    usize::try_from(q.param_index).ok()
+                } else {
+                    param_index(&q.param_id[..])
+                };
+                // A name or index it does not have: PX4 says so on its console only.
+                match i.filter(|&i| i < PARAMS.len()) {
+                    Some(i) => {
+                        let v = self.param_value(i);
+                        self.send_gcs(w, &v)
+                    }
+                    None => Ok(()),
+                }
+            }
+            MavMessage::PARAM_REQUEST_LIST(q) if addressed(q.target_system, q.target_component) => {
+                for i in 0..PARAMS.len() {
+                    let v = self.param_value(i);
+                    self.send_gcs(w, &v)?;
+                }
+                Ok(())
+            }
+            MavMessage::PARAM_SET(p) if addressed(p.target_system, p.target_component) => {
+                // Acted on only for a known name and the parameter's own type, as PX4 does
+                // ("param types mismatch" otherwise, on its console only: nothing is sent).
+                let Some(i) = param_index(&p.param_id[..]) else {
+                    return Ok(());
+                };
+                let def = &PARAMS[i];
+                if p.param_type != param_type(def) {
+                    return Ok(());
+                }
+                let value = if def.int {
+                    f64::from(p.param_value.to_bits() as i32)
+                } else {
+                    f64::from(p.param_value)
+                };
+                if !value.is_finite() {
+                    return Ok(());
+                }
+                self.params[i] = value;
+                let v = self.param_value(i);
+                self.send_gcs(w, &v)
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp) => {
                 self.rep.setpoints += 1;
@@ -540,7 +638,7 @@ impl Emulator {
                 let alt_m = if c.param7.is_finite() {
                     f64::from(c.param7) - self.home_alt_msl_m
                 } else {
-                    DEFAULT_TAKEOFF_ALT_M
+                    self.params[PARAM_MIS_TAKEOFF_ALT]
                 };
                 self.offboard = false;
                 self.ap.command(ApCommand::Takeoff { alt_m })
@@ -551,8 +649,7 @@ impl Emulator {
             }
             MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u8, c.param3 as u8),
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => Ok(()),
-            // No autopilot-internal failure is emulated: PX4 answers UNSUPPORTED too when
-            // SYS_FAILURE_EN is off.
+            MavCmd::MAV_CMD_INJECT_FAILURE => return self.inject_failure(c),
             _ => return MavResult::MAV_RESULT_UNSUPPORTED,
         };
         match outcome {
@@ -561,6 +658,58 @@ impl Emulator {
             Err(ApReject::InvalidParam) => MavResult::MAV_RESULT_DENIED,
             Err(_) => MavResult::MAV_RESULT_DENIED,
         }
+    }
+
+    /// MAV_CMD_INJECT_FAILURE (param1 unit, param2 type, param3 instance, 0 = all), answered
+    /// as PX4 v1.15 answers it: DENIED while SYS_FAILURE_EN is 0 (PX4's MAVLink receiver);
+    /// with it on, a motor "off" or "ok" (PX4's failure injector) is ACCEPTED and acted on,
+    /// and everything the emulator does not implement is UNSUPPORTED (PX4's answer for a
+    /// failure it does not implement). Units PX4 SITL implements elsewhere (GPS, battery, …)
+    /// are among those the emulator refuses, so a rig that falls back to the simulator side
+    /// on a refusal can be tested with it.
+    fn inject_failure(&mut self, c: &COMMAND_LONG_DATA) -> MavResult {
+        if self.params[PARAM_SYS_FAILURE_EN] == 0.0 {
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        let whole = |x: f32| {
+            (x.is_finite() && x >= 0.0 && x.fract() == 0.0 && x <= 255.0).then_some(x as u8)
+        };
+        let (Some(unit), Some(kind), Some(instance)) =
+            (whole(c.param1), whole(c.param2), whole(c.param3))
+        else {
+            return MavResult::MAV_RESULT_UNSUPPORTED;
+        };
+        if unit != FAILURE_UNIT_MOTOR || instance > MAX_MOTOR_INSTANCE {
+            return MavResult::MAV_RESULT_UNSUPPORTED;
+        }
+        let mask: u16 = if instance == 0 {
+            (1 << MAX_MOTOR_INSTANCE) - 1
+        } else {
+            1 << (instance - 1)
+        };
+        match kind {
+            FAILURE_TYPE_OFF => self.motors_off |= mask,
+            FAILURE_TYPE_OK => self.motors_off &= !mask,
+            _ => return MavResult::MAV_RESULT_UNSUPPORTED,
+        }
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    /// PARAM_VALUE of parameter `i` (INT32 values bytewise in the float field, as PX4 sends).
+    fn param_value(&self, i: usize) -> MavMessage {
+        let def = &PARAMS[i];
+        let v = self.params[i];
+        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value: if def.int {
+                f32::from_bits(v as i32 as u32)
+            } else {
+                v as f32
+            },
+            param_count: PARAMS.len() as u16,
+            param_index: i as u16,
+            param_id: def.name.into(),
+            param_type: param_type(def),
+        })
     }
 
     fn set_mode(&mut self, main: u8, sub: u8) -> Result<(), ApReject> {
@@ -581,7 +730,7 @@ impl Emulator {
             (PX4_MAIN_AUTO, PX4_SUB_TAKEOFF) => {
                 self.offboard = false;
                 self.ap.command(ApCommand::Takeoff {
-                    alt_m: DEFAULT_TAKEOFF_ALT_M,
+                    alt_m: self.params[PARAM_MIS_TAKEOFF_ALT],
                 })
             }
             (PX4_MAIN_AUTO, PX4_SUB_LAND | PX4_SUB_RTL) => {
@@ -610,6 +759,27 @@ fn autopilot_version() -> MavMessage {
             | 0xFF,
         ..Default::default()
     })
+}
+
+/// Is a parameter message for the emulator? Its own system id, and its own component or all
+/// components (0), as PX4's parameter manager checks.
+fn addressed(system: u8, component: u8) -> bool {
+    system == SYSTEM_ID && (component == COMPONENT_ID || component == 0)
+}
+
+/// The MAVLink type of a parameter (PX4 has only INT32 and REAL32 ones).
+fn param_type(def: &ParamDef) -> MavParamType {
+    if def.int {
+        MavParamType::MAV_PARAM_TYPE_INT32
+    } else {
+        MavParamType::MAV_PARAM_TYPE_REAL32
+    }
+}
+
+/// Index in [`PARAMS`] of the name in a PARAM_* `param_id`.
+fn param_index(id: &[u8]) -> Option<usize> {
+    let name = super::messages::char_text(id);
+    PARAMS.iter().position(|p| p.name == name)
 }
 
 fn has(bits: u32, group: u32) -> bool {

@@ -444,6 +444,64 @@ pub fn accept_within(listener: &TcpListener, timeout: Duration) -> Result<TcpStr
     }
 }
 
+/// Receive buffer asked for on UDP links, bytes. PX4 SITL in lockstep runs several times
+/// faster than real time and streams its ground-station telemetry on its own (simulated)
+/// clock, so bursts of hundreds of datagrams arrive while the lockstep loop is busy; Linux's
+/// default (net.core.rmem_default, 208 KiB, a few hundred small datagrams once the kernel's
+/// per-datagram overhead is counted) was seen to overflow (RcvbufErrors), losing PX4's
+/// STATUSTEXT and ACKs. The kernel caps the request at net.core.rmem_max.
+pub const UDP_RECEIVE_BUFFER_BYTES: usize = 4 << 20;
+
+/// Ask for a receive buffer of `bytes` on `socket` (SO_RCVBUF). Best effort: a kernel that
+/// refuses or caps it leaves the link working as before, so the result is not an error.
+fn request_receive_buffer(socket: &UdpSocket, bytes: usize) {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        let v = libc::c_int::try_from(bytes).unwrap_or(libc::c_int::MAX);
+        // SAFETY: a valid open socket descriptor, a pointer to a c_int that outlives the
+        // call and its exact size, as setsockopt(2) requires.
+        unsafe {
+            libc::setsockopt(
+                socket.as_raw_fd(),
+                libc::SOL_SOCKET,
+                libc::SO_RCVBUF,
+                (&v as *const libc::c_int).cast(),
+                std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+            );
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = (socket, bytes);
+}
+
+/// The receive buffer the kernel gave `socket`, bytes (SO_RCVBUF as read back: Linux reports
+/// twice the usable size it granted), or `None` where it cannot be read.
+pub fn receive_buffer_bytes(socket: &UdpSocket) -> Option<usize> {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        let mut v: libc::c_int = 0;
+        let mut len = std::mem::size_of::<libc::c_int>() as libc::socklen_t;
+        // SAFETY: as in request_receive_buffer; `len` holds the buffer's size and is updated.
+        let rc = unsafe {
+            libc::getsockopt(
+                socket.as_raw_fd(),
+                libc::SOL_SOCKET,
+                libc::SO_RCVBUF,
+                (&mut v as *mut libc::c_int).cast(),
+                &mut len,
+            )
+        };
+        (rc == 0).then(|| usize::try_from(v).ok()).flatten()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = socket;
+        None
+    }
+}
+
 fn from_stream(
     stream: Stream,
     opts: &LinkOptions,
@@ -459,6 +517,7 @@ fn from_stream(
             tcp = Some(s.try_clone().map_err(ctx)?);
         }
         Stream::Udp { socket, .. } => {
+            request_receive_buffer(socket, UDP_RECEIVE_BUFFER_BYTES);
             socket.set_read_timeout(Some(opts.read_poll)).map_err(ctx)?;
             socket
                 .set_write_timeout(Some(opts.write_timeout))
@@ -566,6 +625,27 @@ impl LinkWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_udp_link_asks_for_a_larger_receive_buffer_than_the_default() {
+        let fresh = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let default = receive_buffer_bytes(&fresh).expect("SO_RCVBUF readable");
+        let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let probe = socket.try_clone().unwrap();
+        let _link = from_udp(socket, None, &LinkOptions::default()).unwrap();
+        let got = receive_buffer_bytes(&probe).expect("SO_RCVBUF readable");
+        // Linux grants min(request, net.core.rmem_max) and reports twice that.
+        let cap = std::fs::read_to_string("/proc/sys/net/core/rmem_max")
+            .ok()
+            .and_then(|t| t.trim().parse::<usize>().ok());
+        match cap {
+            Some(max) => assert_eq!(got, 2 * UDP_RECEIVE_BUFFER_BYTES.min(max), "{default}"),
+            None => assert!(got >= default),
+        }
+        if cap.is_some_and(|max| 2 * max > default) {
+            assert!(got > default, "{got} vs default {default}");
+        }
+    }
 
     #[test]
     fn serial_paths_may_contain_colons_and_take_an_optional_baud() {

@@ -26,8 +26,10 @@ pub const FAILURE_INJECTION_PARAM: &str = "SYS_FAILURE_EN";
 const RETRY: Duration = Duration::from_millis(500);
 /// Give up on a parameter this long (simulated) after its first request …
 const GIVE_UP: Duration = Duration::from_secs(4);
-/// … and at least this long on the wall clock (a fast lockstep compresses simulated time).
-const GIVE_UP_WALL: Duration = Duration::from_secs(1);
+/// … and at least this long on the wall clock (a fast lockstep compresses simulated time, and
+/// on a loaded machine PX4's MAVLink thread was seen to stay silent for over 1 s of wall time
+/// while its simulator thread kept stepping: 8 reads unanswered, a case error).
+const GIVE_UP_WALL: Duration = Duration::from_secs(5);
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stage {

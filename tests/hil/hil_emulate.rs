@@ -66,3 +66,65 @@ fn the_emulated_autopilot_arms_takes_off_and_hovers_through_the_link() {
     assert!(rep.sensors > 0 && rep.commands >= 2);
     assert!((alt_m - 2.0).abs() < 0.3, "altitude {alt_m}");
 }
+
+/// `rflysat rig emulate` questioned by a pymavlink ground station (tests/peers/param_client.py,
+/// an independent MAVLink implementation): PX4's parameter protocol on the emulator's table,
+/// and failure-injection answers that follow SYS_FAILURE_EN.
+#[test]
+fn the_emulated_autopilot_answers_parameters_and_injections_as_px4_does() {
+    let test = "the_emulated_autopilot_answers_parameters_and_injections_as_px4_does";
+    if !hil_common::python_peer_available(test) {
+        return;
+    }
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/param_client.py");
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .args(["--rflysat", env!("CARGO_BIN_EXE_rflysat")])
+        .output()
+        .expect("run the pymavlink client");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).expect("client report");
+    eprintln!("{r}");
+    // PX4 SITL instance 0's ids.
+    assert_eq!(r["heartbeat"]["system"], 1, "{r}");
+    assert_eq!(r["heartbeat"]["component"], 1, "{r}");
+    let int32 = 6; // MAV_PARAM_TYPE_INT32
+    let real32 = 9; // MAV_PARAM_TYPE_REAL32
+    // The list: every parameter of the table once, in index order, with its own type.
+    let list = r["list"].as_array().expect("list");
+    let table = rflysat::hil::emulator::PARAMS;
+    assert_eq!(list.len(), table.len(), "{r}");
+    for (i, (got, def)) in list.iter().zip(table.iter()).enumerate() {
+        assert_eq!(got["id"], def.name, "{r}");
+        assert_eq!(got["index"], i, "{r}");
+        assert_eq!(got["count"], table.len(), "{r}");
+        assert_eq!(got["type"], if def.int { int32 } else { real32 }, "{r}");
+        assert_eq!(got["value"].as_f64(), Some(def.default), "{r}");
+    }
+    assert_eq!(r["read"]["id"], "SYS_FAILURE_EN", "{r}");
+    assert_eq!(r["read"]["value"], 0, "{r}");
+    // A REAL32 set of an INT32 parameter is dropped unanswered: the next answer is the read's.
+    assert_eq!(r["mismatch"]["value"], 0, "{r}");
+    // Another system's request and an unknown name get no answer: the next is index 1's.
+    assert_eq!(r["wrong_id"]["id"], table[1].name, "{r}");
+    assert_eq!(r["wrong_id"]["index"], 1, "{r}");
+    // A set with the parameter's own type is answered with the new value.
+    assert_eq!(r["set"]["id"], "SYS_FAILURE_EN", "{r}");
+    assert_eq!(r["set"]["value"], 1, "{r}");
+    assert_eq!(r["set"]["type"], int32, "{r}");
+    // Enabled: a motor failure is accepted (and cleared), a GPS failure is not implemented.
+    let accepted = 0; // MAV_RESULT_ACCEPTED
+    let denied = 2; // MAV_RESULT_DENIED
+    let unsupported = 3; // MAV_RESULT_UNSUPPORTED
+    assert_eq!(r["inject"]["motor_off"], accepted, "{r}");
+    assert_eq!(r["inject"]["gps_off"], unsupported, "{r}");
+    assert_eq!(r["inject"]["motor_ok"], accepted, "{r}");
+    // Disabled again: denied, as PX4's MAVLink receiver does with SYS_FAILURE_EN = 0.
+    assert_eq!(r["set0"]["value"], 0, "{r}");
+    assert_eq!(r["inject_disabled"], denied, "{r}");
+    assert_eq!(r["emulator_exit"], 0, "{r}");
+}

@@ -522,17 +522,22 @@ fn the_shipped_px4_sitl_campaign_flies_on_the_emulated_autopilot() {
 }
 
 #[test]
-#[ignore = "broken by the PX4 merge (a10a2b5): a PX4 rig now sets SYS_FAILURE_EN over MAVLink before arming and `rig emulate` has no parameter protocol yet; rewritten on branch px4 (4fd0d66), to land with the emulator's PARAM_* support"]
 fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
     let dir = tempfile::tempdir().expect("temp dir");
     // GPS with no satellites (123548, params [0, 3, 0]) maps to MAV_CMD_INJECT_FAILURE
-    // GPS/off; the emulated autopilot answers UNSUPPORTED (as PX4 does with
-    // SYS_FAILURE_EN=0). Battery power off (123453) has a PX4 mapping too (battery/off), but
-    // PX4's only fakes its battery reading: it goes to the simulated battery, never to PX4.
+    // GPS/off. Case GPS: rflysat sets SYS_FAILURE_EN = 1 first (confirmed by PARAM_VALUE);
+    // the emulated autopilot then handles injections but implements no GPS failure, so it
+    // answers UNSUPPORTED, as PX4 does for a failure it does not implement. Case GPS-OFF sets
+    // SYS_FAILURE_EN = 0 itself: the emulator answers DENIED, as PX4's MAVLink receiver does
+    // while failure injection is disabled. Either way the fault goes to the simulator side.
+    // Battery power off (123453) has a PX4 mapping too (battery/off), but PX4's only fakes
+    // its battery reading: it goes to the simulated battery, never to PX4.
+    let rigs = ["px4-0", "px4-1", "px4-2"];
     let yaml = campaign_yaml(
-        &["px4-0", "px4-1"],
+        &rigs,
         ", connect_timeout_s: 30",
         "  - {id: GPS, frame: rflysim-quadx-default, faults: [gps_no_fix], sequence: hover_gps}\n\
+         \x20 - {id: GPS-OFF, frame: rflysim-quadx-default, faults: [gps_no_fix], sequence: hover_gps, params: {SYS_FAILURE_EN: 0}}\n\
          \x20 - {id: BATT, frame: rflysim-quadx-default, faults: [battery_off], sequence: hover_batt}\n",
     )
     .replace("autopilot: builtin", "autopilot: px4")
@@ -546,14 +551,14 @@ fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
          \x20 hover_gps:\n    - arm\n    - takeoff: {alt_m: 3}\n    - wait: {s: 5}\n    - inject: {fault: gps_no_fix}\n    - wait: {s: 3}\n",
     );
     let c = write_campaign(dir.path(), &yaml);
-    // One emulator per rig, one flight each: the two cases fly on the two rigs.
-    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &["px4-0", "px4-1"], &[]);
+    // One emulator per rig, one flight each: the three cases fly on the three rigs.
+    let (code, r) = run_with_emulators(&c, &dir.path().join("out"), &rigs, &[]);
     let cases = r["cases"].as_array().expect("cases");
     let case = |id: &str| {
         cases
             .iter()
             .find(|c| c["id"] == id)
-            .unwrap_or_else(|| panic!("no case {id}"))
+            .unwrap_or_else(|| panic!("no case {id}: {r}"))
     };
     let events = |c: &Value, kind: &str| -> Vec<String> {
         c["events"]
@@ -564,20 +569,47 @@ fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
             .map(|e| e["detail"].as_str().unwrap_or("").to_string())
             .collect()
     };
-    let gps = case("GPS");
-    let rejected = events(gps, "command_rejected");
-    assert!(
-        rejected.iter().any(|d| {
-            d.contains("inject_failure")
-                && d.contains("unsupported")
-                && d.contains("simulator side")
-        }),
-        "{rejected:?}"
-    );
-    // Injected on the simulator instead: the simulated GPS lost its fix.
-    assert_eq!(gps["fault_effective"], true, "{}", gps["effect_checks"]);
+    let failure_en = |c: &Value| -> Option<(f64, String)> {
+        c["rig_run"]["params"]
+            .as_array()?
+            .iter()
+            .find(|p| p["name"] == "SYS_FAILURE_EN")
+            .map(|p| {
+                (
+                    p["value"].as_f64().unwrap_or(f64::NAN),
+                    p["type"].as_str().unwrap_or("").to_string(),
+                )
+            })
+    };
+    for (id, value, answer) in [("GPS", 1.0, "unsupported"), ("GPS-OFF", 0.0, "denied")] {
+        let gps = case(id);
+        // The parameter was read, set with its own type and confirmed by the emulator.
+        assert_eq!(
+            failure_en(gps),
+            Some((value, "int32".to_string())),
+            "{id}: {}",
+            gps["rig_run"]
+        );
+        let rejected = events(gps, "command_rejected");
+        assert!(
+            rejected.iter().any(|d| {
+                d.contains("inject_failure") && d.contains(answer) && d.contains("simulator side")
+            }),
+            "{id}: {rejected:?}"
+        );
+        // Injected on the simulator instead: the simulated GPS lost its fix (the effect the
+        // PX4 mapping stands for; 123548's noise part is at level 0 here, so it adds none).
+        let checks = gps["effect_checks"].as_array().expect("effect checks");
+        assert!(
+            checks
+                .iter()
+                .any(|c| c["kind"] == "gps_degraded" && c["effective"] == true),
+            "{id}: {checks:?}"
+        );
+    }
     let batt = case("BATT");
-    // Never sent to the autopilot: no injection answered, none refused.
+    // Never sent to the autopilot: no injection answered, none refused, and no reason to
+    // enable PX4's failure injection.
     assert!(events(batt, "autopilot_injection").is_empty(), "{batt}");
     assert!(
         !events(batt, "command_rejected")
@@ -585,6 +617,7 @@ fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
             .any(|d| d.contains("inject_failure")),
         "{batt}"
     );
+    assert_eq!(failure_en(batt), None, "{}", batt["rig_run"]);
     // The simulated battery lost its power: the quad falls, as in SIL.
     assert_eq!(batt["is_fall"], true, "{batt}");
     assert_eq!(code, 1, "the no_fall gate fails");
