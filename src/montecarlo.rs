@@ -140,13 +140,20 @@ pub fn defer_gates(families: &mut [FamilyResult]) {
 }
 
 /// Aggregate the flown cases into families of at least `min_seeds` cases, in order of first
-/// appearance. `pairs` holds each case with its result (`None` if it was not run).
+/// appearance. `pairs` holds each case with its result (`None` if it was not run); a case
+/// whose hash repeats an earlier one is the same flight and is counted once.
 pub fn aggregate(campaign: &Campaign, pairs: &[(&Case, Option<&CaseResult>)]) -> Vec<FamilyResult> {
     let settings = campaign.monte_carlo.clone().unwrap_or_default();
     let mut order: Vec<String> = Vec::new();
     let mut groups: std::collections::HashMap<String, Vec<(&Case, Option<&CaseResult>)>> =
         std::collections::HashMap::new();
+    // One flight counts once: an explicit case identical to a member of a `seeds:` family
+    // (same case hash) is the same flight, not another sample of the family.
+    let mut seen = std::collections::HashSet::new();
     for &(c, r) in pairs {
+        if !seen.insert(c.hash.as_str()) {
+            continue;
+        }
         let h = family_hash(c);
         if !groups.contains_key(&h) {
             order.push(h.clone());

@@ -166,7 +166,7 @@ pub fn run(spec: &SearchSpec, fly: &(dyn Fn(&Case) -> CaseResult + Sync)) -> Sea
         (Some(a), Some(_)) => {
             res.status = "not_bracketed".into();
             res.message = format!(
-                "not bracketed: the criterion {} at both ends of [{lo}, {hi}]; widen the range",
+                "the criterion {} at both ends of [{lo}, {hi}]; widen the range",
                 if a { "holds" } else { "breaks" }
             );
             return res;

@@ -116,3 +116,42 @@ fn errored_flights_are_counted_apart_from_the_rate() {
     let f = &montecarlo::aggregate(&c, &pairs)[0];
     assert_eq!((f.flights, f.errors, f.crashes), (19, 1, 0));
 }
+
+#[test]
+fn an_explicit_case_that_repeats_a_family_seed_is_one_flight_not_two() {
+    // OK1 is seed 1 of the fault-free hover; FAM flies seeds 0..3 of the same hover, so its
+    // seed 1 is the very same flight (same case hash) and must not be counted twice.
+    let text = "\
+name: mc
+id: mc
+frames: [rflysim-quadx-default]
+sequences:
+  hover: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 2}}]
+cases:
+  - {id: OK1, frame: rflysim-quadx-default, sequence: hover, seed: 1}
+  - {id: FAM, frame: rflysim-quadx-default, sequence: hover, seeds: {start: 0, count: 3}}
+";
+    let c = campaign::parse_str(text, Path::new("mc.yaml")).expect("valid");
+    assert_eq!(c.cases.len(), 4);
+    assert_eq!(
+        c.cases[0].hash, c.cases[2].hash,
+        "OK1 and FAM-s1 are one flight"
+    );
+    let results: Vec<_> = c
+        .cases
+        .iter()
+        .enumerate()
+        .map(|(i, case)| {
+            sample::case(
+                i,
+                &case.id,
+                Verdict::Pass,
+                Some(sample::assessment(false, 0.9, SafetyLevel::Unaffected)),
+            )
+        })
+        .collect();
+    let pairs: Vec<_> = c.cases.iter().zip(results.iter().map(Some)).collect();
+    let fams = montecarlo::aggregate(&c, &pairs);
+    assert_eq!(fams.len(), 1);
+    assert_eq!(fams[0].flights, 3, "three distinct flights: {:?}", fams[0]);
+}
