@@ -153,6 +153,7 @@ mod tests {
             cases,
             searches: vec![],
             monte_carlo: vec![],
+            twin: None,
         }
     }
 

@@ -273,6 +273,7 @@ mod tests {
             cases,
             searches: vec![],
             monte_carlo: vec![],
+            twin: None,
         }
     }
 

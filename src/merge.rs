@@ -100,6 +100,7 @@ pub fn merge(inputs: Vec<Results>) -> Result<Results, MergeError> {
         cases,
         searches,
         monte_carlo: vec![],
+        twin: None,
     })
 }
 
@@ -285,6 +286,7 @@ mod tests {
             cases,
             searches: vec![],
             monte_carlo: vec![],
+            twin: None,
         }
     }
 

@@ -92,6 +92,7 @@ pub fn fly(req: &FlyRequest) -> Result<Outcome, Failure> {
         cases: vec![result],
         searches: vec![],
         monte_carlo: vec![],
+        twin: None,
     };
     let r = &results.cases[0];
     match &flown {

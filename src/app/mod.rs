@@ -20,6 +20,7 @@ pub mod merge;
 pub mod report;
 pub mod rig;
 pub mod run;
+pub mod twin;
 
 /// Why a command stopped without an outcome: the exit code (2 invalid input, 3 infrastructure)
 /// and the message for standard error (possibly several lines).

@@ -39,6 +39,9 @@ pub struct RunRequest {
     pub px4: Option<PathBuf>,
     /// Write no per-case ULog (`OUT/flights/CASE.ulg`).
     pub no_ulog: bool,
+    /// Twin comparison: fly every selected case with the built-in autopilot and with PX4
+    /// SITL ([`super::twin`]).
+    pub twin: bool,
 }
 
 /// Which cases keep their plot series.
@@ -107,7 +110,11 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     for w in &checked.warnings {
         note(&w.to_string());
     }
-    let campaign = checked.campaign;
+    let mut campaign = checked.campaign;
+    if req.twin {
+        // Before anything flies: --twin without a PX4 build is invalid input.
+        super::twin::find_px4(req.px4.as_deref())?;
+    }
     let filter = match &req.filter {
         Some(f) => Filter::parse(f).map_err(|e| Failure::invalid(e.to_string()))?,
         None => Filter::All,
@@ -118,12 +125,14 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         .map(Shard::parse)
         .transpose()
         .map_err(Failure::invalid)?;
-    let selected: Vec<Case> = campaign
-        .cases
-        .iter()
-        .filter(|c| filter.matches(c) && shard.is_none_or(|s| s.contains(c)))
-        .cloned()
-        .collect();
+    let select = |c: &Campaign| -> Vec<Case> {
+        c.cases
+            .iter()
+            .filter(|c| filter.matches(c) && shard.is_none_or(|s| s.contains(c)))
+            .cloned()
+            .collect()
+    };
+    let mut selected = select(&campaign);
     if selected.is_empty() && shard.is_none() && campaign.searches.is_empty() {
         return Err(Failure::invalid(format!(
             "{}: the filter selects none of the campaign's {} cases",
@@ -131,9 +140,12 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
             campaign.cases.len()
         )));
     }
-    check_rigs(&campaign, &selected)
-        .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
-    let hil_only = !selected.is_empty() && selected.iter().all(|c| c.mode == Mode::Hil);
+    if !req.twin {
+        check_rigs(&campaign, &selected)
+            .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
+    }
+    let hil_only =
+        !req.twin && !selected.is_empty() && selected.iter().all(|c| c.mode == Mode::Hil);
     let jobs = req.jobs.unwrap_or_else(|| {
         if hil_only {
             // Each rig flies one case at a time: more workers would only wait.
@@ -147,6 +159,18 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     if jobs == 0 {
         return Err(Failure::invalid("--jobs must be at least 1"));
     }
+    // --twin: the campaign's rigs give way to `jobs` PX4 SITL instances of the twin's own.
+    let _instances = if req.twin {
+        let inst = super::twin::TwinInstances::claim(jobs).map_err(Failure::infra)?;
+        campaign = super::twin::twin_campaign(&campaign, inst.rigs());
+        selected = select(&campaign);
+        check_rigs(&campaign, &selected)
+            .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
+        Some(inst)
+    } else {
+        None
+    };
+    let campaign = campaign;
     let out = req
         .out
         .clone()
@@ -170,7 +194,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         exec.sil.flights_dir = Some(out.join("flights"));
         exec.hil.flights_dir = Some(out.join("flights"));
     }
-    if selected.iter().any(|c| c.mode == Mode::Hil) {
+    if req.twin || selected.iter().any(|c| c.mode == Mode::Hil) {
         exec.hil
             .find_px4(req.px4.as_deref())
             .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
@@ -195,13 +219,29 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     let output = runner::run(&journal_key, &selected, &out, &opts, &exec, &mut progress)
         .map_err(|e| Failure::infra(format!("run: {e}")))?;
 
-    let meta = campaign_meta(
+    let twin = if req.twin {
+        Some(fly_twin(
+            &journal_key,
+            &selected,
+            &output.records,
+            &out,
+            &opts,
+            &mut exec,
+            req.quiet,
+        )?)
+    } else {
+        None
+    };
+    let mut meta = campaign_meta(
         &campaign,
         &req.campaign,
         selected.len(),
         req.filter.as_deref(),
         req.shard.as_deref(),
     );
+    if req.twin {
+        meta.reproduce.push_str(" --twin");
+    }
     let pairs: Vec<(&Case, Option<&CaseResult>)> = selected
         .iter()
         .zip(output.records.iter().map(Option::as_ref))
@@ -223,6 +263,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         cases,
         searches,
         monte_carlo,
+        twin,
     };
     results.write_to_dir(&out).map_err(|e| {
         Failure::infra(format!(
@@ -264,8 +305,79 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     if let Some(c) = crate::logs::compare::CredibilitySummary::of(&results.cases) {
         note(&c.line());
     }
+    if let Some(t) = &results.twin {
+        for line in t.lines() {
+            note(&line);
+        }
+    }
     note(&format!("results: {}", out.join("results.json").display()));
     Ok(super::print_outcome(&results))
+}
+
+/// `--twin`: fly each case that has a result again with the other autopilot
+/// ([`super::twin::other_flight`]), journalled in `OUT/twin/` (so `--resume` reuses them too),
+/// and pair the flights into the twin object.
+fn fly_twin(
+    journal_key: &str,
+    selected: &[Case],
+    primary: &[Option<CaseResult>],
+    out: &Path,
+    opts: &RunOptions,
+    exec: &mut CampaignExecutor<'_>,
+    quiet: bool,
+) -> Result<crate::results::twin::TwinSummary, Failure> {
+    let (others, leads): (Vec<Case>, Vec<f64>) = selected
+        .iter()
+        .zip(primary)
+        .filter(|(_, r)| r.is_some())
+        .map(|(c, _)| super::twin::other_flight(c))
+        .unzip();
+    let dir = super::twin::twin_dir(out);
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Failure::infra(format!("creating {}: {e}", dir.display())))?;
+    if !quiet {
+        let px4 = others.iter().filter(|c| c.mode == Mode::Hil).count();
+        note(&format!(
+            "twin: flying {} case(s) again: {px4} on PX4 SITL ({}), {} with the built-in autopilot",
+            others.len(),
+            exec.hil
+                .pool()
+                .rigs()
+                .iter()
+                .map(|r| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            others.len() - px4
+        ));
+    }
+    let mut progress = Progress::new(quiet);
+    let key = format!("{journal_key}#twin");
+    let opts = RunOptions {
+        fail_fast: false,
+        ..opts.clone()
+    };
+    // The other flights' ULogs go to OUT/twin/flights/, beside the case results' ones.
+    let flights = (exec.sil.flights_dir.take(), exec.hil.flights_dir.take());
+    if flights.0.is_some() || flights.1.is_some() {
+        exec.sil.flights_dir = Some(dir.join("flights"));
+        exec.hil.flights_dir = Some(dir.join("flights"));
+    }
+    let flown = runner::run(&key, &others, &dir, &opts, &*exec, &mut progress);
+    (exec.sil.flights_dir, exec.hil.flights_dir) = flights;
+    let flown = flown.map_err(|e| Failure::infra(format!("twin run: {e}")))?;
+    // Back to plan positions: cases without a primary result have no twin flight.
+    let mut other: Vec<Option<&CaseResult>> = vec![None; selected.len()];
+    let mut lead = vec![0.0; selected.len()];
+    let mut k = 0;
+    for (i, r) in primary.iter().enumerate() {
+        if r.is_some() {
+            other[i] = flown.records[k].as_ref();
+            lead[i] = leads[k];
+            k += 1;
+        }
+    }
+    let prim: Vec<Option<&CaseResult>> = primary.iter().map(Option::as_ref).collect();
+    Ok(super::twin::summary(selected, &prim, &other, &lead))
 }
 
 /// The command that resumes this run (what the SIGINT message prints).
@@ -280,6 +392,9 @@ fn resume_command(req: &RunRequest, out: &Path) -> String {
     }
     if let Some(s) = &req.shard {
         c.push_str(&format!(" --shard {s}"));
+    }
+    if req.twin {
+        c.push_str(" --twin");
     }
     c
 }

@@ -52,6 +52,12 @@ pub struct RunArgs {
     /// rig's `px4_dir`, else the environment variable RFLYSAT_PX4.
     #[arg(long, value_name = "DIR")]
     pub px4: Option<PathBuf>,
+    /// Twin comparison: fly every selected case with the built-in autopilot and with PX4
+    /// SITL (started by rflysat, --jobs instances; needs --px4 or RFLYSAT_PX4) on the same
+    /// vehicle model, faults and seed; results.json gets a `twin` object (docs/twin.md).
+    /// Cases gate as the campaign says; the other flight is evidence.
+    #[arg(long)]
+    pub twin: bool,
 }
 
 /// Runs `rflysat run`.
@@ -72,6 +78,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         quiet: args.quiet,
         px4: args.px4,
         no_ulog: args.no_ulog,
+        twin: args.twin,
     };
     super::exit(crate::app::run::run(&req).map(|o| o.code))
 }

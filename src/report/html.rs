@@ -437,6 +437,70 @@ fn credibility_table(results: &Results) -> Option<CredTable> {
     })
 }
 
+/// One row of the twin section (`rflysat run --twin`), cells already formatted.
+#[derive(Serialize)]
+struct TwinCells {
+    id: String,
+    gates: String,
+    builtin: Vec<String>,
+    px4: Vec<String>,
+    fall_agrees: String,
+    level_agrees: String,
+    score_diff: String,
+    lead_s: String,
+}
+
+/// The twin section: the summary numbers and a row per case, from `results.twin` alone.
+fn twin_table(results: &Results) -> Option<Value> {
+    use crate::results::twin::TwinSide;
+    let t = results.twin.as_ref()?;
+    let side = |s: &TwinSide| {
+        if !s.assessed() {
+            return vec![
+                s.verdict.as_str().to_string(),
+                s.error.clone().unwrap_or_default(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ];
+        }
+        vec![
+            yes_no(s.is_fall).to_string(),
+            opt_fixed(s.fall_time_since_injection_s, 2),
+            opt_fixed(s.fall_vel_mps, 2),
+            s.status_after_fault.clone().unwrap_or_default(),
+            opt_fixed(s.safety_score, 3),
+            s.safety_level
+                .map(|l| l.as_str().to_string())
+                .unwrap_or_default(),
+        ]
+    };
+    let rows: Vec<TwinCells> = t
+        .cases
+        .iter()
+        .map(|r| TwinCells {
+            id: r.id.clone(),
+            gates: r.gates.clone(),
+            builtin: side(&r.builtin),
+            px4: side(&r.px4),
+            fall_agrees: yes_no(r.fall_agrees).to_string(),
+            level_agrees: yes_no(r.level_agrees).to_string(),
+            score_diff: opt_fixed(r.score_diff, 3),
+            lead_s: fixed(r.px4_lead_s, 1),
+        })
+        .collect();
+    let pct = |x: Option<f64>| x.map_or("n/a".to_string(), percent);
+    Some(v(minijinja::context! {
+        summary => v(t),
+        fall_pct => pct(t.fall_agreement),
+        level_pct => pct(t.level_agreement),
+        max_score => opt_fixed(t.max_abs_score_diff, 3),
+        max_fall_t => opt_fixed(t.max_abs_fall_time_diff_s, 2),
+        rows => v(&rows),
+    }))
+}
+
 pub fn render(
     results: &Results,
     fmea: &FmeaTable,
@@ -524,6 +588,7 @@ pub fn render_compared(
         fmea => v(fmea),
         cert => v(cert),
         cred => v(credibility_table(results)),
+        twin => v(twin_table(results)),
     };
     super::templates::environment()?
         .get_template("report.html")?

@@ -13,6 +13,7 @@ pub mod hold;
 pub mod montecarlo;
 pub mod outcome;
 pub mod search;
+pub mod twin;
 
 /// Vocabulary of the campaign and case that results carry, re-exported so that reporters name
 /// it through the results they render (`report` depends on `results` alone).
@@ -65,6 +66,10 @@ pub struct Results {
     /// Monte Carlo aggregates, one per case family of several seeds.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub monte_carlo: Vec<montecarlo::FamilyResult>,
+    /// The twin comparison (`rflysat run --twin`): each case flown by the built-in autopilot
+    /// and by PX4 SITL; evidence, the `cases` gate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub twin: Option<twin::TwinSummary>,
 }
 
 /// What was run: enough to identify, trace and reproduce it.

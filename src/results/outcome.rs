@@ -313,7 +313,39 @@ impl Outcome {
             None => {}
         }
 
-        let code = if results.cases.iter().any(|c| c.verdict == Verdict::RigError) {
+        // The twin comparison is evidence, not a gate; but a twin flight that gave no evidence
+        // is reported, never dropped from the agreement silently.
+        let mut twin_rig_error = false;
+        if let Some(t) = &results.twin {
+            for r in &t.cases {
+                for (who, key, side) in
+                    [("built-in", "builtin", &r.builtin), ("PX4", "px4", &r.px4)]
+                {
+                    // The gating side is a case result already (its failure is the case's).
+                    if side.assessed() || r.gates == key {
+                        continue;
+                    }
+                    let gate = if side.verdict == Verdict::RigError {
+                        twin_rig_error = true;
+                        "twin_rig_error"
+                    } else {
+                        "twin_error"
+                    };
+                    failures.push(run(
+                        gate,
+                        format!(
+                            "twin: the {who} flight of case {} gave no evidence ({}): {}",
+                            r.id,
+                            side.verdict.as_str(),
+                            side.error.as_deref().unwrap_or("(no message)")
+                        ),
+                    ));
+                }
+            }
+        }
+
+        let code = if twin_rig_error || results.cases.iter().any(|c| c.verdict == Verdict::RigError)
+        {
             EXIT_INFRA
         } else if !failures.is_empty() {
             EXIT_GATE_FAILED

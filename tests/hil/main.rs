@@ -12,3 +12,4 @@ mod hil_pty;
 mod hil_run;
 mod hil_sim;
 mod hil_tcp;
+mod twin_run;

@@ -91,6 +91,7 @@ fn whole_and_shards(verdicts: &[Verdict], n: usize) -> (Results, Vec<Results>) {
         cases: all.clone(),
         searches: vec![],
         monte_carlo: vec![],
+        twin: None,
     };
     let shards = (1..=n)
         .map(|k| {
@@ -105,6 +106,7 @@ fn whole_and_shards(verdicts: &[Verdict], n: usize) -> (Results, Vec<Results>) {
                 cases,
                 searches: vec![],
                 monte_carlo: vec![],
+                twin: None,
             }
         })
         .collect();

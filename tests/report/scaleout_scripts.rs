@@ -210,6 +210,7 @@ fn shard_results(verdicts: &[Verdict], k: usize, n: usize) -> Results {
         cases,
         searches: vec![],
         monte_carlo: vec![],
+        twin: None,
     }
 }
 
@@ -464,6 +465,7 @@ fn the_action_passes_its_inputs_sets_verdict_counts_and_fails_with_the_exit_code
         ],
         searches: vec![],
         monte_carlo: vec![],
+        twin: None,
     };
     std::fs::write(&results, serde_json::to_string_pretty(&r).unwrap()).unwrap();
     let gh_out = sb.path().join("github-output");

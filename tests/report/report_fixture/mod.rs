@@ -545,5 +545,6 @@ pub fn results() -> Results {
         cases: vec![rt1, rt2, rt3, rt4, rt5, rt6],
         searches: vec![],
         monte_carlo: vec![],
+        twin: None,
     }
 }
