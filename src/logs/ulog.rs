@@ -402,6 +402,33 @@ fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
     }
 }
 
+/// A message the ULog parser would index past its end (px4-ulog 0.6.1 reads an
+/// add-logged-message's multi id and msg id without checking that its 3 bytes are there;
+/// found by the `ulog` fuzz target): its offset and what was expected, or `None`. Walks
+/// the 3-byte message headers after the 16-byte file header, skipping each body.
+fn too_short_message(path: &Path) -> std::io::Result<Option<String>> {
+    use std::io::{BufReader, Read, Seek, SeekFrom};
+    let mut r = BufReader::new(std::fs::File::open(path)?);
+    r.seek(SeekFrom::Start(16))?;
+    let mut offset: u64 = 16;
+    let mut head = [0u8; 3];
+    loop {
+        match r.read_exact(&mut head) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(None),
+            Err(e) => return Err(e),
+        }
+        let size = u16::from_le_bytes([head[0], head[1]]);
+        if head[2] == b'A' && size < 3 {
+            return Ok(Some(format!(
+                "the add-logged-message at byte {offset} holds {size} byte(s), at least 3 expected (multi id, msg id)"
+            )));
+        }
+        r.seek_relative(i64::from(size))?;
+        offset += 3 + u64::from(size);
+    }
+}
+
 /// Reads a ULog. `Err` only when nothing usable could be read (missing file, not a ULog,
 /// broken header or definitions); a damaged data section gives `Ok` with
 /// [`UlogFlight::damage`] set.
@@ -435,6 +462,11 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
              expected a PX4 .ulg file, a TrueData folder or a data-set case folder",
         ));
     }
+    match too_short_message(path) {
+        Ok(None) => {}
+        Ok(Some(why)) => return Err(LogError::new(path, format!("not a readable ULog: {why}"))),
+        Err(e) => return Err(LogError::new(path, format!("cannot read: {e}"))),
+    }
     let mut plans: HashMap<u16, Option<Plan>> = HashMap::new();
     let mut topics = BTreeSet::new();
     // Angular velocity wins over sensor_combined when both are logged.
@@ -445,67 +477,78 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     let mut gt_attitude: Vec<(f64, [f64; 4])> = Vec::new();
     let mut gt_rates: Vec<Sample3> = Vec::new();
     let mut values = Vec::with_capacity(17);
-    let result = read_file_with_simple_callback(path_str, &mut |msg| {
-        if let Message::Data(d) = msg {
-            let format = d.flattened_format;
-            if !topics.contains(format.message_name()) {
-                topics.insert(format.message_name().to_string());
-            }
-            let plan = plans
-                .entry(d.msg_id)
-                .or_insert_with(|| plan_for(format, d.multi_id.value()));
-            if let Some(plan) = plan {
-                let t_s = plan
-                    .ts_offset
-                    .map(|o| decode(d.data, o, &FlattenedFieldType::UInt64) / 1e6)
-                    .unwrap_or(f64::NAN);
-                values.clear();
-                values.extend(plan.fields.iter().map(|f| {
-                    f.as_ref()
-                        .map_or(f64::NAN, |(o, ty)| decode(d.data, *o, ty))
-                }));
-                match plan.sink {
-                    Sink::AngularVelocity if plan.multi_id == 0 => angvel_rates.push(Sample3 {
-                        t_s,
-                        v: [values[0], values[1], values[2]],
-                    }),
-                    Sink::SensorCombined if plan.multi_id == 0 => {
-                        gyro_rates.push(Sample3 {
+    // The parser is a dependency: should it still panic on some input nobody has found yet,
+    // that input is an unreadable file, not a crash of the run (nothing else is shared with
+    // the closure, so no state is left half-updated for the caller).
+    let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        read_file_with_simple_callback(path_str, &mut |msg| {
+            if let Message::Data(d) = msg {
+                let format = d.flattened_format;
+                if !topics.contains(format.message_name()) {
+                    topics.insert(format.message_name().to_string());
+                }
+                let plan = plans
+                    .entry(d.msg_id)
+                    .or_insert_with(|| plan_for(format, d.multi_id.value()));
+                if let Some(plan) = plan {
+                    let t_s = plan
+                        .ts_offset
+                        .map(|o| decode(d.data, o, &FlattenedFieldType::UInt64) / 1e6)
+                        .unwrap_or(f64::NAN);
+                    values.clear();
+                    values.extend(plan.fields.iter().map(|f| {
+                        f.as_ref()
+                            .map_or(f64::NAN, |(o, ty)| decode(d.data, *o, ty))
+                    }));
+                    match plan.sink {
+                        Sink::AngularVelocity if plan.multi_id == 0 => angvel_rates.push(Sample3 {
                             t_s,
                             v: [values[0], values[1], values[2]],
-                        });
-                        flight.imu.push(ImuRecord {
+                        }),
+                        Sink::SensorCombined if plan.multi_id == 0 => {
+                            gyro_rates.push(Sample3 {
+                                t_s,
+                                v: [values[0], values[1], values[2]],
+                            });
+                            flight.imu.push(ImuRecord {
+                                t_s,
+                                accel_mps2: [values[3], values[4], values[5]],
+                                gyro_radps: [values[0], values[1], values[2]],
+                            });
+                        }
+                        Sink::TrajectorySetpoint => trajectory_sp.push(Sample3 {
                             t_s,
-                            accel_mps2: [values[3], values[4], values[5]],
-                            gyro_radps: [values[0], values[1], values[2]],
-                        });
-                    }
-                    Sink::TrajectorySetpoint => trajectory_sp.push(Sample3 {
-                        t_s,
-                        v: [values[0], values[1], values[2]],
-                    }),
-                    Sink::AngularVelocity | Sink::SensorCombined => {}
-                    Sink::LocalPositionGt if plan.multi_id == 0 => {
-                        gt_position.push(LocalPosition {
+                            v: [values[0], values[1], values[2]],
+                        }),
+                        Sink::AngularVelocity | Sink::SensorCombined => {}
+                        Sink::LocalPositionGt if plan.multi_id == 0 => {
+                            gt_position.push(LocalPosition {
+                                t_s,
+                                pos_ned_m: [values[0], values[1], values[2]],
+                                vel_ned_mps: [values[3], values[4], values[5]],
+                            })
+                        }
+                        Sink::AttitudeGt if plan.multi_id == 0 => {
+                            gt_attitude.push((t_s, [values[0], values[1], values[2], values[3]]))
+                        }
+                        Sink::AngularVelocityGt if plan.multi_id == 0 => gt_rates.push(Sample3 {
                             t_s,
-                            pos_ned_m: [values[0], values[1], values[2]],
-                            vel_ned_mps: [values[3], values[4], values[5]],
-                        })
+                            v: [values[0], values[1], values[2]],
+                        }),
+                        Sink::LocalPositionGt | Sink::AttitudeGt | Sink::AngularVelocityGt => {}
+                        _ => push(&mut flight, plan, t_s, &values),
                     }
-                    Sink::AttitudeGt if plan.multi_id == 0 => {
-                        gt_attitude.push((t_s, [values[0], values[1], values[2], values[3]]))
-                    }
-                    Sink::AngularVelocityGt if plan.multi_id == 0 => gt_rates.push(Sample3 {
-                        t_s,
-                        v: [values[0], values[1], values[2]],
-                    }),
-                    Sink::LocalPositionGt | Sink::AttitudeGt | Sink::AngularVelocityGt => {}
-                    _ => push(&mut flight, plan, t_s, &values),
                 }
             }
-        }
-        SimpleCallbackResult::KeepReading
-    });
+            SimpleCallbackResult::KeepReading
+        })
+    }));
+    let Ok(result) = parsed else {
+        return Err(LogError::new(
+            path,
+            "not a readable ULog: the ULog parser (px4-ulog) failed on its messages",
+        ));
+    };
     match result {
         Ok(Completeness::Complete) => {}
         Ok(Completeness::Truncated) => {

@@ -187,3 +187,34 @@ fn an_oversized_ulog_or_truth_csv_is_refused_unread_naming_the_limit() {
     assert!(err.contains("truedata_vel.csv"), "{err}");
     assert!(err.contains("exceeds the limit"), "{err}");
 }
+
+/// One ULog message: 2-byte little-endian size, 1-byte type, body.
+fn ulog_message(kind: u8, body: &[u8]) -> Vec<u8> {
+    let mut m = (body.len() as u16).to_le_bytes().to_vec();
+    m.push(kind);
+    m.extend_from_slice(body);
+    m
+}
+
+#[test]
+fn an_add_logged_message_too_short_for_its_ids_is_an_error_not_a_panic() {
+    // Found by the `ulog` fuzz target: px4-ulog indexes the multi id and msg id of an 'A'
+    // message without checking that its 3 bytes are there.
+    let mut bytes = b"ULog\x01\x12\x35\x01".to_vec();
+    bytes.extend_from_slice(&1000u64.to_le_bytes());
+    bytes.extend(ulog_message(b'B', &[0; 40]));
+    bytes.extend(ulog_message(
+        b'F',
+        b"vehicle_status:uint64_t timestamp;uint8_t arming_state;",
+    ));
+    bytes.extend(ulog_message(b'A', &[]));
+    bytes.extend(ulog_message(b'A', b"\x00\x01\x00vehicle_status"));
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("short-add.ulg");
+    std::fs::write(&bad, &bytes).unwrap();
+    let err = read_ulog(&bad).unwrap_err().to_string();
+    assert!(
+        err.contains("short-add.ulg") && err.contains("add-logged-message at byte"),
+        "{err}"
+    );
+}
