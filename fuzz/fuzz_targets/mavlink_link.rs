@@ -1,0 +1,58 @@
+//! MAVLink HIL link input: the frame decoder fed in chunks (the first byte picks the chunk
+//! size), then the simulator side's handling of every decoded message: actuator decoding for
+//! SITL and HITL rigs, PX4 mode names, version and text fields. The same bytes in one piece
+//! must decode to the same frames.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+use mavlink::dialects::common::MavMessage;
+use rflysat::hil::codec::{Frame, FrameDecoder};
+use rflysat::hil::messages::{self, RigKind};
+
+fn decode(data: &[u8], chunk: usize) -> Vec<Frame> {
+    let mut d = FrameDecoder::new();
+    let mut frames = Vec::new();
+    for part in data.chunks(chunk) {
+        d.push(part);
+        while let Some(f) = d.next_frame() {
+            frames.push(f);
+        }
+    }
+    frames
+}
+
+fuzz_target!(|data: &[u8]| {
+    let Some((&first, bytes)) = data.split_first() else {
+        return;
+    };
+    let chunk = usize::from(first % 64) + 1;
+    let frames = decode(bytes, chunk);
+    let whole = decode(bytes, bytes.len().max(1));
+    assert_eq!(
+        frames.iter().map(|f| f.header.sequence).collect::<Vec<_>>(),
+        whole.iter().map(|f| f.header.sequence).collect::<Vec<_>>(),
+        "chunked and whole decoding differ"
+    );
+    for f in &frames {
+        match &f.msg {
+            MavMessage::HIL_ACTUATOR_CONTROLS(m) => {
+                for kind in [RigKind::Sitl, RigKind::Hitl] {
+                    for motors in [0, 4, 6, 8, 64] {
+                        let a = messages::decode_actuators(m, motors, kind);
+                        assert!(a.command.motors.iter().all(|v| (0.0..=1.0).contains(v)));
+                    }
+                }
+            }
+            MavMessage::HEARTBEAT(h) => {
+                let _ = messages::px4_mode_name(h.custom_mode);
+            }
+            MavMessage::AUTOPILOT_VERSION(v) => {
+                let _ = messages::firmware_version_text(v.flight_sw_version);
+                let _ = messages::firmware_git_hash(&v.flight_custom_version);
+            }
+            MavMessage::STATUSTEXT(t) => {
+                let _ = messages::char_text(&t.text[..]);
+            }
+            _ => {}
+        }
+    }
+});
