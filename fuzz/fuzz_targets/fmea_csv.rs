@@ -4,5 +4,5 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);
-    let _ = rflysat::assess::fmea::parse_csv(&text);
+    let _ = rflysat::results::fmea::parse_csv(&text);
 });
