@@ -30,6 +30,22 @@ matrix:
   seeds: 5
 ";
 
+/// Every case of `c` passed without a fall, scored 0.9 at `level`.
+fn all_pass(c: &campaign::Campaign, level: SafetyLevel) -> Vec<rflysat::results::CaseResult> {
+    c.cases
+        .iter()
+        .enumerate()
+        .map(|(i, case)| {
+            sample::case(
+                i,
+                &case.id,
+                Verdict::Pass,
+                Some(sample::assessment(false, 0.9, level)),
+            )
+        })
+        .collect()
+}
+
 fn load() -> campaign::Campaign {
     campaign::parse_str(TEXT, Path::new("mc.yaml")).expect("valid")
 }
@@ -98,19 +114,7 @@ fn families_aggregate_crash_rate_with_wilson_interval_and_gate_on_the_upper_boun
 #[test]
 fn errored_flights_are_counted_apart_from_the_rate() {
     let c = load();
-    let mut results: Vec<_> = c
-        .cases
-        .iter()
-        .enumerate()
-        .map(|(i, case)| {
-            sample::case(
-                i,
-                &case.id,
-                Verdict::Pass,
-                Some(sample::assessment(false, 0.9, SafetyLevel::Slight)),
-            )
-        })
-        .collect();
+    let mut results = all_pass(&c, SafetyLevel::Slight);
     results[0] = sample::case(0, &c.cases[0].id, Verdict::Error, None);
     let pairs: Vec<_> = c.cases.iter().zip(results.iter().map(Some)).collect();
     let f = &montecarlo::aggregate(&c, &pairs)[0];
@@ -137,19 +141,7 @@ cases:
         c.cases[0].hash, c.cases[2].hash,
         "OK1 and FAM-s1 are one flight"
     );
-    let results: Vec<_> = c
-        .cases
-        .iter()
-        .enumerate()
-        .map(|(i, case)| {
-            sample::case(
-                i,
-                &case.id,
-                Verdict::Pass,
-                Some(sample::assessment(false, 0.9, SafetyLevel::Unaffected)),
-            )
-        })
-        .collect();
+    let results = all_pass(&c, SafetyLevel::Unaffected);
     let pairs: Vec<_> = c.cases.iter().zip(results.iter().map(Some)).collect();
     let fams = montecarlo::aggregate(&c, &pairs);
     assert_eq!(fams.len(), 1);
