@@ -764,9 +764,13 @@ fn mission_completion(
         });
     }
     problems.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    // A `wait_until` that timed out let the sequence move on, but it did not complete as
+    // written: it does not count as completed.
+    let reached = f.steps_completed.min(n);
+    let timed_out = f.timed_out.iter().filter(|(i, _)| *i < reached).count();
     MissionCompletion {
         steps: n,
-        steps_completed: f.steps_completed.min(n),
+        steps_completed: reached - timed_out,
         problems,
     }
 }

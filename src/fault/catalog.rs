@@ -130,14 +130,24 @@ impl Catalog {
         BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
     }
 
-    /// A shipped catalog by name.
+    /// A shipped catalog by name. Each is parsed once per process (every campaign that
+    /// names one would otherwise re-parse its YAML) and handed out as a copy.
     pub fn builtin(name: &str) -> Option<Catalog> {
-        let (n, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;
-        Catalog::parse_str(
-            text,
-            Path::new(&format!("<builtin>/fault-catalog/{n}.yaml")),
-        )
-        .ok()
+        static PARSED: std::sync::OnceLock<Vec<Option<Catalog>>> = std::sync::OnceLock::new();
+        let parsed = PARSED.get_or_init(|| {
+            BUILTIN
+                .iter()
+                .map(|(n, text)| {
+                    Catalog::parse_str(
+                        text,
+                        Path::new(&format!("<builtin>/fault-catalog/{n}.yaml")),
+                    )
+                    .ok()
+                })
+                .collect()
+        });
+        let i = BUILTIN.iter().position(|(n, _)| *n == name)?;
+        parsed[i].clone()
     }
 
     /// Read and check a catalog file.

@@ -36,10 +36,20 @@ pub fn builtin_frame_names() -> Vec<&'static str> {
     BUILTIN.iter().map(|(n, _)| *n).collect()
 }
 
-/// A frame shipped in the binary, by name (`feisi-fs-x200`, ...).
+/// A frame shipped in the binary, by name (`feisi-fs-x200`, ...). Each is parsed once per
+/// process and handed out as a copy.
 pub fn builtin_frame(name: &str) -> Option<Frame> {
-    let (n, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;
-    parse_frame_str(text, Path::new(&format!("<builtin>/frames/{n}.yaml"))).ok()
+    static PARSED: std::sync::OnceLock<Vec<Option<Frame>>> = std::sync::OnceLock::new();
+    let parsed = PARSED.get_or_init(|| {
+        BUILTIN
+            .iter()
+            .map(|(n, text)| {
+                parse_frame_str(text, Path::new(&format!("<builtin>/frames/{n}.yaml"))).ok()
+            })
+            .collect()
+    });
+    let i = BUILTIN.iter().position(|(n, _)| *n == name)?;
+    parsed[i].clone()
 }
 
 /// Read, parse and validate a frame file.

@@ -230,16 +230,23 @@ fn mode_name(m: Mode) -> &'static str {
     }
 }
 
-/// `name (hex)` of every fault, comma-separated; `none` without faults.
+/// Every fault as the campaign named it, then what it is: `motor2_weak (motor_efficiency)`,
+/// `noise (Accelerometer noise, 1E298)`, or `Accelerometer noise (1E298)` for a fault with no
+/// campaign name; comma-separated; `none` without faults.
 pub fn fault_list(c: &CaseResult) -> String {
     if c.faults.is_empty() {
         return "none".into();
     }
     c.faults
         .iter()
-        .map(|f| match &f.hex {
-            Some(h) => format!("{} ({h})", f.name),
-            None => f.name.clone(),
+        .map(|f| {
+            let key = f.key.as_deref().filter(|k| *k != f.name);
+            match (key, &f.hex) {
+                (Some(k), Some(h)) => format!("{k} ({}, {h})", f.name),
+                (Some(k), None) => format!("{k} ({})", f.name),
+                (None, Some(h)) => format!("{} ({h})", f.name),
+                (None, None) => f.name.clone(),
+            }
         })
         .collect::<Vec<_>>()
         .join(", ")
@@ -688,7 +695,11 @@ pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
     // A failure mode is the faults with their effects (two faults of one kind with other
     // parameters are two rows); the label adds the effects only where names alone are ambiguous.
     let mode = |c: &CaseResult| -> String {
-        let e: Vec<_> = c.faults.iter().map(|f| (&f.name, &f.effects)).collect();
+        let e: Vec<_> = c
+            .faults
+            .iter()
+            .map(|f| (&f.key, &f.name, &f.effects))
+            .collect();
         serde_json::to_string(&e).unwrap_or_default()
     };
     let mut groups: Vec<(String, String, Vec<&CaseResult>)> = Vec::new();

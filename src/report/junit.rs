@@ -250,6 +250,9 @@ pub fn properties(case: &CaseResult) -> Vec<(String, String)> {
         if let Some(hex) = &f.hex {
             p.push((key("hex"), hex.clone()));
         }
+        if let Some(k) = &f.key {
+            p.push((key("key"), k.clone()));
+        }
         p.push((key("name"), f.name.clone()));
         let kinds: Vec<&str> = f.effects.iter().map(|k| k.name()).collect();
         p.push((key("kind"), kinds.join(",")));

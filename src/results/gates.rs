@@ -226,7 +226,7 @@ pub const REGISTRY: &[GateDef] = &[
             (!m.completed()).then(|| {
                 let p: Vec<&str> = m.problems.iter().map(|p| p.detail.as_str()).collect();
                 format!(
-                    "{} of {} steps completed: {}",
+                    "{} of {} steps completed as written: {}",
                     m.steps_completed,
                     m.steps,
                     p.join("; ")

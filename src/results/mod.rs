@@ -115,7 +115,12 @@ pub struct FaultSummary {
     /// Hex spelling of the ID (`1E298`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hex: Option<String>,
+    /// Catalog name (ID faults), the kind (kind faults), or the campaign's `name:`.
     pub name: String,
+    /// The name the campaign gave the fault (its key under `faults:`), which the reports show
+    /// first, as the user wrote it; absent for a fault no campaign entry names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub key: Option<String>,
     /// The typed effects the simulator applied.
     pub effects: Vec<FaultKind>,
     /// The floats as the ID carried them.
@@ -560,7 +565,8 @@ pub struct MissionProblem {
 /// the `mission_completed` gate reads.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct MissionCompletion {
-    /// Steps in the sequence, and how many of them completed.
+    /// Steps in the sequence, and how many of them completed as written (a `wait_until` that
+    /// timed out let the sequence go on but does not count).
     pub steps: usize,
     pub steps_completed: usize,
     /// Every way the flight fell short of the sequence, in time order; empty = completed.

@@ -154,6 +154,7 @@ pub fn result_shell(index: usize, case: &Case) -> CaseResult {
                 id: f.id.map(|i| i.0),
                 hex: f.id.map(|i| i.hex()),
                 name: f.name.clone(),
+                key: f.campaign_key.clone(),
                 effects: f.effects.clone(),
                 params: f.raw_params.clone(),
                 penalty_k: f.penalty_k,

@@ -555,17 +555,35 @@ fn a_bare_inject_with_a_named_one_takes_the_rest() {
 }
 
 #[test]
-fn a_bare_inject_in_a_case_without_faults_is_a_located_error() {
+fn a_bare_inject_in_the_no_fault_baseline_injects_nothing() {
+    // `[]` in a matrix of faults × one sequence is the baseline: it flies the same sequence
+    // fault-free, as the sequence without its `inject` step would (same steps, same hash).
     let text = BARE.replace(
         "  faults: [noise, bias, [noise, bias], [bias, late]]",
         "  faults: [noise, []]",
     );
-    let e = errors(&text);
-    assert_eq!(e.len(), 1, "{e:?}");
+    let c = parse(&text);
+    let base = &c.cases[1];
+    assert_eq!(base.id, "feisi-fs-x200-nofault-bare-s1");
+    assert!(base.faults.is_empty());
     assert!(
-        e[0].starts_with("test.yaml:9:54: sequence `bare`: a bare `inject` injects the case's own faults, but case `feisi-fs-x200-nofault-bare-s1` has no faults"),
-        "{e:?}"
+        !base
+            .sequence
+            .iter()
+            .any(|s| matches!(s, Step::Inject { .. }))
     );
+    let plain = parse(
+        &text
+            .replace(", inject, {wait: {s: 3}}]", ", {wait: {s: 3}}]")
+            .replace("  faults: [noise, []]", "  faults: [[]]"),
+    );
+    assert_eq!(plain.cases[0].sequence, base.sequence);
+    assert_eq!(plain.cases[0].hash, base.hash);
+    assert_eq!(c.cases[0].sequence[3], Step::Inject { fault: 0 });
+}
+
+#[test]
+fn a_bare_inject_with_nothing_left_to_inject_is_a_located_error() {
     // Only faults with their own onset: nothing is left for the bare inject.
     let text = BARE.replace(
         "  faults: [noise, bias, [noise, bias], [bias, late]]",

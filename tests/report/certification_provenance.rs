@@ -140,16 +140,19 @@ fn the_certification_report_carries_provenance_requirement_verdicts_and_a_readab
         "{mtbf:?}"
     );
 
-    // The MTBF table: one row per fault (both are `motor_efficiency`, told apart by their
-    // effects), worst first, 26 cases each, no hours shown as 0.
+    // The MTBF table: one row per fault (both are `motor_efficiency`, told apart by the names
+    // the campaign gave them), worst first, 26 cases each, no hours shown as 0.
     let rows: Vec<Vec<&str>> = cert
         .lines()
-        .filter(|l| l.starts_with("| motor_efficiency {"))
+        .filter(|l| {
+            l.starts_with("| weak (motor_efficiency)")
+                || l.starts_with("| weaker (motor_efficiency)")
+        })
         .map(|l| l.trim_matches('|').split(" | ").map(str::trim).collect())
         .collect();
     assert_eq!(rows.len(), 2, "{cert}");
     assert!(
-        rows[0][0].contains("0.85") && rows[1][0].contains("0.9"),
+        rows[0][0].starts_with("weaker") && rows[1][0].starts_with("weak "),
         "{rows:?}"
     );
     for r in &rows {

@@ -6,6 +6,7 @@
 mod beyond_cli;
 mod certification_provenance;
 mod cli_behaviour;
+mod fault_names;
 mod fmea_evidence;
 mod gate_outcome;
 mod gate_registry;

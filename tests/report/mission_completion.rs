@@ -80,9 +80,13 @@ fn every_way_a_mission_falls_short_is_recorded_and_fails_the_gate() {
     let c = case(&r, "TIMEOUT");
     assert_eq!(kinds(c), ["wait_until_timeout"], "{}", c["mission"]);
     assert_eq!(c["mission"]["problems"][0]["step"], 2);
+    assert_eq!(
+        c["mission"]["steps_completed"], 3,
+        "the timed-out wait_until is not counted as completed"
+    );
     assert_eq!(c["verdict"], "fail");
     assert!(
-        err.contains("FAIL TIMEOUT: gate mission_completed: 4 of 4 steps completed: step 3 of 4 (wait_until altitude above 50 m) timed out after 2 s"),
+        err.contains("FAIL TIMEOUT: gate mission_completed: 3 of 4 steps completed as written: step 3 of 4 (wait_until altitude above 50 m) timed out after 2 s"),
         "{err}"
     );
 

@@ -278,22 +278,19 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
         match s {
             SeqStep::Plain(p) => sequence.push(p.clone()),
             SeqStep::InjectCase(l, c) => {
-                if case_own.is_empty() {
-                    let why = if n_named == 0 {
-                        "has no faults (fly a no-fault baseline with a sequence without `inject`)"
-                            .to_string()
-                    } else {
-                        format!(
-                            "has none left to inject: {} (a bare `inject` takes the faults that start at their inject step and no step injects by name)",
-                            named.join(", ")
-                        )
-                    };
+                // A case without faults (the `[]` baseline of a matrix) flies the same
+                // sequence fault-free: its bare `inject` injects nothing. A case whose faults
+                // all have their own onset or a named inject has nothing left for it, which
+                // is a mistake.
+                if case_own.is_empty() && n_named > 0 {
                     cx.err_at(
                         *l,
                         *c,
                         format!(
-                            "sequence `{}`: a bare `inject` injects the case's own faults, but case `{}` {why}",
-                            spec.sequence.value, spec.id
+                            "sequence `{}`: a bare `inject` injects the case's own faults, but case `{}` has none left to inject: {} (a bare `inject` takes the faults that start at their inject step and no step injects by name)",
+                            spec.sequence.value,
+                            spec.id,
+                            named.join(", ")
                         ),
                     );
                 }

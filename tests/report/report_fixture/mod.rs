@@ -187,6 +187,7 @@ fn fault(id: u32, name: &str, kind: FaultKind, params: Vec<f64>, k: f64) -> Faul
         id: Some(id),
         hex: Some(format!("{id:X}")),
         name: name.into(),
+        key: None,
         effects: vec![kind],
         params,
         penalty_k: k,
