@@ -438,7 +438,9 @@ pub enum SeedsDef {
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MatrixDef {
-    pub frames: Vec<At<String>>,
+    /// Frames by name; absent: every frame of the campaign's `frames:`, in file order.
+    #[serde(default)]
+    pub frames: Option<Vec<At<String>>>,
     pub faults: Vec<At<FaultSet>>,
     pub sequences: Vec<At<String>>,
     #[serde(default)]

@@ -606,3 +606,42 @@ fn a_bare_inject_with_nothing_left_to_inject_is_a_located_error() {
     let e = errors(&text);
     assert!(e.iter().any(|m| m.contains("never injects it")), "{e:?}");
 }
+
+#[test]
+fn a_matrix_without_frames_flies_every_frame_the_campaign_declares() {
+    // campaigns/README.md's bare-`inject` example gives the matrix no `frames`.
+    let text = BARE
+        .replace(
+            "name: t\n",
+            "name: t\nframes: [rflysim-quadx-default, feisi-fs-x200]\n",
+        )
+        .replace("  frames: [feisi-fs-x200]\n", "")
+        .replace(
+            "  faults: [noise, bias, [noise, bias], [bias, late]]",
+            "  faults: [noise]",
+        );
+    let ids: Vec<String> = parse(&text).cases.into_iter().map(|c| c.id).collect();
+    assert_eq!(
+        ids,
+        [
+            "rflysim-quadx-default-noise-bare-s1",
+            "feisi-fs-x200-noise-bare-s1"
+        ],
+        "file order of the campaign's frames"
+    );
+    // An explicit `frames: []` is still an empty matrix, and no frames anywhere is an error.
+    let e = errors(&text.replace("matrix:\n", "matrix:\n  frames: []\n"));
+    assert!(
+        e.iter()
+            .any(|m| m.contains("empty matrix: `matrix.frames`")),
+        "{e:?}"
+    );
+    let e = errors(&BARE.replace("  frames: [feisi-fs-x200]\n", ""));
+    assert!(
+        e.iter().any(|m| m.starts_with("test.yaml:")
+            && m.contains(
+                "the matrix has no frames: give `matrix.frames` or the campaign's `frames:`"
+            )),
+        "{e:?}"
+    );
+}

@@ -528,6 +528,7 @@ pub(super) fn expand_matrix(
     cx: &mut Ctx,
     sh: &Shared,
     m: &At<crate::campaign::file::MatrixDef>,
+    frames: &[At<String>],
     mode: Mode,
     seed: u64,
     max_time_s: f64,
@@ -535,8 +536,14 @@ pub(super) fn expand_matrix(
     cases: &mut Vec<Case>,
 ) {
     let v = &m.value;
+    if v.frames.is_none() && frames.is_empty() {
+        cx.err(
+            m,
+            "the matrix has no frames: give `matrix.frames` or the campaign's `frames:`",
+        );
+    }
     for (len, what) in [
-        (v.frames.len(), "frames"),
+        (v.frames.as_ref().map_or(1, Vec::len), "frames"),
         (v.faults.len(), "faults"),
         (v.sequences.len(), "sequences"),
     ] {
@@ -545,7 +552,7 @@ pub(super) fn expand_matrix(
         }
     }
     let seeds = resolve_seeds(cx, v.seeds.as_ref(), seed, "matrix.seeds");
-    let total = v.frames.len() * v.faults.len() * v.sequences.len() * seeds.len();
+    let total = frames.len() * v.faults.len() * v.sequences.len() * seeds.len();
     if total > MAX_CASES {
         cx.err(
             m,
@@ -571,7 +578,7 @@ pub(super) fn expand_matrix(
                 .collect()
         })
         .collect();
-    for fr in &v.frames {
+    for fr in frames {
         for fs in &fault_sets {
             for sq in &v.sequences {
                 for &s in &seeds {
@@ -639,7 +646,8 @@ pub(super) fn check_case_budget(file: &CampaignFile, path: &Path) -> Result<(), 
         .fold(0u64, u64::saturating_add);
     let matrix = file.matrix.as_ref().map_or(0, |m| {
         let v = &m.value;
-        [v.frames.len(), v.faults.len(), v.sequences.len()]
+        let frames = v.frames.as_ref().map_or(file.frames.len(), Vec::len);
+        [frames, v.faults.len(), v.sequences.len()]
             .iter()
             .fold(seed_count(v.seeds.as_ref()), |n, &k| {
                 n.saturating_mul(k as u64)

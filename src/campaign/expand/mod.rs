@@ -249,8 +249,23 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
         }
     }
     if let Some(m) = &file.matrix {
+        // Without `matrix.frames` the matrix flies every frame the campaign declares.
+        let declared: Vec<At<String>> = file
+            .frames
+            .iter()
+            .map(|f| At {
+                value: match &f.value {
+                    FrameRef::Name(n) => n.clone(),
+                    FrameRef::Inline(fr) => fr.name.clone(),
+                },
+                line: f.line,
+                col: f.col,
+                bytes: None,
+            })
+            .collect();
+        let frames = m.value.frames.as_deref().unwrap_or(&declared);
         expand_matrix(
-            &mut cx, &shared, m, mode, seed, max_time_s, &mut ids, &mut cases,
+            &mut cx, &shared, m, frames, mode, seed, max_time_s, &mut ids, &mut cases,
         );
     }
     let searches = resolve_searches(&mut cx, &shared, &file.search, mode, seed, max_time_s);
