@@ -4,9 +4,14 @@
 //! Nothing here blocks the stepping thread for longer than one lockstep reply: in lockstep
 //! PX4's clock only advances when the simulator steps, so a command that waited for its
 //! COMMAND_ACK would wait forever. Commands are sent at once and their acknowledgements
-//! collected at the start of later iterations; each is retransmitted after `ack_timeout`
-//! (wall clock or simulated time, whichever passes first) and, with no answer after
-//! `ack_attempts` transmissions, ends the flight as a rig failure. Offboard setpoints and the GCS heartbeat are streamed on simulated time (the
+//! collected at the start of later iterations. A transmission counts as unanswered only
+//! once `ack_timeout` has passed on BOTH clocks: simulated time alone is compressed by a fast
+//! lockstep, wall time alone is stretched by a loaded machine, and either way a late but real
+//! ACK would turn into a rig error. While a command waits past its simulated budget but not
+//! yet its wall budget, lockstep stepping is held to at most real time (each step waits up
+//! to one sensor period for the ACK), so the autopilot's clock still runs (PX4 answers from
+//! its lockstep-driven commander) without racing ahead. An unanswered transmission is
+//! retransmitted; after `ack_attempts` of them the flight ends as a rig failure. Offboard setpoints and the GCS heartbeat are streamed on simulated time (the
 //! autopilot's clock in lockstep).
 //!
 //! Mission conditions are evaluated on what the autopilot reports: armed state from
@@ -80,7 +85,8 @@ pub struct RemoteConfig {
     pub sensor_period_us: u64,
     /// Lockstep: longest wait for one reply; real time: longest gap between replies.
     pub reply_timeout: Duration,
-    /// Wait for a COMMAND_ACK per transmission (wall clock, and simulated time).
+    /// Wait for a COMMAND_ACK per transmission: unanswered once this has passed on both the
+    /// wall clock and simulated time.
     pub ack_timeout: Duration,
     /// Transmissions per command before the rig counts as failed.
     pub ack_attempts: u8,
@@ -136,6 +142,24 @@ struct Pending {
     slot: Option<usize>,
     /// An arm (not a disarm) request.
     arm: bool,
+}
+
+impl Pending {
+    /// This transmission's budget: `ack_timeout`, five times that once the autopilot said
+    /// IN_PROGRESS.
+    fn wait(&self, ack_timeout: Duration) -> Duration {
+        if self.in_progress {
+            ack_timeout * 5
+        } else {
+            ack_timeout
+        }
+    }
+
+    /// Unanswered: the budget has passed on the wall clock AND on simulated time.
+    fn overdue(&self, ack_timeout: Duration, now: Instant, t_s: f64) -> bool {
+        let wait = self.wait(ack_timeout);
+        now.duration_since(self.last_sent) > wait && t_s - self.last_sent_t_s > wait.as_secs_f64()
+    }
 }
 
 /// An autopilot-internal injection (MAV_CMD_INJECT_FAILURE) and what telemetry showed.
@@ -564,6 +588,46 @@ impl RemotePilot {
         Ok(())
     }
 
+    /// Lockstep only: while a command has waited past its simulated budget but not yet its
+    /// wall budget, wait up to one sensor period for acknowledgements before the next step,
+    /// so stepping runs at most at real time until the wall budget has passed too.
+    fn hold_for_late_acks(&mut self, t_s: f64, notes: &mut Vec<PilotNote>) -> Result<(), String> {
+        if self.cfg.pacing != Pacing::Lockstep {
+            return Ok(());
+        }
+        let now = Instant::now();
+        let budget = self.cfg.ack_timeout;
+        let Some(wall_left) = self
+            .pending
+            .iter()
+            .filter(|p| t_s - p.last_sent_t_s > p.wait(budget).as_secs_f64())
+            .map(|p| {
+                p.wait(budget)
+                    .saturating_sub(now.duration_since(p.last_sent))
+            })
+            .filter(|left| !left.is_zero())
+            .min()
+        else {
+            return Ok(());
+        };
+        let period = Duration::from_micros(self.cfg.sensor_period_us.max(1));
+        if let Some(a) = self
+            .port
+            .recv_ack(period.min(wall_left))
+            .map_err(|e| link_lost(&e))?
+        {
+            self.handle_ack(a.msg.command, a.msg.result, notes)?;
+            while let Some(a) = self
+                .port
+                .recv_ack(Duration::ZERO)
+                .map_err(|e| link_lost(&e))?
+            {
+                self.handle_ack(a.msg.command, a.msg.result, notes)?;
+            }
+        }
+        Ok(())
+    }
+
     fn check_watchdog(&self) -> Result<(), String> {
         if let Some(d) = self.cfg.deadline
             && Instant::now() >= d
@@ -770,20 +834,12 @@ impl Pilot for RemotePilot {
         if let Some(f) = &self.param_failure {
             return Err(f.message.clone());
         }
+        self.hold_for_late_acks(t_s, notes)?;
         let now = Instant::now();
         let mut resend = Vec::new();
         let mut unanswered: Vec<Pending> = Vec::new();
         for p in &mut self.pending {
-            let wait = if p.in_progress {
-                self.cfg.ack_timeout * 5
-            } else {
-                self.cfg.ack_timeout
-            };
-            // Timed out on the wall clock or on simulated time, whichever comes first: in
-            // lockstep a healthy autopilot answers within a few steps, however fast they run.
-            if now.duration_since(p.last_sent) <= wait
-                && t_s - p.last_sent_t_s <= wait.as_secs_f64()
-            {
+            if !p.overdue(self.cfg.ack_timeout, now, t_s) {
                 continue;
             }
             if p.slot.is_some() && p.attempts >= self.cfg.ack_attempts.max(1) {
@@ -795,7 +851,7 @@ impl Pilot for RemotePilot {
             }
             if p.in_progress || p.attempts >= self.cfg.ack_attempts.max(1) {
                 return Err(format!(
-                    "the autopilot did not acknowledge {} after {} transmission(s) ({:.1} s each, wall or simulated)",
+                    "the autopilot did not acknowledge {} after {} transmission(s) ({:.1} s each, wall and simulated)",
                     p.name,
                     p.attempts,
                     self.cfg.ack_timeout.as_secs_f64()

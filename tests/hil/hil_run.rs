@@ -642,6 +642,38 @@ fn an_autopilot_that_never_acknowledges_arming_is_a_rig_error() {
 }
 
 #[test]
+fn a_late_but_real_acknowledgement_is_not_a_rig_error() {
+    // The peer holds its ACK of the takeoff (22) until 1.5 s of wall time AND 1.2 s of
+    // simulated time have passed since the first transmission: past the 1 s budget on both
+    // clocks, so at least one transmission goes unanswered, but well within the three
+    // transmissions' budget on both. (A give-up on either clock alone ended this as a rig
+    // error whenever the lockstep ran faster than real time.)
+    let Some((_dir, code, r, peer)) = hover_on_python_peer(
+        "a_late_but_real_acknowledgement_is_not_a_rig_error",
+        &[
+            "--late-ack",
+            "22",
+            "--late-ack-s",
+            "1.5",
+            "--late-ack-sim-s",
+            "1.2",
+        ],
+    ) else {
+        return;
+    };
+    let case = case0(&r);
+    let rep = peer.finish();
+    assert_ne!(code, 3, "{case}");
+    assert_ne!(case["verdict"], "rig-error", "{case}");
+    assert!(attempts(case).is_empty(), "{case}");
+    let late = rep["late_acks"].as_array().expect("late_acks");
+    assert_eq!(late.len(), 1, "{rep}");
+    assert_eq!(late[0]["command"], 22);
+    assert!(late[0]["wall_s"].as_f64().unwrap_or(0.0) >= 1.5, "{late:?}");
+    assert!(late[0]["sim_s"].as_f64().unwrap_or(0.0) >= 1.2, "{late:?}");
+}
+
+#[test]
 fn one_campaign_mixes_sil_and_hil_cases() {
     let (dir, c) = hil_campaign(
         &["emu-0"],

@@ -181,6 +181,12 @@ def main():
     ap.add_argument("--in-progress", action="append", default=[], type=int,
                     help="CMD answered IN_PROGRESS first, ACCEPTED --in-progress-s later")
     ap.add_argument("--in-progress-s", type=float, default=0.2)
+    ap.add_argument("--late-ack", action="append", default=[], type=int,
+                    help="CMD acknowledged (ACCEPTED) only once --late-ack-s of wall time AND "
+                         "--late-ack-sim-s of simulated time have passed since its first "
+                         "transmission; retransmissions meanwhile are not answered")
+    ap.add_argument("--late-ack-s", type=float, default=1.5)
+    ap.add_argument("--late-ack-sim-s", type=float, default=1.2)
     ap.add_argument("--max-seconds", type=float, default=30.0)
     ap.add_argument("--idle-exit", type=float, default=2.0,
                     help="exit after this long without input once something arrived")
@@ -228,11 +234,15 @@ def main():
         "setpoints": 0, "setpoint_wall_s": [], "setpoint_first": None,
         "replies_sent": 0, "garbage_bytes_sent": 0, "invalid_frames_sent": 0,
         "sensors_after_misbehaving": 0, "bad_frames_received": 0,
+        "late_acks": [],
         "end": None,
     }
     armed = args.armed
     custom_mode = 0
     pending_accept = []  # (due time, command)
+    late = {}  # command -> (wall s, sensor time µs) of its first transmission
+    late_done = set()
+    sensor_us = [0]  # time of the latest HIL_SENSOR
     misbehaving = False
     last_input = None
     next_hb = time.monotonic()
@@ -267,6 +277,13 @@ def main():
             for item in [p for p in pending_accept if p[0] <= now]:
                 pending_accept.remove(item)
                 ack(item[1], mav.MAV_RESULT_ACCEPTED)
+            for cmd, (w0, us0) in list(late.items()):
+                if now - w0 >= args.late_ack_s and sensor_us[0] - us0 >= args.late_ack_sim_s * 1e6:
+                    del late[cmd]
+                    late_done.add(cmd)
+                    rep["late_acks"].append({"command": cmd, "wall_s": now - w0,
+                                             "sim_s": (sensor_us[0] - us0) * 1e-6})
+                    ack(cmd, mav.MAV_RESULT_ACCEPTED)
             data = link.read(0.05)
             if not data:
                 continue
@@ -280,6 +297,7 @@ def main():
                     rep["sensor_time_us"].append(msg.time_usec)
                     rep["sensor_fields"].append(msg.fields_updated)
                     rep["sensor_ids"].append(msg.id)
+                    sensor_us[0] = msg.time_usec
                     d = msg.to_dict()
                     d.pop("mavpackettype", None)
                     if rep["sensor_first"] is None:
@@ -347,6 +365,9 @@ def main():
                     })
                     cmd = msg.command
                     if cmd in args.ignore:
+                        continue
+                    if cmd in args.late_ack and cmd not in late_done:
+                        late.setdefault(cmd, (time.monotonic(), sensor_us[0]))
                         continue
                     if cmd in rejects:
                         ack(cmd, rejects[cmd])
