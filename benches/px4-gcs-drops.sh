@@ -8,25 +8,15 @@
 #
 #   benches/px4-gcs-drops.sh [N] [PAR]    # N runs (default 8), PAR at once (default 2)
 #
-# Environment: BIN (default target/release/rflysat, built here unless given), PX4 (default
-# ../shared/px4-sitl), INSTANCE (default 240: PX4 instances INSTANCE … INSTANCE+PAR-1, in a
-# block tests/px4_sitl.rs only uses when its process id falls there).
+# Environment: BIN, PX4 (benches/px4-common.sh), INSTANCE (default 240: PX4 instances
+# INSTANCE … INSTANCE+PAR-1; a run holds its instances' locks, so another run on them is waited for).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 n=${1:-8}
 par=${2:-2}
-px4=${PX4:-../shared/px4-sitl}
 i0=${INSTANCE:-240}
-if [ ! -x "$px4/bin/px4" ]; then
-  echo "no PX4 SITL build at $px4 (set PX4=DIR)" >&2
-  exit 1
-fi
-if [ -z "${BIN:-}" ]; then
-  nice cargo build --release --quiet
-  BIN=target/release/rflysat
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+# shellcheck source=benches/px4-common.sh
+. benches/px4-common.sh
 
 rcvbuf_errors() {
   awk '/^Udp:/ { if (h) { print $6; exit } h = 1 }' /proc/net/snmp
@@ -89,7 +79,7 @@ while not os.path.exists(stop):
             key = (int(f[1].split(":")[1], 16), f[9])  # local port, inode
             peak[key] = max(peak.get(key, 0), int(f[-1]))
     time.sleep(0.1)
-px4 = sum(d for (p, _), d in peak.items() if 18570 <= p < 18570 + 256 or 14580 <= p < 14580 + 256)
+px4 = sum(d for (p, _), d in peak.items() if 18570 <= p < 18570 + 250 or 14580 <= p < 14580 + 250)
 other = sum(d for (p, _), d in peak.items()) - px4
 open(out, "w").write("%d %d\n" % (px4, other))
 EOF

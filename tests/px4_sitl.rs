@@ -2,11 +2,16 @@
 //! itself and flies it in lockstep. Skipped with a notice when the PX4 build is not there.
 //!
 //! The PX4 tests take one lock (the machine has two cores; PX4 is the expensive part) and
-//! each uses its own instance numbers, in a block chosen by this test process's id, so ports
-//! (4560 + i, 18570 + i, 14580 + i) clash neither between these tests nor with another test
-//! process. After every run no PX4 process of that run may be left (they are found by their
-//! working directory under the run's output).
+//! claim their PX4 instances from rflysat's own allocator (`rflysat::hil::px4_instances`: a
+//! lock file per instance), held while the `rflysat run` they start uses them (it sees its
+//! parent holding them), so instance ports (4560 + i, 18570 + i, 14580 + i) clash neither
+//! between test processes nor with another rflysat run. After every run no PX4 process of
+//! that run may be left (they are found by their working directory under the run's output).
 
+mod px4_common;
+
+use px4_common::px4_dir;
+use rflysat::hil::px4_instances::{self, Px4Instance};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -15,45 +20,41 @@ use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_rflysat");
 /// No-hang watchdog for one `rflysat run` (generous: the machine is shared).
-const RUN_WATCHDOG: Duration = Duration::from_secs(400);
+const RUN_WATCHDOG: Duration = Duration::from_secs(900);
 
 static PX4_LOCK: Mutex<()> = Mutex::new(());
 
-/// Instances per test process (the tests below use offsets 0 … 11).
-const INSTANCES_PER_PROCESS: u16 = 12;
-/// PX4 SITL instances rflysat recognises: 0 … 255.
-const BLOCKS: u16 = 256 / INSTANCES_PER_PROCESS;
-
-/// PX4 instance number `offset` of this test process's block.
-fn instance(offset: u16) -> u16 {
-    assert!(offset < INSTANCES_PER_PROCESS);
-    (std::process::id() % u32::from(BLOCKS)) as u16 * INSTANCES_PER_PROCESS + offset
-}
-
-/// What every PX4 test starts from: the PX4 build, the lock, a temporary directory with the
-/// campaign written into it, and the run's output directory.
+/// What every PX4 test starts from: the PX4 build, the lock, the PX4 instances claimed for
+/// it, a temporary directory with the campaign written into it, and the run's output
+/// directory.
 struct Setup {
     px4: PathBuf,
     campaign: PathBuf,
     out: PathBuf,
     dir: tempfile::TempDir,
+    /// The test's rig labels and the instance claimed for each.
+    labels: Vec<u16>,
+    claims: Vec<Px4Instance>,
     _lock: std::sync::MutexGuard<'static, ()>,
 }
 
 impl Setup {
-    /// `None` (with a notice) when the PX4 build is absent. `offsets`: instance offsets of
-    /// the rigs (see [`instance`]).
-    fn new(test: &str, offsets: &[u16], cases: &str, extra_rig: &str) -> Option<Setup> {
+    /// `None` (with a notice) when the PX4 build is absent. `labels`: one per rig, naming it
+    /// in [`Setup::rig_name`]; each rig gets an instance claimed from the allocator.
+    fn new(test: &str, labels: &[u16], cases: &str, extra_rig: &str) -> Option<Setup> {
         let px4 = px4_dir(test)?;
         let lock = lock();
         let dir = tempfile::tempdir().expect("temp dir");
-        let instances: Vec<u16> = offsets.iter().map(|&o| instance(o)).collect();
+        let claims = px4_instances::claim_free(labels.len()).expect("free PX4 instances");
+        let instances: Vec<u16> = claims.iter().map(Px4Instance::number).collect();
         let campaign = campaign(dir.path(), &instances, cases, extra_rig);
         Some(Setup {
             px4,
             campaign,
             out: dir.path().join("out"),
             dir,
+            labels: labels.to_vec(),
+            claims,
             _lock: lock,
         })
     }
@@ -67,18 +68,14 @@ impl Setup {
         self.run_into(&self.out, &[])
     }
 
-    fn rig_name(offset: u16) -> String {
-        format!("px4-{}", instance(offset))
-    }
-}
-
-fn px4_dir(test: &str) -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/px4-sitl");
-    if d.join("bin/px4").is_file() {
-        Some(d)
-    } else {
-        eprintln!("{test}: skipped: no PX4 SITL build at {}", d.display());
-        None
+    /// The name of the rig labelled `label`.
+    fn rig_name(&self, label: u16) -> String {
+        let k = self
+            .labels
+            .iter()
+            .position(|&l| l == label)
+            .expect("a label of this setup");
+        format!("px4-{}", self.claims[k].number())
     }
 }
 
@@ -290,7 +287,7 @@ fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
     let p = start_run(&t.campaign, out, &t.px4, &[]);
     // Kill the first PX4 once it has taken off (its console says so).
     let work = out.join("artifacts/.px4-work");
-    let deadline = Instant::now() + Duration::from_secs(120);
+    let deadline = Instant::now() + RUN_WATCHDOG;
     let victim = loop {
         assert!(Instant::now() < deadline, "PX4 never took off");
         let took_off = std::fs::read_dir(&work)
@@ -326,7 +323,7 @@ fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
         .filter_map(Value::as_str)
         .collect();
     assert_eq!(attempts.len(), 1, "{attempts:?}");
-    let prefix = format!("rig {}: at t=", Setup::rig_name(2));
+    let prefix = format!("rig {}: at t=", t.rig_name(2));
     assert!(attempts[0].starts_with(&prefix), "{}", attempts[0]);
     assert!(
         attempts[0].contains("PX4 exited") || attempts[0].contains("link lost"),
@@ -344,7 +341,7 @@ fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
 #[test]
 fn without_a_px4_build_the_run_says_how_to_point_rflysat_at_one() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let c = campaign(dir.path(), &[instance(3)], HOVER, "");
+    let c = campaign(dir.path(), &[3], HOVER, "");
     let out = Command::new(BIN)
         .arg("run")
         .arg(&c)
@@ -355,8 +352,8 @@ fn without_a_px4_build_the_run_says_how_to_point_rflysat_at_one() {
         .expect("run rflysat");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    let rig = Setup::rig_name(3);
-    for word in [rig.as_str(), "--px4", "px4_dir", "RFLYSAT_PX4", "external"] {
+    let rig = "px4-3";
+    for word in [rig, "--px4", "px4_dir", "RFLYSAT_PX4", "external"] {
         assert!(err.contains(word), "`{word}` missing from: {err}");
     }
     // A directory that is not a PX4 tree is refused just as clearly.
@@ -426,7 +423,7 @@ fn two_px4_instances_in_parallel_give_the_verdicts_of_one_at_a_time() {
         .iter()
         .filter_map(|id| case(&par, id)["rig"].as_str())
         .collect();
-    let (r6, r7) = (Setup::rig_name(6), Setup::rig_name(7));
+    let (r6, r7) = (t.rig_name(6), t.rig_name(7));
     assert!(
         rigs.contains(&r6.as_str()) && rigs.contains(&r7.as_str()),
         "{rigs:?}"

@@ -53,6 +53,9 @@ pub enum PlotsChoice {
     None,
 }
 
+/// Longest a run waits for another process to free a PX4 SITL instance its rigs need.
+const PX4_INSTANCE_WAIT: std::time::Duration = std::time::Duration::from_secs(600);
+
 fn sha256_file(path: &Path) -> std::io::Result<String> {
     let bytes = std::fs::read(path)?;
     Ok(hex(&Sha256::digest(&bytes)))
@@ -160,7 +163,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         return Err(Failure::invalid("--jobs must be at least 1"));
     }
     // --twin: the campaign's rigs give way to `jobs` PX4 SITL instances of the twin's own.
-    let _instances = if req.twin {
+    let twin_instances = if req.twin {
         let inst = super::twin::TwinInstances::claim(jobs).map_err(Failure::infra)?;
         campaign = super::twin::twin_campaign(&campaign, inst.rigs());
         selected = select(&campaign);
@@ -198,6 +201,17 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         exec.hil
             .find_px4(req.px4.as_deref())
             .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
+        let held = twin_instances
+            .map(super::twin::TwinInstances::into_claims)
+            .unwrap_or_default();
+        let quiet = req.quiet;
+        exec.hil
+            .hold_px4_instances(held, PX4_INSTANCE_WAIT, &mut |m| {
+                if !quiet {
+                    note(m);
+                }
+            })
+            .map_err(|m| Failure::infra(format!("{}: {m}", req.campaign.display())))?;
     }
     let mut progress = Progress::new(req.quiet);
     let opts = RunOptions {

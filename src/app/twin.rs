@@ -11,9 +11,9 @@ use super::Failure;
 use crate::campaign::{Autopilot, Campaign, Rig, Transport};
 use crate::case::{Case, Condition, Mode, Step, Trigger};
 use crate::hil::px4::{PX4_ENV, Px4Tree};
+use crate::hil::px4_instances::{self, Px4Instance};
 use crate::results::CaseResult;
 use crate::results::twin::{TwinRow, TwinSummary};
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 /// Simulated time PX4 SITL needs after its start before it accepts an arm (its estimator must
@@ -21,70 +21,37 @@ use std::path::{Path, PathBuf};
 /// (`campaigns/paper-rt-px4.yaml`); PX4 refuses earlier arms ("Preflight Fail").
 pub const PX4_ARM_LEAD_S: f64 = 8.0;
 
-/// PX4 SITL instances the twin starts: 0 … 253. PX4 SITL takes MAV_SYS_ID = instance + 1,
-/// so instance 254 would answer as system 255 (rflysat's own ground-station id, its commands
-/// are then ignored) and 255 as system 256, which is no MAVLink system id (measured: PX4 on
-/// either never acknowledges the arm).
-const INSTANCES: u16 = 254;
-
 /// Where the twin's flights of the other autopilot journal (`OUT/twin/`), apart from the
 /// case results' journal.
 pub const TWIN_DIR: &str = "twin";
 
-/// The PX4 SITL instances a twin run holds: one lock file per instance
-/// (`$TMPDIR/rflysat-px4-instance-I.lock`, an exclusive `flock` the kernel drops when this
-/// process ends, however it ends), so two rflysat processes on one machine never start PX4 as
-/// the same instance. The search runs from instance 253 down: the PX4 tests
-/// (`tests/px4_sitl.rs`) use fixed blocks of 12 from 0 up to 251, chosen by their process id,
-/// so 252 and 253 never meet them and the rest rarely.
+/// The PX4 SITL instances a twin run holds, claimed from the one allocator of PX4 instances
+/// ([`crate::hil::px4_instances`]: a lock file per instance, free ones taken from the highest
+/// number down), so two rflysat processes (or a run and the PX4 tests) never start PX4 as the
+/// same instance. The run's rig pool takes them over ([`TwinInstances::into_claims`]).
 pub struct TwinInstances {
-    pub numbers: Vec<u16>,
-    _locks: Vec<File>,
-}
-
-fn try_lock(i: u16) -> Option<File> {
-    use std::os::unix::io::AsRawFd;
-    let path = std::env::temp_dir().join(format!("rflysat-px4-instance-{i}.lock"));
-    let f = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(path)
-        .ok()?;
-    // SAFETY: flock(2) on a descriptor this File owns; no memory involved.
-    let r = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
-    (r == 0).then_some(f)
+    claims: Vec<Px4Instance>,
 }
 
 impl TwinInstances {
     /// Claim `n` free instances.
     pub fn claim(n: usize) -> Result<TwinInstances, String> {
-        let mut numbers = Vec::new();
-        let mut locks = Vec::new();
-        for i in (0..INSTANCES).rev() {
-            if numbers.len() == n {
-                break;
-            }
-            if let Some(f) = try_lock(i) {
-                numbers.push(i);
-                locks.push(f);
-            }
-        }
-        if numbers.len() < n {
-            return Err(format!(
-                "--twin needs {n} PX4 SITL instance(s) and only {} of {INSTANCES} are free (other rflysat runs hold the rest)",
-                numbers.len()
-            ));
-        }
-        Ok(TwinInstances {
-            numbers,
-            _locks: locks,
-        })
+        let claims = px4_instances::claim_free(n).map_err(|e| format!("--twin: {e}"))?;
+        Ok(TwinInstances { claims })
+    }
+
+    pub fn numbers(&self) -> Vec<u16> {
+        self.claims.iter().map(Px4Instance::number).collect()
+    }
+
+    /// The claims, for the rig pool to hold for the run.
+    pub fn into_claims(self) -> Vec<Px4Instance> {
+        self.claims
     }
 
     /// One PX4 SITL rig per instance (tcp, 127.0.0.1:4560 + i, PX4 started by rflysat).
     pub fn rigs(&self) -> Vec<Rig> {
-        self.numbers
+        self.numbers()
             .iter()
             .map(|i| Rig {
                 name: format!("twin-px4-{i}"),
@@ -280,8 +247,13 @@ mod tests {
     fn two_claims_never_share_an_instance() {
         let a = TwinInstances::claim(2).unwrap();
         let b = TwinInstances::claim(2).unwrap();
-        for i in &a.numbers {
-            assert!(!b.numbers.contains(i), "{:?} {:?}", a.numbers, b.numbers);
+        for i in &a.numbers() {
+            assert!(
+                !b.numbers().contains(i),
+                "{:?} {:?}",
+                a.numbers(),
+                b.numbers()
+            );
         }
     }
 }

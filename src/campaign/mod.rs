@@ -10,6 +10,7 @@ pub mod file;
 pub mod hash;
 pub mod legacy;
 pub mod model;
+pub mod px4_sitl;
 
 pub use expand::{DEFAULT_MAX_TIME_S, MAX_CASES, all_trace_items};
 pub use file::CampaignFile;

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 /// Baud rate of a HITL serial link unless told otherwise (PX4 needs > 5000 B/s for HIL).
 pub const DEFAULT_SERIAL_BAUD: u32 = 921_600;
 /// PX4 SITL instance `i` connects to TCP port `SITL_BASE_PORT + i`.
-pub const SITL_BASE_PORT: u16 = 4560;
+pub const SITL_BASE_PORT: u16 = crate::campaign::px4_sitl::PX4_SIM_BASE_PORT;
 
 /// A failure of the link, typed so the rig can report what it was waiting for.
 #[derive(Debug, thiserror::Error)]
@@ -182,10 +182,12 @@ impl FromStr for LinkSpec {
                     peer: Some(peer),
                 })
             }
-            "sitl" => rest
-                .parse::<u16>()
-                .map(LinkSpec::sitl)
-                .map_err(|_| bad("expected the PX4 SITL instance number")),
+            "sitl" => match rest.parse::<u16>() {
+                Ok(i) if i < crate::campaign::px4_sitl::PX4_MAX_INSTANCES => Ok(LinkSpec::sitl(i)),
+                _ => Err(bad(
+                    "expected a PX4 SITL instance number, 0 … 249 (PX4's port scheme)",
+                )),
+            },
             _ => Err(bad("unknown scheme")),
         }
     }

@@ -46,6 +46,7 @@ pub mod messages;
 pub mod params;
 pub mod plant;
 pub mod px4;
+pub mod px4_instances;
 pub mod remote;
 pub mod rig;
 pub mod sim_plant;

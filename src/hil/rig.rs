@@ -170,19 +170,19 @@ pub fn link_spec(rig: &Rig) -> Result<LinkSpec, String> {
     })
 }
 
-/// PX4 SITL instance `i` listens for ground stations on UDP `PX4_GCS_BASE_PORT + i`.
-pub const PX4_GCS_BASE_PORT: u16 = 18570;
-/// Instances a PX4 SITL port range is recognised for (4560 … 4560 + this − 1).
-pub const PX4_MAX_INSTANCES: u16 = 256;
+pub use crate::campaign::px4_sitl::{PX4_GCS_BASE_PORT, PX4_MAX_INSTANCES};
 
-/// The PX4 SITL instance a TCP rig's address belongs to (port 4560 + i), if any.
+/// The PX4 SITL instance a TCP rig's address belongs to (port 4560 + i, i below
+/// [`PX4_MAX_INSTANCES`]), if any.
 pub fn px4_instance(rig: &Rig) -> Option<u16> {
     if rig.transport != Transport::Tcp || rig.autopilot != Autopilot::Px4 {
         return None;
     }
     let port: u16 = rig.address.as_deref()?.rsplit_once(':')?.1.parse().ok()?;
-    let i = port.checked_sub(super::link::SITL_BASE_PORT)?;
-    (i < PX4_MAX_INSTANCES).then_some(i)
+    match crate::campaign::px4_sitl::sitl_port(port) {
+        crate::campaign::px4_sitl::SitlPort::Instance(i) => Some(i),
+        _ => None,
+    }
 }
 
 /// Where commands and telemetry go when they do not share the simulator link: the rig's

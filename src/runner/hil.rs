@@ -23,7 +23,10 @@ use crate::campaign::Campaign;
 use crate::case::{Case, Mode};
 use crate::flight::{FlightError, FlightOptions};
 use crate::hil::px4::Px4Tree;
-use crate::hil::rig::{AttemptEnv, RigPool, compatible_rigs, fly_attempt, starts_px4};
+use crate::hil::px4_instances::{Px4Instance, claim_for_run};
+use crate::hil::rig::{
+    AttemptEnv, RigPool, compatible_rigs, fly_attempt, px4_instance, starts_px4,
+};
 use crate::results::{CaseResult, Verdict};
 use crate::trace::{Tee, TraceSink};
 use std::collections::HashMap;
@@ -47,6 +50,9 @@ pub struct HilExecutor<'a> {
     pub out_dir: Option<PathBuf>,
     /// Where each flown case's own ULog goes (`OUT/flights/`); `None` writes none.
     pub flights_dir: Option<PathBuf>,
+    /// The PX4 SITL instances this run starts PX4 as, held for the whole run (see
+    /// [`HilExecutor::hold_px4_instances`]).
+    instances: Vec<Px4Instance>,
 }
 
 impl<'a> HilExecutor<'a> {
@@ -61,7 +67,36 @@ impl<'a> HilExecutor<'a> {
             px4: vec![None; campaign.rigs.len()],
             out_dir: None,
             flights_dir: None,
+            instances: Vec::new(),
         }
+    }
+
+    /// Hold the PX4 SITL instance of every rig rflysat starts PX4 on (after
+    /// [`HilExecutor::find_px4`]): those in `held` (claimed by the caller, e.g. `--twin`),
+    /// else claimed from [`crate::hil::px4_instances`], waiting up to `wait` for another
+    /// process to free one (`notice` says so), so two runs never start PX4 as one instance.
+    pub fn hold_px4_instances(
+        &mut self,
+        held: Vec<Px4Instance>,
+        wait: std::time::Duration,
+        notice: &mut dyn FnMut(&str),
+    ) -> Result<(), String> {
+        let mut held = held;
+        for (rig, tree) in self.campaign.rigs.iter().zip(&self.px4) {
+            let Some(i) = tree.as_ref().and(px4_instance(rig)) else {
+                continue;
+            };
+            if self.instances.iter().any(|x| x.number() == i) {
+                continue;
+            }
+            let claim = match held.iter().position(|x| x.number() == i) {
+                Some(k) => held.swap_remove(k),
+                None => claim_for_run(i, wait, notice)
+                    .map_err(|e| format!("rig `{}`: {e}", rig.name))?,
+            };
+            self.instances.push(claim);
+        }
+        Ok(())
     }
 
     /// Find the PX4 SITL tree for every rig rflysat starts PX4 on: `cli` (`--px4`), else the

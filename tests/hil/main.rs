@@ -12,4 +12,7 @@ mod hil_pty;
 mod hil_run;
 mod hil_sim;
 mod hil_tcp;
+#[path = "../px4_common/mod.rs"]
+mod px4_common;
+mod px4_instances;
 mod twin_run;

@@ -4,8 +4,9 @@
 //! missing PX4 is exit 2; a PX4 that cannot fly is a reported rig error (exit 3), not a
 //! smaller denominator. The real-PX4 test skips with a notice when ../shared/px4-sitl is
 //! absent. PX4 instances are claimed by rflysat itself (lock files), so these tests share
-//! no port with each other or with tests/px4_sitl.rs's fixed blocks.
+//! no instance with each other or with tests/px4_sitl.rs (same allocator).
 
+use crate::px4_common::{broken_px4_tree, px4_dir};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -68,19 +69,6 @@ fn twin_without_a_px4_build_is_exit_2_saying_how_to_give_one() {
     );
 }
 
-/// A "PX4 tree" whose px4 exits at once: every PX4 flight is a rig error.
-fn broken_px4_tree(dir: &Path) -> PathBuf {
-    use std::os::unix::fs::PermissionsExt;
-    let root = dir.join("px4-broken");
-    std::fs::create_dir_all(root.join("bin")).unwrap();
-    std::fs::create_dir_all(root.join("etc/init.d-posix")).unwrap();
-    std::fs::write(root.join("etc/init.d-posix/rcS"), "# not PX4\n").unwrap();
-    let px4 = root.join("bin/px4");
-    std::fs::write(&px4, "#!/bin/sh\necho 'this PX4 cannot fly'\nexit 7\n").unwrap();
-    std::fs::set_permissions(&px4, std::fs::Permissions::from_mode(0o755)).unwrap();
-    root
-}
-
 #[test]
 fn a_px4_that_cannot_fly_is_a_reported_rig_error_not_a_smaller_denominator() {
     let dir = tempfile::tempdir().unwrap();
@@ -124,16 +112,6 @@ fn a_px4_that_cannot_fly_is_a_reported_rig_error_not_a_smaller_denominator() {
     let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap();
     assert!(html.contains("id=\"twin-table\""));
     assert!(html.contains("2 PX4 rig error(s)"));
-}
-
-fn px4_dir(test: &str) -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/px4-sitl");
-    if d.join("bin/px4").is_file() {
-        Some(d)
-    } else {
-        eprintln!("{test}: skipped: no PX4 SITL build at {}", d.display());
-        None
-    }
 }
 
 /// The ratio the summary must hold, counted here from the rows.

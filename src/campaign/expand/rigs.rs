@@ -38,6 +38,26 @@ pub(super) fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>]) -> Vec<Rig> {
                 }
             }
         }
+        if v.transport == Transport::Tcp
+            && v.autopilot == Autopilot::Px4
+            && v.command_address.is_none()
+            && let Some(port) = v
+                .address
+                .as_deref()
+                .and_then(|a| a.rsplit_once(':'))
+                .and_then(|(_, p)| p.parse::<u16>().ok())
+            && let crate::campaign::px4_sitl::SitlPort::Unusable(i) =
+                crate::campaign::px4_sitl::sitl_port(port)
+        {
+            cx.err(
+                r,
+                format!(
+                    "rig `{}`: {}",
+                    v.name,
+                    crate::campaign::px4_sitl::unusable_reason(i)
+                ),
+            );
+        }
         if v.baud == 0 {
             cx.err(r, format!("rig `{}`: baud must be positive", v.name));
         }
