@@ -511,7 +511,8 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
     let mut step: u64 = 0;
     let mut rest_since: Option<f64> = None;
     let mut prev_ground = true;
-    let mut prev_speed = 0.0;
+    // The previous step's velocity: its norm is the impact speed (taken only at an impact).
+    let mut prev_vel = Vector3::zeros();
     let mut airborne = false;
     let rig_error = |t_s: f64, message: String| FlightError::Rig { t_s, message };
     let mut timed_out: Vec<(usize, f64)> = Vec::new();
@@ -579,7 +580,8 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
             .actuate(lp.plant, &cmd)
             .map_err(|m| rig_error(lp.t_s, m))?;
         step += 1;
-        let tr = lp.plant.truth();
+        // The motion truth at every step; the whole truth only for a trace row.
+        let tr = lp.plant.motion_truth();
         lp.t_s = tr.t_s;
         let landing = lp.mission.landing() || st.mode == ApMode::Land;
         lp.acc.set_command(lp.mission.commanded());
@@ -591,13 +593,14 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         }
         if tr.on_ground && !prev_ground && airborne {
             lp.emit(EventKind::GroundImpact {
-                speed_mps: prev_speed,
+                speed_mps: prev_vel.norm(),
             });
         }
         prev_ground = tr.on_ground;
-        prev_speed = tr.vel_ned_mps.norm();
+        prev_vel = tr.vel_ned_mps;
         if step.is_multiple_of(trace_every) {
-            lp.row(&tr, &st);
+            let full = lp.plant.truth();
+            lp.row(&full, &st);
         }
         if let Some((_, tf)) = lp.acc.fall() {
             let still = tr.on_ground && tr.vel_ned_mps.norm() < 0.1 && tr.rates_radps.norm() < 0.2;

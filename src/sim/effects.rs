@@ -260,9 +260,8 @@ impl Simulator {
         }
         let n = self.motors.count;
         let factor = self.battery.command_factor();
-        let (v, soc, mass) = (self.battery.pack_v(), self.battery.soc(), self.mass.mass_kg);
-        let airspeed = (self.body.vel_ned_mps - self.inputs.wind_ned_mps).norm();
-        let air_err = (self.airspeed_factor - 1.0) * airspeed;
+        // Battery, mass and airspeed terms are taken only by the monitors that read them.
+        let mass = self.mass.mass_kg;
         for e in self.faults.iter_mut().filter(|e| e.active) {
             match &mut e.monitor {
                 Monitor::Motor {
@@ -293,8 +292,8 @@ impl Simulator {
                     }
                 }
                 Monitor::Battery { min_v, min_soc, .. } => {
-                    *min_v = min_v.min(v);
-                    *min_soc = min_soc.min(soc);
+                    *min_v = min_v.min(self.battery.pack_v());
+                    *min_soc = min_soc.min(self.battery.soc());
                 }
                 Monitor::Mass {
                     pre_kg,
@@ -302,6 +301,8 @@ impl Simulator {
                 } => *max_change_kg = max_change_kg.max((mass - *pre_kg).abs()),
                 Monitor::Wind { max_mps } => *max_mps = max_mps.max(e.wind_now.norm()),
                 Monitor::Airspeed { sumsq, n } => {
+                    let airspeed = (self.body.vel_ned_mps - self.inputs.wind_ned_mps).norm();
+                    let air_err = (self.airspeed_factor - 1.0) * airspeed;
                     *sumsq += air_err * air_err;
                     *n += 1;
                 }

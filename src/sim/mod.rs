@@ -505,6 +505,32 @@ impl Simulator {
         }
     }
 
+    /// [`Self::truth`] without the terms the flight loop reads only at trace rows: the
+    /// specific force, the rotor speeds and the battery are NaN. Time, position, velocity,
+    /// attitude, rates, motor command, mass, wind and ground contact are bit-identical to
+    /// [`Self::truth`]'s; the ground force is evaluated only at or below the ground plane
+    /// (above it, it is zero by construction).
+    pub fn motion_truth(&self) -> TruthState {
+        let on_ground = self.body.pos_ned_m.z >= 0.0
+            && body::specific_force(&self.body, &self.inputs, &self.mass, &self.aero).1 > 0.0;
+        TruthState {
+            t_s: self.time_us as f64 * 1e-6,
+            pos_ned_m: self.body.pos_ned_m,
+            vel_ned_mps: self.body.vel_ned_mps,
+            att: self.body.unit_att(),
+            rates_radps: self.body.rates_radps,
+            specific_force_mps2: Vector3::repeat(f64::NAN),
+            rotor_speed_radps: [f64::NAN; MAX_MOTORS],
+            motor_cmd: self.applied,
+            motor_count: self.motors.count,
+            battery_v: f64::NAN,
+            battery_soc: f64::NAN,
+            mass_kg: self.mass.mass_kg,
+            wind_ned_mps: self.inputs.wind_ned_mps,
+            on_ground,
+        }
+    }
+
     /// The sensor samples due at the current time (`None` = not due, or dropped by a fault).
     pub fn sensors(&mut self) -> SensorFrame {
         if !self.sensors.any_due(self.time_us) {

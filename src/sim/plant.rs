@@ -16,6 +16,13 @@ pub trait Plant {
     fn time_us(&self) -> u64;
     /// Ground truth at the current time.
     fn truth(&self) -> TruthState;
+    /// The truth the flight loop reads at every step (time, position, velocity, attitude,
+    /// rates, ground contact, motor command, mass, wind), bit-identical to [`Plant::truth`]'s
+    /// fields; a plant may leave the rest (specific force, rotor speeds, battery) NaN to save
+    /// their computation. The loop takes [`Plant::truth`] where it writes a trace row.
+    fn motion_truth(&self) -> TruthState {
+        self.truth()
+    }
     /// The sensor samples at the current time.
     fn sensors(&mut self) -> SensorFrame;
     /// Start fault kind `kind` under the case's fault index `slot`.
@@ -62,6 +69,9 @@ impl Plant for Simulator {
     }
     fn truth(&self) -> TruthState {
         Simulator::truth(self)
+    }
+    fn motion_truth(&self) -> TruthState {
+        Simulator::motion_truth(self)
     }
     fn sensors(&mut self) -> SensorFrame {
         Simulator::sensors(self)

@@ -449,3 +449,51 @@ fn identified_feisi_frames_hover_at_their_static_fit_commands() {
         );
     }
 }
+
+/// `motion_truth` (what the flight loop reads at every step) agrees bit for bit with `truth`
+/// on every field it fills, through a climb, a cut-motor fall, the impact and rest on the
+/// ground; the fields it leaves out are NaN, not stale values.
+#[test]
+fn motion_truth_is_truth_bit_for_bit_through_a_fall_and_the_ground_contact() {
+    let mut sim = hovering(3.0);
+    let bits = |v: &Vector3<f64>| v.map(f64::to_bits);
+    let mut on_ground_steps = 0;
+    let mut airborne_steps = 0;
+    for k in 0..4000 {
+        let c = if k < 500 {
+            cmd(&[0.6; 4])
+        } else {
+            cmd(&[0.0, 0.3, 0.0, 0.3])
+        };
+        sim.step(&c);
+        let (m, t) = (sim.motion_truth(), sim.truth());
+        assert_eq!(m.t_s.to_bits(), t.t_s.to_bits(), "step {k}");
+        assert_eq!(bits(&m.pos_ned_m), bits(&t.pos_ned_m), "step {k}");
+        assert_eq!(bits(&m.vel_ned_mps), bits(&t.vel_ned_mps), "step {k}");
+        assert_eq!(bits(&m.rates_radps), bits(&t.rates_radps), "step {k}");
+        assert_eq!(bits(&m.wind_ned_mps), bits(&t.wind_ned_mps), "step {k}");
+        assert_eq!(
+            m.att.coords.map(f64::to_bits),
+            t.att.coords.map(f64::to_bits),
+            "step {k}"
+        );
+        assert_eq!(m.motor_cmd.map(f64::to_bits), t.motor_cmd.map(f64::to_bits));
+        assert_eq!(
+            (m.motor_count, m.mass_kg.to_bits()),
+            (t.motor_count, t.mass_kg.to_bits())
+        );
+        assert_eq!(m.on_ground, t.on_ground, "step {k}");
+        assert!(m.specific_force_mps2.iter().all(|x| x.is_nan()));
+        assert!(m.battery_v.is_nan() && m.battery_soc.is_nan());
+        assert!(m.rotor_speed_radps.iter().all(|x| x.is_nan()));
+        if t.on_ground {
+            on_ground_steps += 1;
+        } else {
+            airborne_steps += 1;
+        }
+    }
+    assert!(
+        on_ground_steps > 100 && airborne_steps > 100,
+        "the flight must cover both: {on_ground_steps} on the ground, {airborne_steps} airborne"
+    );
+}
