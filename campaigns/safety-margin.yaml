@@ -4,9 +4,10 @@
 #    station and heading held after settling). The static all-axis torque balance (vehicle-model
 #    spec, "least motor efficiency that still hovers | 0.559") needs every rotor at hover thrust:
 #    e >= u_hover / u_max = 0.5309 / 0.95 = 0.559 (derivation in src/search.rs).
-#  - the least motor-1 efficiency at which it still avoids a FALL (criterion `no_fall`): lower,
-#    because below 0.559 the vehicle survives by giving up yaw and spinning. Both are reported;
-#    the gap between them is the margin in which the vehicle can still land but not hover.
+#  - the least motor-1 efficiency at which it still avoids a FALL (criterion `no_fall`): a little
+#    lower, because just below 0.559 the vehicle sinks slowly enough to land (the allocation, as
+#    PX4's, keeps yaw and gives up collective). Both are reported; the gap between them is the
+#    margin in which the vehicle can still land but not hover.
 #  - the largest gyroscope noise gain (RflySim gain law) the vehicle survives without falling,
 #    and the largest at which it still hovers. These differ by an order of magnitude: above a
 #    gain of about 15 the noisy attitude corrupts the position estimate, the autopilot rejects

@@ -2,6 +2,7 @@
 saw as JSON, for tests/logs/logs_flight_ulog.rs to check against the flight's trace. Also
 runs pyulog's ulog2csv on it. Exit 0 = read, 77 = pyulog missing, anything else = pyulog failed."""
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -28,7 +29,8 @@ for d in log.data_list:
     for name in d.data:
         if name == "timestamp":
             continue
-        fields[name] = [float(v) for v in d.data[name]]
+        # NaN (a setpoint the mode does not have) as null: JSON has no NaN.
+        fields[name] = [float(v) if math.isfinite(float(v)) else None for v in d.data[name]]
     out["topics"][d.name] = {
         "multi_id": d.multi_id,
         "timestamp": [int(t) for t in d.data["timestamp"]],

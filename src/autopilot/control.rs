@@ -2,6 +2,8 @@
 //! (quaternion error) → body-rate PID → torque. Gains are in physical units (1/s, 1/s², …)
 //! and multiplied by the frame's mass and inertia, so one tuning serves every frame.
 
+use super::filters::FirstOrder;
+use super::mixer::Saturation;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// Gains and limits of the cascade.
@@ -38,6 +40,9 @@ pub struct ControlParams {
     pub rate_d: [f64; 3],
     /// Rate integrator limit (rad/s²).
     pub rate_i_max_radps2: f64,
+    /// Low-pass cutoff of the D term's derivative (Hz; PX4's `IMU_DGYRO_CUTOFF`, first
+    /// order; 0 or ≥ half the IMU rate: none).
+    pub dgyro_cutoff_hz: f64,
 }
 
 impl ControlParams {
@@ -67,6 +72,7 @@ impl ControlParams {
             rate_i: [0.8 * bw, 0.8 * bw, 0.3 * bw],
             rate_d: [0.012 * bw, 0.012 * bw, 0.0],
             rate_i_max_radps2: 40.0,
+            dgyro_cutoff_hz: 30.0,
         }
     }
 }
@@ -228,23 +234,41 @@ pub fn attitude_rates(
     r
 }
 
-/// Body-rate PID state.
-#[derive(Debug, Clone, Default)]
+/// Body-rate PID state, with PX4's semantics (`RateControl`): the D term acts on the
+/// low-passed derivative of the measured rates (not of the error), and the integrator
+/// stops growing towards an axis the allocation reported saturated, with its gain reduced
+/// for large errors.
+#[derive(Debug, Clone)]
 pub struct RateCtl {
     int: Vector3<f64>,
     prev: Option<Vector3<f64>>,
-    d_f: Vector3<f64>,
+    d_lpf: FirstOrder,
 }
 
+/// Rate error (rad/s) at which the integrator's gain falls to zero: PX4 scales it by
+/// 1 − (e / 400°/s)², so that a large setpoint step does not wind it up.
+const I_FACTOR_RATE_RADPS: f64 = 400.0 * std::f64::consts::PI / 180.0;
+
 impl RateCtl {
+    /// A rate controller for rates sampled at `imu_rate_hz`.
+    pub fn new(p: &ControlParams, imu_rate_hz: f64) -> RateCtl {
+        RateCtl {
+            int: Vector3::zeros(),
+            prev: None,
+            d_lpf: FirstOrder::new(imu_rate_hz, p.dgyro_cutoff_hz),
+        }
+    }
+
     pub fn reset(&mut self) {
         self.int = Vector3::zeros();
         self.prev = None;
-        self.d_f = Vector3::zeros();
+        self.d_lpf.reset(&Vector3::zeros());
     }
 
     /// Torque (N·m) for a rate setpoint, given the measured (filtered) rates.
-    /// `integrate` = false freezes the integrator (on the ground, or saturated).
+    /// `integrate` = false freezes the integrator (on the ground); `sat` is the allocation's
+    /// latest report of axes it could not serve in full.
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         p: &ControlParams,
@@ -253,6 +277,7 @@ impl RateCtl {
         rates: &Vector3<f64>,
         dt: f64,
         integrate: bool,
+        sat: &Saturation,
     ) -> Vector3<f64> {
         let e = sp - rates;
         let d = match self.prev {
@@ -260,18 +285,21 @@ impl RateCtl {
             _ => Vector3::zeros(),
         };
         self.prev = Some(*rates);
-        // D term low-passed at ~30 Hz.
-        let a_d = if dt > 0.0 {
-            dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * 30.0))
-        } else {
-            0.0
-        };
-        self.d_f += (d - self.d_f) * a_d;
+        let d_f = self.d_lpf.apply(&d);
         let mut alpha = Vector3::zeros();
         for k in 0..3 {
-            alpha[k] = p.rate_p[k] * e[k] + self.int[k] - p.rate_d[k] * self.d_f[k];
+            alpha[k] = p.rate_p[k] * e[k] + self.int[k] - p.rate_d[k] * d_f[k];
             if integrate {
-                self.int[k] = (self.int[k] + p.rate_i[k] * e[k] * dt)
+                let mut ek = e[k];
+                if sat.positive[k] {
+                    ek = ek.min(0.0);
+                }
+                if sat.negative[k] {
+                    ek = ek.max(0.0);
+                }
+                let r = ek / I_FACTOR_RATE_RADPS;
+                let i_factor = (1.0 - r * r).max(0.0);
+                self.int[k] = (self.int[k] + i_factor * p.rate_i[k] * ek * dt)
                     .clamp(-p.rate_i_max_radps2, p.rate_i_max_radps2);
             }
         }

@@ -12,6 +12,7 @@
 //!   squared ≤ gate²); a sensor whose samples keep failing it, stop arriving, freeze, or
 //!   grow noisy is flagged as faulty with the time of detection.
 
+use super::filters::Butterworth2;
 use crate::fault::Sensor;
 use crate::signals::{BaroSample, GpsSample, ImuSample, MagSample};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -45,6 +46,11 @@ pub struct EstimatorParams {
     /// Least usable GPS: fix type and satellites.
     pub gps_min_fix: u8,
     pub gps_min_sats: u8,
+    /// The IMU's sample rate (Hz): the rate filter is designed for it.
+    pub imu_rate_hz: f64,
+    /// Low-pass cutoff of the body rates given to the controllers (Hz; PX4's
+    /// `IMU_GYRO_CUTOFF`, second-order Butterworth; 0 or ≥ half the IMU rate: none).
+    pub gyro_cutoff_hz: f64,
 }
 
 impl Default for EstimatorParams {
@@ -66,6 +72,8 @@ impl Default for EstimatorParams {
             gyro_noise_var_limit: 0.02,
             gps_min_fix: 3,
             gps_min_sats: 6,
+            imu_rate_hz: 500.0,
+            gyro_cutoff_hz: 40.0,
         }
     }
 }
@@ -218,7 +226,7 @@ impl AxisKf {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
     pub att: UnitQuaternion<f64>,
-    /// Bias-corrected, low-passed body rates (rad/s).
+    /// Bias-corrected body rates through the `gyro_cutoff_hz` low-pass (rad/s).
     pub rates_radps: Vector3<f64>,
     pub pos_ned_m: Vector3<f64>,
     pub vel_ned_mps: Vector3<f64>,
@@ -235,6 +243,7 @@ pub struct Estimator {
     att: UnitQuaternion<f64>,
     gyro_bias: Vector3<f64>,
     rates_f: Vector3<f64>,
+    rate_lpf: Butterworth2,
     att_init: bool,
     last_imu_us: Option<u64>,
     last_accel: Vector3<f64>,
@@ -267,11 +276,10 @@ pub struct Estimator {
     now_us: u64,
 }
 
-const GYRO_LPF_HZ: f64 = 40.0;
-
 impl Estimator {
     pub fn new(prm: EstimatorParams) -> Estimator {
         Estimator {
+            rate_lpf: Butterworth2::new(prm.imu_rate_hz, prm.gyro_cutoff_hz),
             prm,
             att: UnitQuaternion::identity(),
             gyro_bias: Vector3::zeros(),
@@ -404,6 +412,7 @@ impl Estimator {
             if a.norm() > 0.5 * g {
                 self.init_attitude(&a);
                 self.rates_f = w;
+                self.rate_lpf.reset(&w);
             }
             return;
         }
@@ -482,8 +491,9 @@ impl Estimator {
         let omega = w_c + corr;
         self.att *= UnitQuaternion::from_scaled_axis(omega * dt);
         self.att.renormalize_fast();
-        let alpha = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * GYRO_LPF_HZ));
-        self.rates_f += (w_c - self.rates_f) * alpha;
+        // The controllers' rates: PX4's IMU_GYRO_CUTOFF low-pass on the corrected gyro (the
+        // attitude above integrates it unfiltered, as PX4's estimator does).
+        self.rates_f = self.rate_lpf.apply(&w_c);
 
         // Position prediction.
         let acc_ned = self.att.transform_vector(&a) + Vector3::new(0.0, 0.0, g);

@@ -2,9 +2,10 @@
 //!
 //! The allocation works in thrust space (newtons) with the pseudo-inverse of the frame's
 //! effectiveness matrix, then inverts the frame's motor law to get normalised commands.
-//! Saturation priority (as in PX4's mixer): roll/pitch first (scaled down only if their spread
-//! alone exceeds the thrust range), then the collective is shifted to fit, then yaw gets
-//! whatever headroom remains.
+//! Saturation is resolved as PX4's control allocator does with air mode off
+//! (`ControlAllocationSequentialDesaturation`, `MC_AIRMODE` 0): collective lowered first,
+//! then roll, then pitch reduced; yaw last, with 15 % headroom bought by lowering the
+//! collective (see [`Mixer`]).
 
 use crate::frame::{Frame, MotorModel, Spin};
 use crate::signals::MAX_MOTORS;
@@ -143,16 +144,46 @@ impl ThrustLaw {
     }
 }
 
+/// Per axis (roll, pitch, yaw): the allocation could not give all of the torque asked for,
+/// in the positive / negative direction (PX4's `control_allocator_status` unallocated
+/// torque, which its rate controller reads to stop integrating into the saturation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Saturation {
+    pub positive: [bool; 3],
+    pub negative: [bool; 3],
+}
+
 /// Allocation from (collective thrust, body torque) to motor commands.
+///
+/// PX4's sequential desaturation with air mode off (`MC_AIRMODE` 0, its default), worked in
+/// each rotor's thrust range normalised to 0…1: roll, pitch and collective are mixed; the
+/// collective is lowered (never raised) until no rotor exceeds its maximum; then roll, then
+/// pitch, are reduced as far as needed to unsaturate; yaw is added last, reduced until every
+/// rotor fits within its range widened by 15 % at the top, and the collective is lowered
+/// once more to bring the rotors back under their maximum. So when a rotor saturates, yaw
+/// keeps its authority at the cost of collective thrust, as in PX4.
 #[derive(Debug, Clone)]
 pub struct Mixer {
     n: usize,
     /// Pseudo-inverse rows: per rotor, thrust per (collective N, τx, τy, τz N·m).
     pinv: [[f64; 4]; MAX_MOTORS],
+    /// Desaturation directions (collective, roll, pitch, yaw): the pseudo-inverse columns in
+    /// normalised thrust, scaled as PX4 scales its mix matrix (collective by its mean
+    /// magnitude, roll and pitch by one common √2·RMS, yaw by its largest entry).
+    desat: [[f64; MAX_MOTORS]; 4],
+    /// Per rotor: body torque (N·m) per newton of its thrust (its effectiveness column).
+    effect: [Vector3<f64>; MAX_MOTORS],
     law: ThrustLaw,
     t_min_n: f64,
     t_max_n: f64,
 }
+
+/// Yaw may push a rotor this share of its range above its maximum before the collective is
+/// lowered to make room (PX4's "some yaw response at maximum thrust").
+const YAW_HEADROOM: f64 = 0.15;
+/// Rotors whose share of a desaturation direction is below this are not used to compute its
+/// gain (as PX4, to avoid huge gains from weakly effective rotors).
+const DESAT_MIN_EFFECT: f64 = 0.2;
 
 impl Mixer {
     /// Builds the allocation of `frame` (rotor geometry, spin directions, motor law).
@@ -161,6 +192,7 @@ impl Mixer {
         let n = rotors.len().min(MAX_MOTORS);
         let (law, k_yaw_m) = ThrustLaw::of(frame);
         let mut b = DMatrix::<f64>::zeros(4, n.max(1));
+        let mut effect = [Vector3::zeros(); MAX_MOTORS];
         for (i, r) in rotors.iter().take(n).enumerate() {
             let arm = r.arm_m.unwrap_or(frame.arm_length_m);
             let a = r.angle_deg.to_radians();
@@ -174,6 +206,7 @@ impl Mixer {
                 Spin::Ccw => k_yaw_m,
                 Spin::Cw => -k_yaw_m,
             };
+            effect[i] = Vector3::new(b[(1, i)], b[(2, i)], b[(3, i)]);
         }
         let mut pinv = [[0.0; 4]; MAX_MOTORS];
         if let Ok(p) = b.clone().pseudo_inverse(1e-12) {
@@ -187,6 +220,8 @@ impl Mixer {
         let t_max_n = law.thrust_n(law.u_max());
         Mixer {
             n,
+            desat: desaturation_directions(&pinv, n),
+            effect,
             pinv,
             law,
             t_min_n,
@@ -207,61 +242,134 @@ impl Mixer {
         self.t_max_n * self.n as f64
     }
 
-    /// Motor commands for a collective thrust (N) and body torque (N·m), with saturation
-    /// priority roll/pitch > collective > yaw. Writes `n` commands into `out`.
-    pub fn mix(&self, thrust_n: f64, torque_nm: &Vector3<f64>, out: &mut [f64; MAX_MOTORS]) {
+    /// Motor commands for a collective thrust (N) and body torque (N·m), desaturated as
+    /// PX4 does with air mode off (see [`Mixer`]). Writes `n` commands into `out` and returns
+    /// the axes whose torque could not be given in full.
+    pub fn mix(
+        &self,
+        thrust_n: f64,
+        torque_nm: &Vector3<f64>,
+        out: &mut [f64; MAX_MOTORS],
+    ) -> Saturation {
         let n = self.n;
-        let mut rp = [0.0; MAX_MOTORS];
+        let range = self.t_max_n - self.t_min_n;
+        if n == 0 || range <= 0.0 {
+            out.fill(0.0);
+            return Saturation::default();
+        }
+        // Normalised thrust of each rotor: 0 at idle, 1 at its maximum.
+        let mut a = [0.0; MAX_MOTORS];
         let mut yaw = [0.0; MAX_MOTORS];
-        let mut col = [0.0; MAX_MOTORS];
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for i in 0..n {
             let p = &self.pinv[i];
-            col[i] = p[0] * thrust_n;
-            rp[i] = p[1] * torque_nm.x + p[2] * torque_nm.y;
-            yaw[i] = p[3] * torque_nm.z;
-            lo = lo.min(rp[i]);
-            hi = hi.max(rp[i]);
+            a[i] =
+                (p[0] * thrust_n + p[1] * torque_nm.x + p[2] * torque_nm.y - self.t_min_n) / range;
+            yaw[i] = p[3] * torque_nm.z / range;
         }
-        let range = self.t_max_n - self.t_min_n;
-        if hi - lo > range && hi > lo {
-            let s = range / (hi - lo);
-            for v in rp.iter_mut().take(n) {
-                *v *= s;
-            }
-        }
-        // Shift the collective so that collective + roll/pitch fits in [t_min, t_max].
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let [d_col, d_roll, d_pitch, d_yaw] = &self.desat;
+        // Collective: only ever lowered.
+        desaturate(&mut a[..n], &d_col[..n], 1.0, true);
+        desaturate(&mut a[..n], &d_roll[..n], 1.0, false);
+        desaturate(&mut a[..n], &d_pitch[..n], 1.0, false);
         for i in 0..n {
-            let t = col[i] + rp[i];
-            lo = lo.min(t);
-            hi = hi.max(t);
+            a[i] += yaw[i];
         }
-        let shift = if hi > self.t_max_n {
-            self.t_max_n - hi
-        } else if lo < self.t_min_n {
-            (self.t_min_n - lo).min(self.t_max_n - hi)
-        } else {
-            0.0
-        };
-        // Yaw gets the remaining headroom.
-        let mut s: f64 = 1.0;
+        desaturate(&mut a[..n], &d_yaw[..n], 1.0 + YAW_HEADROOM, false);
+        desaturate(&mut a[..n], &d_col[..n], 1.0, true);
+        // Torque the clipped rotors give, against the torque asked for.
+        let mut given = Vector3::zeros();
         for i in 0..n {
-            let t = col[i] + rp[i] + shift;
-            if yaw[i] > 1e-12 {
-                s = s.min((self.t_max_n - t) / yaw[i]);
-            } else if yaw[i] < -1e-12 {
-                s = s.min((self.t_min_n - t) / yaw[i]);
-            }
-        }
-        let s = s.clamp(0.0, 1.0);
-        for i in 0..n {
-            let t = col[i] + rp[i] + shift + s * yaw[i];
+            let t = self.t_min_n + a[i].clamp(0.0, 1.0) * range;
             out[i] = self.law.command_for(t);
+            given += self.effect[i] * t;
         }
         for v in out.iter_mut().skip(n) {
             *v = 0.0;
         }
+        let mut sat = Saturation::default();
+        for k in 0..3 {
+            // Relative tolerance: the pseudo-inverse round trip is exact to rounding.
+            let tol = 1e-6 * (1.0 + torque_nm[k].abs());
+            let unallocated = torque_nm[k] - given[k];
+            sat.positive[k] = unallocated > tol;
+            sat.negative[k] = unallocated < -tol;
+        }
+        sat
+    }
+}
+
+/// Scaled desaturation directions (see [`Mixer::desat`]).
+fn desaturation_directions(pinv: &[[f64; 4]; MAX_MOTORS], n: usize) -> [[f64; MAX_MOTORS]; 4] {
+    let mut d = [[0.0; MAX_MOTORS]; 4];
+    if n == 0 {
+        return d;
+    }
+    let col = |j: usize| (0..n).map(move |i| pinv[i][j]);
+    let nonzero = |j: usize| col(j).filter(|v| v.abs() > 1e-9).count();
+    let rms_scale = |j: usize| {
+        let k = nonzero(j);
+        if k == 0 {
+            0.0
+        } else {
+            (col(j).map(|v| v * v).sum::<f64>() / (k as f64 / 2.0)).sqrt()
+        }
+    };
+    let s_col = {
+        let k = nonzero(0);
+        if k == 0 {
+            0.0
+        } else {
+            col(0).map(f64::abs).sum::<f64>() / k as f64
+        }
+    };
+    let s_rp = rms_scale(1).max(rms_scale(2));
+    let s_yaw = col(3).fold(0.0, f64::max);
+    for (j, s) in [(0, s_col), (1, s_rp), (2, s_rp), (3, s_yaw)] {
+        if s > 0.0 {
+            for i in 0..n {
+                d[j][i] = pinv[i][j] / s;
+            }
+        }
+    }
+    d
+}
+
+/// The gain along `dir` that brings `a` back into [0, `max`] as far as one step can: the
+/// sum of the most negative and the most positive gain any saturated rotor asks for
+/// (rotors weakly on `dir` are left out).
+fn desaturation_gain(a: &[f64], dir: &[f64], max: f64) -> f64 {
+    let (mut k_lo, mut k_hi) = (0.0f64, 0.0f64);
+    for (&ai, &di) in a.iter().zip(dir) {
+        if di.abs() < DESAT_MIN_EFFECT {
+            continue;
+        }
+        let k = if ai < 0.0 {
+            -ai / di
+        } else if ai > max {
+            (max - ai) / di
+        } else {
+            continue;
+        };
+        k_lo = k_lo.min(k);
+        k_hi = k_hi.max(k);
+    }
+    k_lo + k_hi
+}
+
+/// Moves `a` along `dir` to reduce its saturation: one full step, then half a step more
+/// (PX4's two passes). `reduce_only`: never move along +`dir` (the collective is never
+/// raised to lift a rotor off its minimum).
+fn desaturate(a: &mut [f64], dir: &[f64], max: f64, reduce_only: bool) {
+    let k = desaturation_gain(a, dir, max);
+    if reduce_only && k > 0.0 {
+        return;
+    }
+    for (ai, &di) in a.iter_mut().zip(dir) {
+        *ai += k * di;
+    }
+    let k = 0.5 * desaturation_gain(a, dir, max);
+    for (ai, &di) in a.iter_mut().zip(dir) {
+        *ai += k * di;
     }
 }
 
@@ -379,5 +487,62 @@ mod tests {
         let t: Vec<f64> = u[..4].iter().map(|&x| m.law().thrust_n(x)).collect();
         let roll = -0.225 * (45f64.to_radians().sin()) * (t[0] - t[1] - t[2] + t[3]);
         assert!((roll - 0.5).abs() < 1e-6, "roll torque {roll}");
+    }
+
+    /// Collective thrust (N) and body torque (N·m) the commands give.
+    fn wrench(m: &Mixer, u: &[f64; MAX_MOTORS]) -> (f64, Vector3<f64>) {
+        let mut t = 0.0;
+        let mut tau = Vector3::zeros();
+        for (i, &ui) in u.iter().enumerate().take(m.motor_count()) {
+            let ti = m.law().thrust_n(ui);
+            t += ti;
+            tau += m.effect[i] * ti;
+        }
+        (t, tau)
+    }
+
+    #[test]
+    fn yaw_at_full_thrust_is_bought_by_lowering_the_collective() {
+        // PX4 with air mode off: yaw may push rotors 15 % of their range above the maximum,
+        // then the collective is lowered until they fit; roll/pitch are untouched.
+        let m = Mixer::new(&f450());
+        let mut u = [0.0; MAX_MOTORS];
+        let asked_t = 0.95 * m.max_total_thrust_n();
+        let tau = Vector3::new(0.0, 0.0, 0.3);
+        let sat = m.mix(asked_t, &tau, &mut u);
+        let (t, given) = wrench(&m, &u);
+        assert!(t < asked_t - 1.0, "collective {t} of {asked_t}");
+        assert!(given.z > 0.05, "yaw torque {}", given.z);
+        assert!(given.x.abs() < 1e-9 && given.y.abs() < 1e-9, "{given}");
+        assert!(sat.positive[2] && !sat.negative[2], "{sat:?}");
+        assert!(!sat.positive[0] && !sat.negative[0] && !sat.positive[1] && !sat.negative[1]);
+    }
+
+    #[test]
+    fn the_collective_is_never_raised_to_lift_a_rotor_off_idle() {
+        // A roll torque larger than the thrust can carry at low collective: the collective
+        // stays; roll is reduced instead (and reported saturated).
+        let m = Mixer::new(&f450());
+        let mut u = [0.0; MAX_MOTORS];
+        let asked_t = 4.0 * m.law().thrust_n(0.2);
+        let sat = m.mix(asked_t, &Vector3::new(1.0, 0.0, 0.0), &mut u);
+        let (t, given) = wrench(&m, &u);
+        assert!(t <= asked_t + 1e-6, "collective {t} > {asked_t}");
+        assert!(given.x > 0.0 && given.x < 1.0, "roll {}", given.x);
+        assert!(sat.positive[0], "{sat:?}");
+    }
+
+    #[test]
+    fn an_unsaturated_mix_gives_the_wrench_asked_for_and_reports_nothing() {
+        let m = Mixer::new(&f450());
+        let mut u = [0.0; MAX_MOTORS];
+        let tau = Vector3::new(0.05, -0.04, 0.01);
+        let sat = m.mix(15.0, &tau, &mut u);
+        let (t, given) = wrench(&m, &u);
+        assert!(
+            (t - 15.0).abs() < 1e-6 && (given - tau).norm() < 1e-6,
+            "{t} {given}"
+        );
+        assert_eq!(sat, Saturation::default());
     }
 }

@@ -25,6 +25,7 @@
 
 pub mod control;
 pub mod estimator;
+pub mod filters;
 pub mod mixer;
 
 use crate::case::Rates;
@@ -33,7 +34,7 @@ use crate::frame::{BatteryModel, Frame, MotorModel};
 use crate::signals::{ActuatorCommand, MAX_MOTORS, SensorFrame};
 use control::{ControlParams, OuterSetpoint, PosVelCtl, RateCtl};
 use estimator::{Estimate, Estimator, EstimatorParams, SensorFlags};
-use mixer::Mixer;
+use mixer::{Mixer, Saturation};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Parameters of the autopilot.
@@ -70,6 +71,8 @@ impl AutopilotParams {
         AutopilotParams {
             estimator: EstimatorParams {
                 gravity_mps2,
+                // The IMU is sampled at the rate loop's rate (SIL and HIL alike).
+                imu_rate_hz: rates.rate_loop_hz,
                 ..EstimatorParams::default()
             },
             control: ControlParams::for_motor_lag(tau),
@@ -214,6 +217,8 @@ pub struct Autopilot {
     alt_hold_z: f64,
     posvel: PosVelCtl,
     rate: RateCtl,
+    /// The allocation's latest saturation report (read by the next rate-loop step).
+    sat: Saturation,
     acc_sp: Vector3<f64>,
     att_sp: UnitQuaternion<f64>,
     thrust_n: f64,
@@ -256,7 +261,8 @@ impl Autopilot {
             yaw_sp: 0.0,
             alt_hold_z: 0.0,
             posvel: PosVelCtl::default(),
-            rate: RateCtl::default(),
+            rate: RateCtl::new(&prm.control, prm.estimator.imu_rate_hz),
+            sat: Saturation::default(),
             acc_sp: Vector3::zeros(),
             att_sp: UnitQuaternion::identity(),
             thrust_n: 0.0,
@@ -344,6 +350,7 @@ impl Autopilot {
                 self.yaw_sp = e.att.euler_angles().2;
                 self.posvel.reset();
                 self.rate.reset();
+                self.sat = Saturation::default();
                 Ok(())
             }
             ApCommand::Disarm { force } => {
@@ -411,6 +418,7 @@ impl Autopilot {
         self.out = ActuatorCommand::disarmed(self.mixer.motor_count());
         self.posvel.reset();
         self.rate.reset();
+        self.sat = Saturation::default();
     }
 
     fn due(last: &mut Option<u64>, t_us: u64, hz: f64) -> Option<f64> {
@@ -478,6 +486,7 @@ impl Autopilot {
         }
         if self.landed {
             self.rate.reset();
+            self.sat = Saturation::default();
             self.posvel.reset();
             let u = self.mixer.law().u_min();
             let n = self.mixer.motor_count();
@@ -497,9 +506,10 @@ impl Autopilot {
             &e.rates_radps,
             dt_rate,
             true,
+            &self.sat,
         );
         let mut m = [0.0; MAX_MOTORS];
-        self.mixer.mix(self.thrust_n, &tau, &mut m);
+        self.sat = self.mixer.mix(self.thrust_n, &tau, &mut m);
         self.out = ActuatorCommand {
             motors: m,
             count: self.mixer.motor_count(),

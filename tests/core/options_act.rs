@@ -585,7 +585,9 @@ const ROWS: &[Row] = &[
     row(
         "assessment.fall.min_descent_mps",
         &[(F, FALL), (G, STRICT)],
-        ("{rule: strict}", "{rule: strict, min_descent_mps: 1.0}"),
+        // Motor 2 dead: the vehicle drops at more than the default 3.5 m/s within a second,
+        // so only a stricter descent speed moves the fall time.
+        ("{rule: strict}", "{rule: strict, min_descent_mps: 6.0}"),
         Json("/cases/0/fall_time_s"),
     ),
     // gates: each changes the verdict of a case that breaks it, alone
@@ -768,9 +770,11 @@ const ROWS: &[Row] = &[
     ),
     row(
         "search.seed",
-        &[(C, SEARCH)],
+        // From 0.6 up the vehicle survives (just above the no-fall limit, 0.546), so the
+        // sensor noise of the seed moves the first probe's score.
+        &[(C, SEARCH), ("range: [0.0, 1.0]", "range: [0.6, 1.0]")],
         ("tolerance: 0.2", "tolerance: 0.2, seed: 3"),
-        Json("/searches/0/log/2/safety_score"),
+        Json("/searches/0/log/0/safety_score"),
     ),
     row(
         "search.frame",

@@ -298,16 +298,20 @@ fn hover_search_on_the_reference_quad_lands_within_tolerance_of_the_analytic_lim
     for f in &r.log {
         assert_eq!(f.holds, Some(f.value >= t), "{f:?}");
     }
-    // The yaw-sacrificing survival: without the hover condition the vehicle "survives" lower.
+    // PX4's allocation (the built-in autopilot's): when motor 1 saturates, yaw keeps its
+    // authority and the collective gives way, so the vehicle cannot survive far below the
+    // hover limit by giving up yaw and spinning (the old mixer's way, 0.44): it sinks, and
+    // avoids a fall only just below the limit.
     let nf = search::run(&c.searches[1], &fly);
     eprintln!("{}", nf.message);
     assert_eq!(nf.status, "found", "{}", nf.message);
+    let nf_t = nf.threshold.unwrap();
     assert!(
-        nf.threshold.unwrap() < analytic - 0.05,
-        "no_fall threshold {:?} should lie well below the hover limit {analytic}: the vehicle survives spinning",
-        nf.threshold
+        nf_t <= t && nf_t > analytic - 0.05,
+        "no_fall threshold {nf_t} should lie at most at the hover threshold {t} and within 0.05 \
+         of the hover limit {analytic}: the vehicle gives up collective, not yaw"
     );
-    // Between the two, the vehicle lives but spins: the no_fall flights there did not fall.
+    // Between the two, the vehicle lives but does not hover: flights there did not fall.
     assert!(
         r.log
             .iter()

@@ -11,9 +11,9 @@ use std::collections::BTreeMap;
 
 /// Level agreement reached by the shipped campaign (seed 1): with the SIL (HITL rig) and with
 /// the SITL runs, and fall / no fall with HITL.
-const MIN_LEVELS_HITL: usize = 18;
-const MIN_LEVELS_SITL: usize = 18;
-const MIN_FALLS_HITL: usize = 27;
+const MIN_LEVELS_HITL: usize = 19;
+const MIN_LEVELS_SITL: usize = 19;
+const MIN_FALLS_HITL: usize = 29;
 
 /// README §5 rows: (set, case) → (level of the strict rule, ended by fall).
 fn readme_levels(readme: &str) -> BTreeMap<(String, String), (String, bool)> {

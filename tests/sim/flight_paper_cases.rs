@@ -1,6 +1,7 @@
 //! The paper's four HIL cases (Table VII, FS-X200) flown in SIL from the shipped campaign:
-//! RT001 (accelerometer x Gaussian noise) must not fall; RT002 (accelerometer x bias),
-//! RT003 (gyroscope Gaussian noise) and RT004 (motor 1 stop) must fall. The outcomes come
+//! RT001 (accelerometer x Gaussian noise) must not fall; RT002 (accelerometer x bias) and
+//! RT004 (motor 1 stop) must fall; RT003 (gyroscope Gaussian noise) is detected and ends in
+//! a failsafe (its paper fall is not reproduced by the built-in autopilot, see the test). The outcomes come
 //! from physics + estimator + controller, not from the fault or case names.
 
 use rflysat::flight::fly;
@@ -53,13 +54,33 @@ fn rt002_accelerometer_bias_falls() {
     );
 }
 
+/// RT003: Table VII has a fall (a collision at 28 s, the end of the flight). PX4 SITL on
+/// rflysat's model falls on 10 of 10 seeds; the built-in autopilot, whose rate loop filters the
+/// gyroscope as PX4's does (second-order 40 Hz low-pass, D term on the filtered rates low-passed
+/// at 30 Hz), survives on every seed: it detects the noisy gyroscope at once, its position
+/// estimate then fails the GPS innovation check and it holds altitude level (docs/twin.md,
+/// "RT003"). The fall on main's shipped seed came from its first-order rate filter passing
+/// more noise, not from PX4's behaviour. This test pins what the built-in autopilot gives: the
+/// fault acts, is detected within 0.1 s, and the vehicle ends in a failsafe (severity 4), not
+/// in normal flight.
 #[test]
-fn rt003_gyroscope_noise_falls() {
+fn rt003_gyroscope_noise_is_detected_at_once_and_ends_in_a_failsafe() {
     let o = fly_case("RT003");
-    assert!(o.is_fall);
+    assert_eq!(o.fault_effective, Some(true));
+    let inj = o.injection_t_s.expect("injected");
     assert!(
-        o.fall_time_since_injection_s
-            .is_some_and(|t| t > 0.0 && t < 12.0)
+        o.detected
+            && o.detection_time_s
+                .is_some_and(|t| t >= inj && t - inj < 0.1),
+        "detected {} at {:?}, injected {inj}",
+        o.detected,
+        o.detection_time_s
+    );
+    assert!(!o.failsafes.is_empty(), "no failsafe");
+    assert!(
+        o.status_after_fault.is_some_and(|s| s.severity() >= 4),
+        "{:?}",
+        o.status_after_fault
     );
 }
 
