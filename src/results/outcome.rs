@@ -378,8 +378,9 @@ impl Outcome {
             _ => "gate failed",
         };
         let mut parts = vec![format!(
-            "{} cases ({} pass, {} fail, {} error, {} rig error{})",
+            "{} case{} ({} pass, {} fail, {} error, {} rig error{})",
             c.total,
+            if c.total == 1 { "" } else { "s" },
             c.pass,
             c.fail,
             c.error,
