@@ -49,14 +49,20 @@ fn rank(v: Verdict) -> u8 {
 
 /// Merge results (in the order given).
 pub fn merge(inputs: Vec<Results>) -> Result<Results, MergeError> {
+    merge_with_sources(inputs).map(|(r, _)| r)
+}
+
+/// [`merge`], and for each merged case the input (0-based, in the order given) whose attempt
+/// was kept, so that the case's per-case files (`flights/CASE.*`) can be taken from it.
+pub fn merge_with_sources(inputs: Vec<Results>) -> Result<(Results, Vec<usize>), MergeError> {
     let mut it = inputs.into_iter();
     let first = it.next().ok_or(MergeError::Empty)?;
     let mut meta = first.campaign.clone();
-    let mut groups: BTreeMap<(usize, String, String), Vec<CaseResult>> = BTreeMap::new();
+    let mut groups: BTreeMap<(usize, String, String), Vec<(usize, CaseResult)>> = BTreeMap::new();
     // Searches run once (unsharded or shard 1): keep the first input's that has them. Monte
     // Carlo families need the campaign's cases: see [`recompute_monte_carlo`].
     let mut searches = Vec::new();
-    let mut add = |r: Results| {
+    let mut add = |input: usize, r: Results| {
         if searches.is_empty() {
             searches = r.searches;
         }
@@ -64,10 +70,10 @@ pub fn merge(inputs: Vec<Results>) -> Result<Results, MergeError> {
             groups
                 .entry((c.index, c.id.clone(), c.hash.clone()))
                 .or_default()
-                .push(c);
+                .push((input, c));
         }
     };
-    add(first);
+    add(0, first);
     for (i, r) in it.enumerate() {
         let index = i + 1;
         if r.campaign.id != meta.id || r.campaign.source_sha256 != meta.source_sha256 {
@@ -86,22 +92,26 @@ pub fn merge(inputs: Vec<Results>) -> Result<Results, MergeError> {
                 found: r.campaign.filter.clone().unwrap_or_default(),
             });
         }
-        add(r);
+        add(index, r);
     }
-    let cases: Vec<CaseResult> = groups.into_values().map(keep_worst).collect();
+    let (sources, cases): (Vec<usize>, Vec<CaseResult>) =
+        groups.into_values().map(keep_worst).unzip();
     meta.shard = None;
     meta.cases_selected = cases.len();
     meta.reproduce = match &meta.filter {
         Some(f) => format!("rflysat run {} --filter '{f}'", meta.source),
         None => format!("rflysat run {}", meta.source),
     };
-    Ok(Results {
-        campaign: meta,
-        cases,
-        searches,
-        monte_carlo: vec![],
-        twin: None,
-    })
+    Ok((
+        Results {
+            campaign: meta,
+            cases,
+            searches,
+            monte_carlo: vec![],
+            twin: None,
+        },
+        sources,
+    ))
 }
 
 /// Recompute the Monte Carlo families of merged results from the campaign they came from, so
@@ -131,16 +141,17 @@ pub fn recompute_monte_carlo(
     Ok(())
 }
 
-fn keep_worst(mut attempts: Vec<CaseResult>) -> CaseResult {
+/// The worst attempt (with the input it came from), marked flaky when the verdicts differ.
+fn keep_worst(mut attempts: Vec<(usize, CaseResult)>) -> (usize, CaseResult) {
     if attempts.len() == 1 {
         return attempts.remove(0);
     }
     // Stable: among equally bad attempts the first one given wins.
     let worst = (0..attempts.len())
-        .max_by_key(|&i| (rank(attempts[i].verdict), usize::MAX - i))
+        .max_by_key(|&i| (rank(attempts[i].1.verdict), usize::MAX - i))
         .unwrap_or(0);
-    let verdicts: Vec<Verdict> = attempts.iter().map(|a| a.verdict).collect();
-    let mut kept = attempts.swap_remove(worst);
+    let verdicts: Vec<Verdict> = attempts.iter().map(|a| a.1.verdict).collect();
+    let (source, mut kept) = attempts.swap_remove(worst);
     let differ = verdicts.iter().any(|v| *v != kept.verdict);
     if differ {
         kept.flaky = true;
@@ -151,7 +162,7 @@ fn keep_worst(mut attempts: Vec<CaseResult>) -> CaseResult {
             }
         }
     }
-    kept
+    (source, kept)
 }
 
 /// Which shards of a sharded run the inputs hold.

@@ -154,10 +154,18 @@ fn finish_run(mut p: Proc, out: &Path) -> (i32, Value) {
     assert_no_px4_left(out);
     let text = std::fs::read_to_string(out.join("results.json"))
         .unwrap_or_else(|e| panic!("results.json: {e}\n{err}"));
-    (
-        code,
-        serde_json::from_str(&text).expect("results.json parses"),
-    )
+    let mut r: Value = serde_json::from_str(&text).expect("results.json parses");
+    // Since results format 3 a case's event log and its effect checks' evidence are in
+    // OUT/flights/CASE.json (when it was assessed): read them back into the case.
+    for c in r["cases"].as_array_mut().expect("cases") {
+        let id = c["id"].as_str().expect("id").to_string();
+        if let Ok(d) = std::fs::read_to_string(out.join(format!("flights/{id}.json"))) {
+            let d: Value = serde_json::from_str(&d).expect("flights/CASE.json parses");
+            c["events"] = d["events"].clone();
+            c["effect_checks"] = d["effect_checks"].clone();
+        }
+    }
+    (code, r)
 }
 
 fn run(campaign: &Path, out: &Path, px4: &Path, extra: &[&str]) -> (i32, Value) {

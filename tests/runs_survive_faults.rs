@@ -268,7 +268,12 @@ fn kill_9_at_twenty_seeded_moments_then_resume_loses_nothing_and_changes_nothing
 
 /// `rflysat run` with a file-size limit of `limit_bytes` (RLIMIT_FSIZE, as a full disk: with
 /// SIGXFSZ ignored a write past the limit fails with EFBIG instead of killing the process).
-fn run_with_size_limit(campaign: &Path, out: &Path, limit_bytes: u64) -> (i32, String) {
+fn run_with_size_limit(
+    campaign: &Path,
+    out: &Path,
+    limit_bytes: u64,
+    resume: bool,
+) -> (i32, String) {
     let mut cmd = Command::new("bash");
     cmd.arg("-c")
         .arg(format!(
@@ -281,6 +286,7 @@ fn run_with_size_limit(campaign: &Path, out: &Path, limit_bytes: u64) -> (i32, S
         .arg("--out")
         .arg(out)
         .arg("-q")
+        .args(resume.then_some("--resume"))
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
     run_to_end(cmd, "size-limited run")
@@ -295,15 +301,29 @@ fn a_disk_that_fills_up_mid_run_exits_3_with_the_journal_intact_and_resumable() 
     let results_bytes = std::fs::metadata(ref_out.join("results.json"))
         .expect("results.json")
         .len();
-    assert!(results_bytes > journal_bytes + 64 * 1024, "limits below");
+    assert!(results_bytes > 64 * 1024, "limits below");
 
-    // Full half-way through the cases, then full while writing results.json.
+    // Full half-way through the cases, then full while writing results.json. results.json
+    // (compact, fault lists shared) is smaller than the journal, so a per-file limit cannot
+    // let the journal through and stop results.json: the second run resumes a run whose
+    // every case is journalled (a copy of the reference: nothing is appended), under a limit
+    // half results.json's size.
     for (what, limit) in [
         ("mid-run", journal_bytes / 2),
-        ("at results.json", (journal_bytes + results_bytes) / 2),
+        ("at results.json", results_bytes / 2),
     ] {
         let out = dir.path().join(what.replace(' ', "-"));
-        let (code, err) = run_with_size_limit(&campaign, &out, limit);
+        let resume = what != "mid-run";
+        if resume {
+            let cp = Command::new("cp")
+                .arg("-a")
+                .arg(&ref_out)
+                .arg(&out)
+                .status()
+                .expect("cp");
+            assert!(cp.success(), "copy of the reference run");
+        }
+        let (code, err) = run_with_size_limit(&campaign, &out, limit, resume);
         assert_eq!(
             code, 3,
             "{what}: a full disk is an infrastructure error\n{err}"

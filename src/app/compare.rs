@@ -85,7 +85,13 @@ pub fn compare_results(req: &CompareRequest) -> Result<u8, Failure> {
                     &new,
                     &bytes,
                     dir,
-                    &crate::report::ReportOptions::default(),
+                    &crate::report::ReportOptions {
+                        flights_dir: req
+                            .new
+                            .parent()
+                            .and_then(crate::report::ReportOptions::flights_of),
+                        ..crate::report::ReportOptions::default()
+                    },
                     Some(crate::report::html::Baseline {
                         label: &label,
                         comparison: &c,

@@ -3,7 +3,7 @@
 
 use super::{Failure, note, read_results};
 use crate::gate::Outcome;
-use crate::merge::merge;
+use crate::merge::merge_with_sources;
 use crate::results::Results;
 use std::path::PathBuf;
 
@@ -93,6 +93,47 @@ fn monte_carlo(
     }
 }
 
+/// Copies each merged case's per-case files (`flights/CASE.json`, `flights/CASE.ulg`) from the
+/// input whose attempt was kept into `OUT/flights/`, so the merged reports show the same event
+/// logs and plots as the shards'. A file the input does not have (`--no-ulog`, an errored case)
+/// is not copied; an input that is the output directory itself is left as it is.
+fn copy_flights(req: &MergeRequest, merged: &Results, sources: &[usize]) -> std::io::Result<()> {
+    use crate::results::detail::FLIGHTS_DIR;
+    let out = req.out.join(FLIGHTS_DIR);
+    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize())
+    {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    for (c, &i) in merged.cases.iter().zip(sources) {
+        let input = &req.inputs[i];
+        let dir = if input.is_dir() {
+            input.as_path()
+        } else {
+            input.parent().unwrap_or(std::path::Path::new("."))
+        };
+        let from_dir = dir.join(FLIGHTS_DIR);
+        let stem = crate::basics::ids::sanitize(&c.id);
+        for ext in ["json", "ulg"] {
+            let from = from_dir.join(format!("{stem}.{ext}"));
+            if !from.is_file() {
+                continue;
+            }
+            std::fs::create_dir_all(&out)?;
+            let to = out.join(format!("{stem}.{ext}"));
+            if same(&from, &to) {
+                continue;
+            }
+            // A hard link where the file system allows it (a ULog is ~0.7 MB), else a copy.
+            let _ = std::fs::remove_file(&to);
+            if std::fs::hard_link(&from, &to).is_err() {
+                std::fs::copy(&from, &to)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Merge `req.inputs` into `req.out`; the outcome is the gate's on the merged results
 /// (missing shards or cases fail it, as cases a run did not fly do).
 pub fn merge_results(req: &MergeRequest) -> Result<Outcome, Failure> {
@@ -123,7 +164,8 @@ pub fn merge_results(req: &MergeRequest) -> Result<Outcome, Failure> {
         .flat_map(|r| &r.monte_carlo)
         .filter(|f| f.gate_deferred)
         .count();
-    let mut merged = merge(inputs).map_err(|e| Failure::invalid(format!("merge: {e}")))?;
+    let (mut merged, sources) =
+        merge_with_sources(inputs).map_err(|e| Failure::invalid(format!("merge: {e}")))?;
     if !coverage.is_complete() {
         // Say in the results which shards they hold, rather than passing for a whole run.
         let n = coverage.of.unwrap_or(0);
@@ -139,6 +181,7 @@ pub fn merge_results(req: &MergeRequest) -> Result<Outcome, Failure> {
     }
     monte_carlo(req, had_families, deferred, &mut merged)?;
     std::fs::create_dir_all(&req.out)
+        .and_then(|_| copy_flights(req, &merged, &sources))
         .and_then(|_| merged.write_to_dir(&req.out))
         .map_err(|e| Failure::infra(format!("writing {}: {e}", req.out.display())))?;
     note(&format!(

@@ -51,6 +51,8 @@ pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
     let opts = ReportOptions {
         fmea_scale: req.fmea_scale,
         provenance: report::provenance::Provenance::from_dir(&here()),
+        // The per-case event logs and plots (`flights/CASE.json`) beside the results.
+        flights_dir: ReportOptions::flights_of(&here()),
     };
     if req.fail_on_regression && req.baseline.is_none() {
         return Err(Failure::invalid("--fail-on-regression needs --baseline"));

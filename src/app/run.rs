@@ -47,7 +47,7 @@ pub struct RunRequest {
 /// Which cases keep their plot series.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PlotsChoice {
-    /// Campaigns up to the [`PlotPolicy::auto`] size.
+    /// Every case ([`PlotPolicy::auto`]); the series go to `OUT/flights/CASE.json`.
     Auto,
     All,
     None,
@@ -193,9 +193,12 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     exec.sil.plots = plots;
     exec.hil.plots = plots;
     exec.hil.out_dir = Some(out.clone());
+    // Event logs and plots go to the per-case files, not results.json (results format 3).
+    exec.sil.details_dir = Some(out.join(crate::results::detail::FLIGHTS_DIR));
+    exec.hil.details_dir = Some(out.join(crate::results::detail::FLIGHTS_DIR));
     if !req.no_ulog {
-        exec.sil.flights_dir = Some(out.join("flights"));
-        exec.hil.flights_dir = Some(out.join("flights"));
+        exec.sil.flights_dir = Some(out.join(crate::results::detail::FLIGHTS_DIR));
+        exec.hil.flights_dir = Some(out.join(crate::results::detail::FLIGHTS_DIR));
     }
     if req.twin || selected.iter().any(|c| c.mode == Mode::Hil) {
         exec.hil

@@ -1,15 +1,12 @@
 //! Report material collected while a trace streams past: decimated plot series and the
 //! event log. Both are bounded by the flight's length (plots at [`PLOT_HZ`]), never by the
-//! campaign's size; large campaigns leave plots out entirely (see [`PlotPolicy`]).
+//! campaign's size; they are written to the per-case file `flights/CASE.json`.
 
 use crate::results::{EventRecord, PlotSeries};
 use crate::trace::{TraceEvent, TraceRow, TraceSink};
 
 /// Rate of the plot series, Hz.
 pub const PLOT_HZ: f64 = 10.0;
-
-/// Cases above which plots are left out by default (results would grow too large).
-pub const PLOT_CASE_LIMIT: usize = 500;
 
 /// Whether to keep plot series in the results.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,13 +16,11 @@ pub enum PlotPolicy {
 }
 
 impl PlotPolicy {
-    /// Plots for campaigns up to [`PLOT_CASE_LIMIT`] cases, none above.
-    pub fn auto(cases: usize) -> PlotPolicy {
-        if cases <= PLOT_CASE_LIMIT {
-            PlotPolicy::All
-        } else {
-            PlotPolicy::None
-        }
+    /// Plots for every case: since results format 2 they go to the per-case file
+    /// (`flights/CASE.json`), not results.json, so they no longer grow it with the campaign
+    /// (bounded per flight: [`PLOT_HZ`]). `cases` is kept for callers; it no longer matters.
+    pub fn auto(_cases: usize) -> PlotPolicy {
+        PlotPolicy::All
     }
 }
 

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum PlotsArg {
-    /// Plots for campaigns up to 500 cases.
+    /// Plots for every case (in `OUT/flights/CASE.json`, not in results.json).
     Auto,
     All,
     None,

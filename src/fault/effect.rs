@@ -16,5 +16,8 @@ pub struct EffectCheck {
     pub effective: bool,
     /// The deciding number (unit and meaning in `evidence`).
     pub metric: f64,
+    /// The number in words. results.json leaves it out of an effective check (it is in the
+    /// case's `flights/CASE.json`); empty = not written.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub evidence: String,
 }

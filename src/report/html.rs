@@ -1,4 +1,5 @@
-//! `report.html`: one self-contained page (inline CSS and SVG, no script, no network) with the
+//! `report.html`: one self-contained page (inline CSS and SVG, no network; one small inline
+//! script filters the searchable table of a large campaign) with the
 //! campaign summary, worst cases first, every case's fields, plots around the injection, the
 //! required-MTBF table in the form of paper Table VI, the FMEA table, the certification
 //! section and what it takes to reproduce the run. Text is escaped by minijinja's HTML
@@ -12,6 +13,16 @@ use super::text::{fixed, opt_fixed, percent, yes_no};
 use crate::results::{CaseResult, PlotSeries, Results};
 use minijinja::Value;
 use serde::Serialize;
+
+/// Campaigns up to this many cases get every case's full row, worst row and plots; larger
+/// ones get those for their worst cases only and a searchable compact table of every case.
+pub const FULL_REPORT_CASES: usize = 500;
+/// Rows of the worst-cases table and full case rows of a large campaign.
+pub const WORST_ROWS: usize = 100;
+/// Rows the searchable table of a large campaign shows at once (the first matches).
+pub const COMPACT_SHOWN: usize = 200;
+/// Cases plotted in a large campaign (worst first: errors and failures come first).
+pub const PLOTTED_CASES: usize = 20;
 
 /// Seconds of flight shown before the injection.
 pub const PLOT_BEFORE_INJECTION_S: f64 = 5.0;
@@ -67,6 +78,177 @@ struct WorstRow {
     faults: String,
     outcome: String,
     detail: String,
+}
+
+/// The certification section of a large campaign's report.html: its per-case tables cut to
+/// what a reviewer reads there (every case's verdict stays in the searchable case table, and
+/// certification.md lists every case in full).
+#[derive(Serialize)]
+struct CertLarge {
+    /// The test matrix by case group (cases that differ in their seed only), every case
+    /// counted once.
+    matrix: Vec<MatrixGroup>,
+    /// Result rows of the worst cases, worst first.
+    results: Vec<super::certification::ResultRow>,
+    /// Requirements and hazards with their non-passing cases, and how many passing ones.
+    traceability: Vec<TraceView>,
+    /// Cases tracing to no requirement or hazard: listed when few, else counted.
+    untraced: Vec<String>,
+    untraced_count: usize,
+}
+
+/// Cases of the test matrix that differ in their seed only.
+#[derive(Serialize)]
+struct MatrixGroup {
+    frame: String,
+    mode: String,
+    faults: String,
+    traces: String,
+    cases: usize,
+    /// The seeds, as ranges (`1–50`).
+    seeds: String,
+    /// Verdict counts (`48 pass, 2 fail`), and the worst verdict for the badge.
+    verdicts: String,
+    worst: String,
+}
+
+#[derive(Serialize)]
+struct TraceView {
+    kind: &'static str,
+    id: String,
+    text: String,
+    /// The non-passing cases that test it.
+    links: Vec<super::certification::TraceLink>,
+    /// Passing cases that test it (not listed).
+    passing: usize,
+}
+
+/// Most cases listed by id in a large campaign's untraced-cases note.
+const UNTRACED_LISTED: usize = 100;
+
+/// `1–3, 7, 9–10`: sorted distinct seeds as ranges.
+fn seed_ranges(seeds: &mut [u64]) -> String {
+    seeds.sort_unstable();
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < seeds.len() {
+        let mut j = i;
+        while j + 1 < seeds.len() && seeds[j + 1] <= seeds[j].saturating_add(1) {
+            j += 1;
+        }
+        out.push(if seeds[i] == seeds[j] {
+            seeds[i].to_string()
+        } else {
+            format!("{}–{}", seeds[i], seeds[j])
+        });
+        i = j + 1;
+    }
+    out.join(", ")
+}
+
+fn cert_large(
+    results: &Results,
+    cert: &Certification,
+    worst: &[&CaseResult],
+    shown: usize,
+) -> CertLarge {
+    use crate::results::Verdict;
+    // Groups in order of first appearance.
+    let mut groups: Vec<(MatrixGroup, Vec<u64>, [usize; 4])> = Vec::new();
+    let mut at: std::collections::HashMap<(String, String, String, String), usize> =
+        std::collections::HashMap::new();
+    for (c, m) in results.cases.iter().zip(&cert.matrix) {
+        let key = (
+            m.frame.clone(),
+            m.mode.to_string(),
+            m.faults.clone(),
+            m.traces.clone(),
+        );
+        let i = *at.entry(key).or_insert_with(|| {
+            groups.push((
+                MatrixGroup {
+                    frame: m.frame.clone(),
+                    mode: m.mode.to_string(),
+                    faults: m.faults.clone(),
+                    traces: m.traces.clone(),
+                    cases: 0,
+                    seeds: String::new(),
+                    verdicts: String::new(),
+                    worst: String::new(),
+                },
+                Vec::new(),
+                [0; 4],
+            ));
+            groups.len() - 1
+        });
+        let g = &mut groups[i];
+        g.0.cases += 1;
+        g.1.push(c.seed);
+        g.2[match c.verdict {
+            Verdict::Pass => 0,
+            Verdict::Fail => 1,
+            Verdict::Error => 2,
+            Verdict::RigError => 3,
+        }] += 1;
+    }
+    let names = ["pass", "fail", "error", "rig-error"];
+    let matrix = groups
+        .into_iter()
+        .map(|(mut g, mut seeds, n)| {
+            g.seeds = seed_ranges(&mut seeds);
+            g.verdicts = names
+                .iter()
+                .zip(n)
+                .filter(|(_, k)| *k > 0)
+                .map(|(v, k)| format!("{k} {v}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            g.worst = [2, 3, 1, 0]
+                .iter()
+                .find(|&&i| n[i] > 0)
+                .map_or("pass", |&i| names[i])
+                .to_string();
+            g
+        })
+        .collect();
+    let by_id: std::collections::HashMap<&str, &super::certification::ResultRow> =
+        cert.results.iter().map(|r| (r.id.as_str(), r)).collect();
+    let results_rows = worst
+        .iter()
+        .take(shown)
+        .filter_map(|c| by_id.get(c.id.as_str()).map(|r| (*r).clone()))
+        .collect();
+    let traceability = cert
+        .traceability
+        .iter()
+        .map(|t| TraceView {
+            kind: t.kind,
+            id: t.id.clone(),
+            text: t.text.clone(),
+            links: t
+                .links
+                .iter()
+                .filter(|l| l.verdict != Verdict::Pass.as_str())
+                .cloned()
+                .collect(),
+            passing: t
+                .links
+                .iter()
+                .filter(|l| l.verdict == Verdict::Pass.as_str())
+                .count(),
+        })
+        .collect();
+    CertLarge {
+        matrix,
+        results: results_rows,
+        traceability,
+        untraced: if cert.untraced_cases.len() <= UNTRACED_LISTED {
+            cert.untraced_cases.clone()
+        } else {
+            Vec::new()
+        },
+        untraced_count: cert.untraced_cases.len(),
+    }
 }
 
 #[derive(Serialize)]
@@ -518,8 +700,26 @@ pub fn render_compared(
     cert: &Certification,
     baseline: Option<Baseline<'_>>,
 ) -> Result<String, minijinja::Error> {
-    let worst: Vec<WorstRow> = worst_first(results)
-        .into_iter()
+    render_compared_with(results, fmea, cert, baseline, None)
+}
+
+/// [`render_compared`], reading the plots of the plotted cases from their per-case files in
+/// `flights` (see [`crate::results::detail`]) when the records do not carry them.
+pub fn render_compared_with(
+    results: &Results,
+    fmea: &FmeaTable,
+    cert: &Certification,
+    baseline: Option<Baseline<'_>>,
+    flights: Option<&std::path::Path>,
+) -> Result<String, minijinja::Error> {
+    let ordered = worst_first(results);
+    let large = results.cases.len() > FULL_REPORT_CASES;
+    let shown = if large { WORST_ROWS } else { usize::MAX };
+    let full: std::collections::HashSet<&str> =
+        ordered.iter().take(shown).map(|c| c.id.as_str()).collect();
+    let worst: Vec<WorstRow> = ordered
+        .iter()
+        .take(shown)
         .map(|c| WorstRow {
             id: c.id.clone(),
             verdict: c.verdict.as_str().to_string(),
@@ -540,24 +740,32 @@ pub fn render_compared(
     let rows: Vec<CaseRow> = results
         .cases
         .iter()
+        .filter(|c| full.contains(c.id.as_str()))
         .map(|c| CaseRow {
             id: c.id.clone(),
             verdict: c.verdict.as_str().to_string(),
             cells: case_cells(c),
         })
         .collect();
-    let plots: Vec<PlotBlock> = worst_first(results)
-        .into_iter()
-        .filter_map(|c| {
-            let p = c.assessment.as_ref()?.plots.as_ref()?;
-            plot_block(c, p)
-        })
-        .collect();
-    let no_plots: Vec<String> = results
-        .cases
+    let compact_json = if large {
+        compact_json(results, &full)
+    } else {
+        String::new()
+    };
+    let plotted = if large { PLOTTED_CASES } else { usize::MAX };
+    let mut no_plots: Vec<String> = Vec::new();
+    let plots: Vec<PlotBlock> = ordered
         .iter()
-        .filter(|c| c.assessment.as_ref().is_none_or(|a| a.plots.is_none()))
-        .map(|c| c.id.clone())
+        .take(plotted)
+        .filter_map(|c| {
+            let block = super::case_detail(flights, c)
+                .and_then(|d| d.plots)
+                .and_then(|p| plot_block(c, &p));
+            if block.is_none() {
+                no_plots.push(c.id.clone());
+            }
+            block
+        })
         .collect();
     let counts = VerdictCounts::of(results);
     let regression = baseline.map(|b| {
@@ -585,6 +793,13 @@ pub fn render_compared(
         rows => v(&rows),
         plots => v(&plots),
         no_plots => v(&no_plots),
+        large => large,
+        cases_total => results.cases.len(),
+        worst_rows => WORST_ROWS.min(results.cases.len()),
+        plotted_cases => PLOTTED_CASES,
+        compact_json => Value::from_safe_string(compact_json),
+        compact_shown => COMPACT_SHOWN,
+        cert_large => large.then(|| v(cert_large(results, cert, &ordered, shown))),
         fmea => v(fmea),
         cert => v(cert),
         cred => v(credibility_table(results)),
@@ -593,6 +808,46 @@ pub fn render_compared(
     super::templates::environment()?
         .get_template("report.html")?
         .render(ctx)
+}
+
+/// The searchable table's data, JSON for a `<script type="application/json">` element:
+/// `{"frames": [...], "faults": [...], "cases": [[id, verdict, frame index, faults index,
+/// fall, status after fault, score, level, has a full row], ...]}` in campaign order, with
+/// `</` written `<\/` so that no value can end the script element.
+fn compact_json(results: &Results, full: &std::collections::HashSet<&str>) -> String {
+    type Table = (Vec<String>, std::collections::HashMap<String, usize>);
+    fn index(t: &mut Table, s: String) -> usize {
+        if let Some(&i) = t.1.get(&s) {
+            return i;
+        }
+        t.0.push(s.clone());
+        t.1.insert(s, t.0.len() - 1);
+        t.0.len() - 1
+    }
+    let mut frames: Table = Default::default();
+    let mut faults: Table = Default::default();
+    let cases: Vec<serde_json::Value> = results
+        .cases
+        .iter()
+        .map(|c| {
+            let a = c.assessment.as_ref();
+            serde_json::json!([
+                c.id,
+                c.verdict.as_str(),
+                index(&mut frames, c.frame.clone()),
+                index(&mut faults, fault_list(c)),
+                a.map_or("", |a| yes_no(Some(a.is_fall))),
+                a.and_then(|a| a.status_after_fault.as_deref())
+                    .unwrap_or_default(),
+                a.map_or(String::new(), |a| fixed(a.safety_score, 3)),
+                a.map_or("", |a| a.safety_level.as_str()),
+                u8::from(full.contains(c.id.as_str())),
+            ])
+        })
+        .collect();
+    serde_json::json!({"frames": frames.0, "faults": faults.0, "cases": cases})
+        .to_string()
+        .replace("</", "<\\/")
 }
 
 #[cfg(test)]

@@ -32,6 +32,12 @@ pub fn classname(campaign_id: &str, frame: &str) -> String {
 
 /// Builds the JUnit report.
 pub fn build(results: &Results) -> Report {
+    build_with(results, None)
+}
+
+/// [`build`], reading the event logs of failing cases from their per-case files in
+/// `flights` (see [`crate::results::detail`]) when the records do not carry them.
+pub fn build_with(results: &Results, flights: Option<&std::path::Path>) -> Report {
     let id = &results.campaign.id;
     let mut report = Report::new(id.as_str());
     let frames = frames(results);
@@ -57,7 +63,7 @@ pub fn build(results: &Results) -> Report {
         ));
         suite.add_property(Property::new("catalog", results.campaign.catalog.as_str()));
         for case in results.cases.iter().filter(|c| c.frame == *frame) {
-            suite.add_test_case(test_case(id, case));
+            suite.add_test_case(test_case(id, case, flights));
         }
         report.add_test_suite(suite);
     }
@@ -157,7 +163,15 @@ fn campaign_suite(results: &Results) -> Option<TestSuite> {
 
 /// Renders `junit.xml`.
 pub fn render(results: &Results) -> Result<String, quick_junit::SerializeError> {
-    let mut s = build(results).to_string()?;
+    render_with(results, None)
+}
+
+/// [`render`] with the failing cases' event logs read from `flights` where needed.
+pub fn render_with(
+    results: &Results,
+    flights: Option<&std::path::Path>,
+) -> Result<String, quick_junit::SerializeError> {
+    let mut s = build_with(results, flights).to_string()?;
     if !s.ends_with('\n') {
         s.push('\n');
     }
@@ -196,16 +210,20 @@ fn status(case: &CaseResult) -> TestCaseStatus {
     }
 }
 
-fn test_case(campaign_id: &str, case: &CaseResult) -> TestCase {
+/// A case's test case. Only a case that did not pass carries its event log (system-out):
+/// a passing case's log is in its `flights/CASE.json`, and repeating it for every case made
+/// junit.xml grow with the campaign.
+fn test_case(campaign_id: &str, case: &CaseResult, flights: Option<&std::path::Path>) -> TestCase {
     let mut tc = TestCase::new(case.id.as_str(), status(case));
     tc.set_classname(classname(campaign_id, &case.frame));
     for (k, v) in properties(case) {
         tc.add_property(Property::new(k, v));
     }
-    if let Some(a) = &case.assessment
-        && !a.events.is_empty()
+    if case.verdict != Verdict::Pass
+        && let Some(d) = super::case_detail(flights, case)
+        && !d.events.is_empty()
     {
-        let log: Vec<String> = a
+        let log: Vec<String> = d
             .events
             .iter()
             .map(|e| {

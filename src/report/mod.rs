@@ -43,6 +43,9 @@ pub struct ReportOptions {
     /// The run's date, binary and input digests (from `run.json`), for the certification
     /// report; empty = none recorded.
     pub provenance: provenance::Provenance,
+    /// The per-case files (`flights/CASE.json`: event logs and plots) of these results, for
+    /// the cases shown in full; `None` = only what the records themselves carry.
+    pub flights_dir: Option<PathBuf>,
 }
 
 impl Default for ReportOptions {
@@ -50,8 +53,35 @@ impl Default for ReportOptions {
         ReportOptions {
             fmea_scale: Scale::Paper,
             provenance: provenance::Provenance::default(),
+            flights_dir: None,
         }
     }
+}
+
+impl ReportOptions {
+    /// The per-case files of results stored in `dir`, if it has them.
+    pub fn flights_of(dir: &Path) -> Option<PathBuf> {
+        let f = dir.join(crate::results::detail::FLIGHTS_DIR);
+        f.is_dir().then_some(f)
+    }
+}
+
+/// A case's event log and plots: those the record carries, else its per-case file.
+pub fn case_detail(
+    flights_dir: Option<&Path>,
+    c: &crate::results::CaseResult,
+) -> Option<crate::results::detail::CaseDetail> {
+    let a = c.assessment.as_ref()?;
+    if !a.events.is_empty() || a.plots.is_some() {
+        return Some(crate::results::detail::CaseDetail {
+            id: c.id.clone(),
+            events: a.events.clone(),
+            plots: a.plots.clone(),
+            hold: a.hold.clone(),
+            effect_checks: a.effect_checks.clone(),
+        });
+    }
+    crate::results::detail::CaseDetail::read(flights_dir?, &c.id)
 }
 
 /// Every output, rendered in memory: (file name, bytes).
@@ -73,6 +103,7 @@ pub fn write_all(results: &Results, out_dir: &Path) -> io::Result<Vec<PathBuf>> 
     };
     let opts = ReportOptions {
         provenance: provenance::Provenance::from_dir(out_dir),
+        flights_dir: ReportOptions::flights_of(out_dir),
         ..ReportOptions::default()
     };
     write_all_with(results, &bytes, out_dir, &opts)
@@ -124,7 +155,8 @@ pub fn render_all_compared(
     opts: &ReportOptions,
     baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Rendered> {
-    let junit = junit::render(results).map_err(io::Error::other)?;
+    let flights = opts.flights_dir.as_deref();
+    let junit = junit::render_with(results, flights).map_err(io::Error::other)?;
     let table = fmea::FmeaTable::from_results(results, opts.fmea_scale);
     let fmea_csv = table.to_csv();
     let fmea_md = table.to_markdown();
@@ -143,7 +175,8 @@ pub fn render_all_compared(
     );
     // report.html shows the certification report, so it cannot carry its own digest; the
     // markdown report, rendered after it, does.
-    let html = html::render_compared(results, &table, &cert, baseline).map_err(io::Error::other)?;
+    let html = html::render_compared_with(results, &table, &cert, baseline, flights)
+        .map_err(io::Error::other)?;
     cert.digests
         .push(certification::Digest::of(HTML_FILE, html.as_bytes()));
     let cert_md = certification::render_markdown(&cert).map_err(io::Error::other)?;
@@ -158,11 +191,11 @@ pub fn render_all_compared(
     })
 }
 
-/// The bytes `rflysat run` writes for `results` (pretty JSON and a final newline).
+/// The bytes `rflysat run` writes for `results` ([`Results::write_json`]).
 pub fn results_bytes(results: &Results) -> io::Result<Vec<u8>> {
-    let mut text = serde_json::to_string_pretty(results).map_err(io::Error::other)?;
-    text.push('\n');
-    Ok(text.into_bytes())
+    let mut bytes = Vec::new();
+    results.write_json(&mut bytes)?;
+    Ok(bytes)
 }
 
 /// Lower-case hex SHA-256 of `bytes`.

@@ -7,6 +7,7 @@
 
 pub mod comparison;
 pub mod credibility;
+pub mod detail;
 pub mod fmea;
 pub mod gates;
 pub mod hold;
@@ -51,11 +52,18 @@ impl Verdict {
 
 /// Version of the results format. 2: an indicator may carry `reference: mission` (the default
 /// indicators measure deviation from the mission's command; the health plot is weighted over
-/// every indicator).
-pub const RESULTS_FORMAT: u32 = 2;
+/// every indicator). 3: a case's event log, plot series, hold profile and effective-check
+/// evidence left results.json for the per-case file `flights/CASE.json` ([`detail`]), so the
+/// file grows with the number of cases only (issue 18: 48 long cases had made a 13 MB
+/// results.json); the file is compact JSON with one case per line, absent fields mean none /
+/// empty, and each distinct fault list is written once (`fault_sets`, named by a case's
+/// `fault_set`).
+pub const RESULTS_FORMAT: u32 = 3;
 
-/// The whole results file.
+/// The whole results file. Read from either layout: [`Results::write_json`]'s (fault lists
+/// shared through `fault_sets`) or the plain serde one (faults inline in every case).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ResultsFile")]
 pub struct Results {
     pub campaign: CampaignMeta,
     /// One entry per planned case, in campaign order.
@@ -214,44 +222,73 @@ pub struct PlotSeries {
     pub profust_h: Vec<f64>,
 }
 
-/// Everything assessed from a flown case. Absent when the case errored.
+/// `x == 0.0` (either sign): a zero that results.json leaves out (read back as 0.0). Only for
+/// fields whose zero means "nothing", e.g. no fall velocity without a fall.
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// Everything assessed from a flown case. Absent when the case errored. Its optional and
+/// list fields are left out of results.json when none / empty, and so are `detected` when
+/// false and the fall figures when 0 (read back as such).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CaseAssessment {
     /// Time the first fault acted (s since the start), if one was injected.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub injection_time_s: Option<f64>,
     /// End of the flight (s) and why it ended (`sequence_end`, `max_time`, `at_rest_after_crash`).
     pub end_time_s: f64,
     pub end_reason: String,
-    /// Did the vehicle fall (crash)? Rule: see `crate::flight::outcome`.
+    /// Did the vehicle fall (crash)? Rule: see `crate::flight::outcome`. Always written
+    /// (readers tell an assessed case by it).
     pub is_fall: bool,
     /// Which fall rule fired (`descent`, `impact`, `loss_of_control`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_rule: Option<String>,
     /// Time of the fall, s since the start, and since the injection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_time_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_time_since_injection_s: Option<f64>,
     /// The reference's FallVel (profust.md §6): max recorded N/E/D velocity component up to the
-    /// fall, rounded to 2 decimals. Not the impact speed.
+    /// fall, rounded to 2 decimals. Not the impact speed. Absent = 0 (no fall).
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub fall_vel_mps: f64,
     /// True speed at ground impact, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_speed_mps: Option<f64>,
-    /// The reference's FallEnergy: ½·m·FallVel², rounded to 2 decimals (J).
+    /// The reference's FallEnergy: ½·m·FallVel², rounded to 2 decimals (J). Absent = 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub fall_energy_j: f64,
     /// ½·m·impact_speed², J.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_energy_j: Option<f64>,
     /// `stable` / `shakes` / `drifts_off_track` / `failsafe_landing` / `lost_control_crashed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub status_after_fault: Option<String>,
     /// Station and heading keeping after the injection, per second (absent without an
-    /// injection); what the search criterion `hover` reads.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// injection); what the search criterion `hover` reads. A series that grows with the
+    /// flight: kept in the record for the search, written to `flights/CASE.json` ([`detail`]),
+    /// not to results.json (format 3).
+    #[serde(default, skip_serializing)]
     pub hold: Option<hold::HoldProfile>,
     /// Whether every injected fault visibly acted (None when no fault was injected).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fault_effective: Option<bool>,
+    /// One check per injected fault kind. The `evidence` text of an effective check is in
+    /// `flights/CASE.json` only; an ineffective check keeps it here (the certification report's
+    /// deviations quote it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub effect_checks: Vec<EffectCheck>,
-    /// Whether the autopilot's estimator flagged a faulted sensor, and when.
+    /// Whether the autopilot's estimator flagged a faulted sensor (absent = false), and when.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub detected: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub detection_time_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub detections: Vec<DetectionRecord>,
     /// Failsafes the autopilot took: (kind, time s).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub failsafes: Vec<(String, f64)>,
     /// Whether the case's steps completed as written, and every way they did not (what the
     /// `mission_completed` gate reads; absent for a flight assessed from a log).
@@ -261,6 +298,7 @@ pub struct CaseAssessment {
     pub safety_score: f64,
     /// `unaffected` / `slight` / `serious` / `dangerous` / `disaster`.
     pub safety_level: SafetyLevel,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub indicator_scores: Vec<f64>,
     pub crash_score: f64,
     /// Crash probability (Eq. 5) with the fault's penalty `penalty_k` and the campaign's η.
@@ -268,15 +306,21 @@ pub struct CaseAssessment {
     pub penalty_k: f64,
     pub eta: f64,
     /// Required MTBF per district × mitigation (Eq. 6).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub mtbf_required_h: Vec<MtbfRow>,
     /// Claimed MTBF of the failed component (h), if the campaign states one, and whether the
     /// achieved P_elos meets the target in every district × mitigation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub claimed_mtbf_h: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elos_passed: Option<bool>,
     pub fmea: FmeaRecord,
+    /// The flight's event log. Not written to results.json (format 3): it lives in the
+    /// per-case file `flights/CASE.json` ([`detail`]); empty once moved there.
+    #[serde(default, skip_serializing)]
     pub events: Vec<EventRecord>,
-    /// Plot series (omitted for large campaigns, see `crate::assess::plots`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Plot series (see `crate::assess::plots`); like `events`, kept in `flights/CASE.json`.
+    #[serde(default, skip_serializing)]
     pub plots: Option<PlotSeries>,
     /// The SIL flight against the case's real flight log (campaign `credibility:` /
     /// case `real_log:`), when the campaign gives one for this case.
@@ -341,12 +385,16 @@ pub struct CaseResult {
     pub frame: String,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub traces: Vec<String>,
+    /// The case's faults (none: a fault-free flight). results.json writes each distinct list
+    /// once, in `fault_sets`, and a case names its list by `fault_set` (see [`Results::write_json`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FaultSummary>,
     /// The control sequence in legacy form, if it was given that way.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legacy_sequence: Option<String>,
     /// `pass` / `fail` / `error` / `rig-error`.
     pub verdict: Verdict,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub gate_failures: Vec<GateFailure>,
     /// Why the case errored (verdict `error` or `rig-error`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -414,13 +462,179 @@ pub struct ParamRecord {
 }
 
 impl Results {
-    /// Write `DIR/results.json` (pretty, trailing newline) atomically, streaming (no copy of
+    /// Write `DIR/results.json` ([`Results::write_json`]) atomically, streaming (no copy of
     /// the whole text in memory).
     pub fn write_to_dir(&self, dir: &std::path::Path) -> std::io::Result<()> {
-        use std::io::Write;
-        crate::basics::fs::write_atomic_with(&dir.join("results.json"), |w| {
-            serde_json::to_writer_pretty(&mut *w, self).map_err(std::io::Error::other)?;
-            w.write_all(b"\n")
+        crate::basics::fs::write_atomic_with(&dir.join("results.json"), |w| self.write_json(w))
+    }
+
+    /// The bytes of results.json: compact JSON, one line for the campaign, one per case,
+    /// search, family and fault list, and a final newline, so that the file stays small
+    /// and a case is one `grep` away. A case's fault list is written once per distinct list
+    /// in `fault_sets` (the seeds of a family share theirs) and the case names it by index
+    /// (`fault_set`, last on the case's line); a fault-free case has neither.
+    pub fn write_json(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        use std::collections::HashMap;
+        fn json<T: Serialize + ?Sized>(w: &mut dyn std::io::Write, v: &T) -> std::io::Result<()> {
+            serde_json::to_writer(&mut *w, v).map_err(std::io::Error::other)
+        }
+        fn lines<T: Serialize>(
+            w: &mut dyn std::io::Write,
+            key: &str,
+            items: &[T],
+        ) -> std::io::Result<()> {
+            write!(w, ",\n\"{key}\":[")?;
+            for (i, item) in items.iter().enumerate() {
+                w.write_all(if i == 0 { b"\n" } else { b",\n" })?;
+                json(w, item)?;
+            }
+            w.write_all(b"\n]")
+        }
+        w.write_all(b"{\"campaign\":")?;
+        json(w, &self.campaign)?;
+        // Distinct fault lists in order of first use, keyed by their JSON text.
+        let mut sets: Vec<&[FaultSummary]> = Vec::new();
+        let mut index: HashMap<String, usize> = HashMap::new();
+        w.write_all(b",\n\"cases\":[")?;
+        for (i, c) in self.cases.iter().enumerate() {
+            w.write_all(if i == 0 { b"\n" } else { b",\n" })?;
+            if c.faults.is_empty() {
+                json(w, c)?;
+                continue;
+            }
+            let key = serde_json::to_string(&c.faults).map_err(std::io::Error::other)?;
+            let next = sets.len();
+            let set = *index.entry(key).or_insert(next);
+            if set == next {
+                sets.push(&c.faults);
+            }
+            let line = CaseLineOut {
+                case: &CaseResult {
+                    faults: vec![],
+                    ..c.clone()
+                },
+                fault_set: Some(set),
+            };
+            json(w, &line)?;
+        }
+        if self.cases.is_empty() {
+            w.write_all(b"]")?;
+        } else {
+            w.write_all(b"\n]")?;
+        }
+        if !sets.is_empty() {
+            lines(w, "fault_sets", &sets)?;
+        }
+        if !self.searches.is_empty() {
+            lines(w, "searches", &self.searches)?;
+        }
+        if !self.monte_carlo.is_empty() {
+            // A family's case ids are left out when they are `FAMILY-sSEED` for its seeds (the
+            // ids seeds: families get); the reader rebuilds them.
+            let families: Vec<std::borrow::Cow<'_, montecarlo::FamilyResult>> = self
+                .monte_carlo
+                .iter()
+                .map(|f| {
+                    if !f.case_ids.is_empty() && f.case_ids == montecarlo::seed_ids(f) {
+                        std::borrow::Cow::Owned(montecarlo::FamilyResult {
+                            case_ids: vec![],
+                            ..f.clone()
+                        })
+                    } else {
+                        std::borrow::Cow::Borrowed(f)
+                    }
+                })
+                .collect();
+            lines(w, "monte_carlo", &families)?;
+        }
+        if let Some(t) = &self.twin {
+            w.write_all(b",\n\"twin\":")?;
+            json(w, t)?;
+        }
+        w.write_all(b"}\n")
+    }
+}
+
+/// A case's line in results.json: the case without its faults, and the index of its fault
+/// list in `fault_sets`.
+#[derive(Serialize)]
+struct CaseLineOut<'a> {
+    #[serde(flatten)]
+    case: &'a CaseResult,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fault_set: Option<usize>,
+}
+
+/// A case as read from results.json: `fault_set`, when given, names its fault list.
+#[derive(Deserialize)]
+struct CaseLineIn {
+    #[serde(flatten)]
+    case: CaseResult,
+    #[serde(default)]
+    fault_set: Option<usize>,
+}
+
+/// results.json as written ([`Results::write_json`]) or as serde writes [`Results`].
+#[derive(Deserialize)]
+struct ResultsFile {
+    campaign: CampaignMeta,
+    cases: Vec<CaseLineIn>,
+    #[serde(default)]
+    fault_sets: Vec<Vec<FaultSummary>>,
+    #[serde(default)]
+    searches: Vec<search::SearchResult>,
+    #[serde(default)]
+    monte_carlo: Vec<montecarlo::FamilyResult>,
+    #[serde(default)]
+    twin: Option<twin::TwinSummary>,
+}
+
+impl TryFrom<ResultsFile> for Results {
+    type Error = String;
+
+    /// Resolves each case's `fault_set` and rebuilds the case ids a family left out; an index outside `fault_sets`, or a case with both a
+    /// `fault_set` and its own `faults`, is an error naming the case.
+    fn try_from(f: ResultsFile) -> Result<Results, String> {
+        let sets = f.fault_sets;
+        let cases = f
+            .cases
+            .into_iter()
+            .map(|line| {
+                let mut c = line.case;
+                if let Some(i) = line.fault_set {
+                    if !c.faults.is_empty() {
+                        return Err(format!(
+                            "case {}: both `faults` and `fault_set` given; expected one",
+                            c.id
+                        ));
+                    }
+                    c.faults = sets.get(i).cloned().ok_or_else(|| {
+                        format!(
+                            "case {}: fault_set {i} is not in fault_sets ({} lists)",
+                            c.id,
+                            sets.len()
+                        )
+                    })?;
+                }
+                Ok(c)
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let monte_carlo = f
+            .monte_carlo
+            .into_iter()
+            .map(|mut m| {
+                if m.case_ids.is_empty() {
+                    m.case_ids = montecarlo::seed_ids(&m);
+                }
+                m
+            })
+            .collect();
+        Ok(Results {
+            campaign: f.campaign,
+            cases,
+            searches: f.searches,
+            monte_carlo,
+            twin: f.twin,
         })
     }
 }
@@ -569,7 +783,9 @@ pub struct MissionCompletion {
     /// timed out let the sequence go on but does not count).
     pub steps: usize,
     pub steps_completed: usize,
-    /// Every way the flight fell short of the sequence, in time order; empty = completed.
+    /// Every way the flight fell short of the sequence, in time order; empty (and not
+    /// written) = completed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub problems: Vec<MissionProblem>,
 }
 

@@ -32,6 +32,14 @@ pub struct Distribution {
     pub histogram: Histogram,
 }
 
+/// `FAMILY-sSEED` for each seed of the family: the ids a `seeds:` family's members get.
+pub fn seed_ids(f: &FamilyResult) -> Vec<String> {
+    f.seeds
+        .iter()
+        .map(|s| format!("{}-s{s}", f.family))
+        .collect()
+}
+
 /// Monte Carlo aggregate of one case family.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FamilyResult {
@@ -41,6 +49,9 @@ pub struct FamilyResult {
     pub family_hash: String,
     pub frame: String,
     pub faults: Vec<String>,
+    /// The members' case ids, in the order of `seeds`. results.json leaves them out when they
+    /// are [`seed_ids`] (absent = those).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub case_ids: Vec<String>,
     pub seeds: Vec<u64>,
     /// Cases with an assessment (errored cases are counted in `errors`, not in the rate).

@@ -14,8 +14,8 @@
 
 use super::CaseExecutor;
 use super::sil::{
-    SilExecutor, assess_context, case_indices, flight_ulog_sink, result_shell, summary_line,
-    with_assessment, with_error,
+    SilExecutor, assess_context, case_indices, flight_ulog_sink, keep_detail, result_shell,
+    summary_line, with_assessment, with_error,
 };
 use crate::assess::case::{AssessContext, assess};
 use crate::assess::plots::{PlotPolicy, ReportSink};
@@ -53,6 +53,8 @@ pub struct HilExecutor<'a> {
     /// The PX4 SITL instances this run starts PX4 as, held for the whole run (see
     /// [`HilExecutor::hold_px4_instances`]).
     instances: Vec<Px4Instance>,
+    /// Where each assessed case's event log and plots go (see [`keep_detail`]).
+    pub details_dir: Option<PathBuf>,
 }
 
 impl<'a> HilExecutor<'a> {
@@ -68,6 +70,7 @@ impl<'a> HilExecutor<'a> {
             out_dir: None,
             flights_dir: None,
             instances: Vec::new(),
+            details_dir: None,
         }
     }
 
@@ -214,7 +217,12 @@ impl CaseExecutor for HilExecutor<'_> {
                 Ok(outcome) => {
                     let (plots, events) = sink.into_parts();
                     return match assess(case, &outcome, events, plots, &self.context()) {
-                        Ok(a) => with_assessment(shell, a, self.campaign),
+                        Ok(mut a) => {
+                            match keep_detail(self.details_dir.as_deref(), &case.id, &mut a) {
+                                Ok(()) => with_assessment(shell, a, self.campaign),
+                                Err(e) => with_error(shell, Verdict::Error, e),
+                            }
+                        }
                         Err(e) => with_error(shell, Verdict::Error, e),
                     };
                 }

@@ -25,6 +25,32 @@ pub struct SilExecutor<'a> {
     pub options: FlightOptions,
     /// Where each flown case's ULog goes (`OUT/flights/`); `None` writes none.
     pub flights_dir: Option<PathBuf>,
+    /// Where each assessed case's event log and plots go (`OUT/flights/CASE.json`, see
+    /// [`crate::results::detail`]); `None` keeps them in the record.
+    pub details_dir: Option<PathBuf>,
+}
+
+/// Moves the event log, plots and effective checks' evidence of an assessment into
+/// `dir/CASE.json` (when `dir` is given), with a copy of the hold profile (a search reads it
+/// from the record), so the record kept for results.json stays small.
+pub fn keep_detail(dir: Option<&Path>, id: &str, a: &mut CaseAssessment) -> Result<(), String> {
+    let Some(dir) = dir else { return Ok(()) };
+    let d = crate::results::detail::CaseDetail {
+        id: id.to_string(),
+        events: std::mem::take(&mut a.events),
+        plots: a.plots.take(),
+        hold: a.hold.clone(),
+        effect_checks: a.effect_checks.clone(),
+    };
+    for e in a.effect_checks.iter_mut().filter(|e| e.effective) {
+        e.evidence.clear();
+    }
+    d.write(dir).map_err(|e| {
+        format!(
+            "flight detail {}: {e}",
+            crate::results::detail::path(dir, id).display()
+        )
+    })
 }
 
 /// The ULog of case `id` in `dir`: `dir/ID.ulg` with the id made file-safe.
@@ -49,6 +75,7 @@ impl<'a> SilExecutor<'a> {
             plots: PlotPolicy::auto(selected_cases),
             options: FlightOptions::for_campaign(campaign),
             flights_dir: None,
+            details_dir: None,
         }
     }
 
@@ -109,7 +136,10 @@ impl SilExecutor<'_> {
                         a.is_fall,
                     );
                 }
-                with_assessment(shell, a, self.campaign)
+                match keep_detail(self.details_dir.as_deref(), &case.id, &mut a) {
+                    Ok(()) => with_assessment(shell, a, self.campaign),
+                    Err(e) => with_error(shell, Verdict::Error, e),
+                }
             }
             Err(e) => with_error(shell, Verdict::Error, e),
         };

@@ -880,7 +880,14 @@ fn fly(text: &str, dir: &Path, what: &str) -> Value {
     );
     let results = std::fs::read_to_string(dir.join("out/results.json"))
         .unwrap_or_else(|e| panic!("{what}: no results.json ({e})\n{stderr}"));
-    serde_json::from_str(&results).unwrap()
+    results_value(&results)
+}
+
+/// results.json as the library reads it, in serde's plain layout (every case with its own
+/// `faults`, not the file's shared `fault_sets`), so pointers name a case's fields directly.
+fn results_value(text: &str) -> Value {
+    let r: rflysat::results::Results = serde_json::from_str(text).unwrap();
+    serde_json::to_value(&r).unwrap()
 }
 
 fn trace_rows(text: &str, dir: &Path) -> usize {
@@ -921,10 +928,7 @@ fn every_documented_campaign_option_changes_a_result() {
                     .or_insert_with(|| tmp.path().join(format!("{i}-base")))
                     .clone();
                 let rb = if bdir.join("out/results.json").exists() {
-                    serde_json::from_str(
-                        &std::fs::read_to_string(bdir.join("out/results.json")).unwrap(),
-                    )
-                    .unwrap()
+                    results_value(&std::fs::read_to_string(bdir.join("out/results.json")).unwrap())
                 } else {
                     fly(&base, &bdir, r.option)
                 };

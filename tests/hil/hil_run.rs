@@ -224,6 +224,15 @@ fn write_campaign(dir: &Path, yaml: &str) -> PathBuf {
     p
 }
 
+/// A case's event log: since results format 3 it is in `OUT/flights/CASE.json`.
+fn events_of(out: &Path, case: &Value) -> Vec<Value> {
+    let id = case["id"].as_str().expect("id");
+    let text = std::fs::read_to_string(out.join("flights").join(format!("{id}.json")))
+        .expect("flights/CASE.json");
+    let d: Value = serde_json::from_str(&text).expect("detail JSON");
+    d["events"].as_array().expect("events").clone()
+}
+
 fn case0(results: &Value) -> &Value {
     &results["cases"][0]
 }
@@ -250,12 +259,8 @@ fn run_flies_a_hil_hover_through_an_emulated_rig_and_passes() {
     assert_eq!(case["rig"], "emu-0");
     assert_eq!(case["is_fall"], false);
     assert!(attempts(case).is_empty(), "{case}");
-    let events: Vec<&str> = case["events"]
-        .as_array()
-        .expect("events")
-        .iter()
-        .filter_map(|e| e["event"].as_str())
-        .collect();
+    let log = events_of(&dir.path().join("out"), case);
+    let events: Vec<&str> = log.iter().filter_map(|e| e["event"].as_str()).collect();
     for e in ["armed", "takeoff", "landed"] {
         assert!(events.contains(&e), "no {e} event in {events:?}");
     }
@@ -560,10 +565,9 @@ fn a_px4_failure_the_autopilot_refuses_is_injected_on_the_simulator_instead() {
             .find(|c| c["id"] == id)
             .unwrap_or_else(|| panic!("no case {id}: {r}"))
     };
+    let out = dir.path().join("out");
     let events = |c: &Value, kind: &str| -> Vec<String> {
-        c["events"]
-            .as_array()
-            .expect("events")
+        events_of(&out, c)
             .iter()
             .filter(|e| e["event"] == kind)
             .map(|e| e["detail"].as_str().unwrap_or("").to_string())

@@ -231,7 +231,7 @@ fn assess_log_gives_the_fields_of_a_sil_case() {
         .keys()
         .map(String::as_str)
         // `mission` checks a case's sequence, which a flight log does not have.
-        .filter(|k| !CASE_SHELL_KEYS.contains(k) && *k != "plots" && *k != "mission")
+        .filter(|k| !CASE_SHELL_KEYS.contains(k) && !["plots", "mission", "fault_set"].contains(k))
         .collect();
 
     let log = tmp.path().join("SYN").join("SY001");
@@ -245,7 +245,27 @@ fn assess_log_gives_the_fields_of_a_sil_case() {
         .map(String::as_str)
         .filter(|k| !LOG_KEYS.contains(k))
         .collect();
-    assert_eq!(sil_keys, log_keys);
+    // results.json leaves empty and none fields out (format 3): the log gives no field a SIL
+    // case lacks, and the SIL case has beyond it only what a log cannot fill: the simulator's
+    // fault-effect checks, the autopilot's detections and failsafes, the true impact speed.
+    assert!(
+        log_keys.is_subset(&sil_keys),
+        "{log_keys:?} vs {sil_keys:?}"
+    );
+    let only_sil: BTreeSet<&str> = sil_keys.difference(&log_keys).copied().collect();
+    let fault_side: BTreeSet<&str> = [
+        "detections",
+        "effect_checks",
+        "failsafes",
+        "fault_effective",
+        "detected",
+        "detection_time_s",
+        "impact_speed_mps",
+        "impact_energy_j",
+    ]
+    .into_iter()
+    .collect();
+    assert!(only_sil.is_subset(&fault_side), "{only_sil:?}");
 
     // The same fall rules: the synthetic free fall is a `descent` fall, FallVel is the largest
     // recorded velocity element, and FallEnergy uses the data set's 1.515 kg.

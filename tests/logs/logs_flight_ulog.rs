@@ -103,6 +103,7 @@ fn pyulog_reads_each_flights_ulog_with_the_traces_topics_times_and_values() {
     let mut names: Vec<String> = std::fs::read_dir(&flights)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".ulg"))
         .collect();
     names.sort();
     assert_eq!(names, ["RT001.ulg", "RT004.ulg"], "one ULog per flown case");
@@ -257,5 +258,15 @@ fn ulogs_are_byte_identical_per_input_and_no_ulog_writes_none() {
     }
     run(&none, &["--no-ulog"]);
     assert!(none.join("results.json").is_file());
-    assert!(!none.join("flights").exists(), "--no-ulog wrote flights/");
+    // flights/ still holds each case's event log and plots (CASE.json), but no ULog.
+    let ulogs = std::fs::read_dir(none.join("flights"))
+        .map(|d| {
+            d.filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".ulg"))
+            })
+            .count()
+        })
+        .unwrap_or(0);
+    assert_eq!(ulogs, 0, "--no-ulog wrote a ULog");
 }

@@ -46,7 +46,11 @@ fn read(dir: &Path, f: &str) -> String {
 fn reports_name_each_fault_as_the_campaign_does() {
     let tmp = tempfile::tempdir().unwrap();
     let err = run(tmp.path());
-    let r: serde_json::Value = serde_json::from_str(&read(tmp.path(), "results.json")).unwrap();
+    // Through the library's reader: results.json (format 3) names each case's fault list by
+    // `fault_set`; serde's plain layout has it inline.
+    let r: rflysat::results::Results =
+        serde_json::from_str(&read(tmp.path(), "results.json")).unwrap();
+    let r = serde_json::to_value(&r).unwrap();
     let keys: Vec<(&str, &str)> = r["cases"]
         .as_array()
         .unwrap()

@@ -42,7 +42,18 @@ fn results() -> Value {
     let err = String::from_utf8_lossy(&o.stderr);
     let text = std::fs::read_to_string(tmp.path().join("out/results.json"))
         .unwrap_or_else(|e| panic!("no results ({e}): {err}"));
-    serde_json::from_str(&text).unwrap()
+    let mut r: Value = serde_json::from_str(&text).unwrap();
+    // Since results format 3 a case's event log and its effect checks' evidence are in
+    // OUT/flights/CASE.json: read them back into the case for the checks below.
+    for c in r["cases"].as_array_mut().unwrap() {
+        let id = c["id"].as_str().unwrap().to_string();
+        let d = std::fs::read_to_string(tmp.path().join(format!("out/flights/{id}.json")))
+            .unwrap_or_else(|e| panic!("no flights/{id}.json ({e})"));
+        let d: Value = serde_json::from_str(&d).unwrap();
+        c["events"] = d["events"].clone();
+        c["effect_checks"] = d["effect_checks"].clone();
+    }
+    r
 }
 
 fn case<'a>(r: &'a Value, id: &str) -> &'a Value {

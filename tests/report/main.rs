@@ -16,6 +16,7 @@ mod report_fixture;
 mod report_junitparser;
 mod report_outputs;
 mod report_regression;
+mod results_file;
 mod scaleout_deploy;
 mod scaleout_end_to_end;
 mod scaleout_merge;

@@ -57,10 +57,13 @@ fn case<'a>(r: &'a Value, id: &str) -> &'a Value {
         .unwrap_or_else(|| panic!("no case {id}"))
 }
 
+/// The kinds of a case's mission problems; results.json leaves an empty list out (format 3),
+/// but the mission record itself must be there.
 fn kinds(c: &Value) -> Vec<&str> {
+    assert!(c["mission"].is_object(), "no mission record: {c}");
     c["mission"]["problems"]
         .as_array()
-        .unwrap_or_else(|| panic!("no mission record: {c}"))
+        .map_or(&[][..], |v| v.as_slice())
         .iter()
         .map(|p| p["kind"].as_str().unwrap())
         .collect()

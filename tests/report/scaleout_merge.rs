@@ -229,8 +229,28 @@ fn a_retried_shard_keeps_the_worst_verdict_and_disagreements_are_flaky() {
     let (_, retry) = whole_and_shards(&[Verdict::Pass, Verdict::Fail, Verdict::Pass], 1);
     let a = write(tmp.path(), "night-1", &first[0]);
     let b = write(tmp.path(), "night-1-retry", &retry[0]);
+    // Per-case files of each attempt (event logs, plots, ULogs): the merge takes the kept
+    // attempt's.
+    for (dir, night) in [(&a, "first"), (&b, "retry")] {
+        std::fs::create_dir_all(dir.join("flights")).unwrap();
+        for id in ["D000", "D001", "D002"] {
+            std::fs::write(
+                dir.join(format!("flights/{id}.json")),
+                format!("{night} {id}"),
+            )
+            .unwrap();
+        }
+        std::fs::write(dir.join("flights/D001.ulg"), format!("{night} ulog")).unwrap();
+    }
     let out = tmp.path().join("merged");
     let o = merge(&[a, b], &out);
+    let flight = |f: &str| std::fs::read_to_string(out.join("flights").join(f)).unwrap();
+    // D000: the retry's pass outranks the rig error; D001: the retry's fail; D002: equal
+    // attempts, the first given.
+    assert_eq!(flight("D000.json"), "retry D000");
+    assert_eq!(flight("D001.json"), "retry D001");
+    assert_eq!(flight("D001.ulg"), "retry ulog");
+    assert_eq!(flight("D002.json"), "first D002");
     let m = merged(&out);
     let by_id = |id: &str| m.cases.iter().find(|c| c.id == id).unwrap();
     // A rig error is no evidence: the retry's pass stands, but the case is flaky.
@@ -250,7 +270,7 @@ fn a_retried_shard_keeps_the_worst_verdict_and_disagreements_are_flaky() {
     assert!(!by_id("D002").flaky);
     assert_eq!(o.status.code(), Some(1), "the kept fail breaks the gate");
     let text = std::fs::read_to_string(out.join("results.json")).unwrap();
-    assert_eq!(text.matches("\"flaky\": true").count(), 2);
+    assert_eq!(text.matches("\"flaky\":true").count(), 2);
 }
 
 #[test]
