@@ -24,7 +24,7 @@ measure() {
   python3 - "$@" <<'EOF'
 import resource, subprocess, sys, time
 t = time.monotonic()
-rc = subprocess.run(sys.argv[1:]).returncode
+rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL).returncode
 wall = time.monotonic() - t
 rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 if rc not in (0, 1):
