@@ -131,8 +131,20 @@ fn start_run(campaign: &Path, out: &Path, extra: &[&str]) -> Run {
 
 impl Run {
     /// The port rig `name` listens on, as the run announces it (`rig NAME: listening on A`).
+    /// The rigs start in parallel and announce in any order: an announcement read while
+    /// waiting for another rig is kept in `seen` and found here first.
     fn rig_port(&mut self, name: &str) -> u16 {
         let prefix = format!("rig {name}: listening on ");
+        let port_in = |line: &str| -> Option<u16> {
+            let addr: std::net::SocketAddr = line
+                .strip_prefix(&prefix)?
+                .parse()
+                .expect("announced address");
+            Some(addr.port())
+        };
+        if let Some(port) = self.seen.iter().find_map(|l| port_in(l)) {
+            return port;
+        }
         let deadline = Instant::now() + ANNOUNCE_WATCHDOG;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -142,10 +154,10 @@ impl Run {
                     self.seen.join("\n")
                 )
             });
-            self.seen.push(line.clone());
-            if let Some(addr) = line.strip_prefix(&prefix) {
-                let addr: std::net::SocketAddr = addr.parse().expect("announced address");
-                return addr.port();
+            let port = port_in(&line);
+            self.seen.push(line);
+            if let Some(port) = port {
+                return port;
             }
         }
     }
