@@ -205,6 +205,11 @@ pub struct RemotePilot {
     /// No new arm request before this simulated time (20 ms after a refusal: the mission
     /// retries arming every tick, which would flood a real autopilot).
     arm_retry_s: f64,
+    /// When the mission first asked to arm and the autopilot was not ready (cleared once it
+    /// armed): the rig is given up on [`ARM_READY_WAIT_S`] later.
+    arm_asked_s: Option<f64>,
+    /// The autopilot's distinct arming refusals (STATUSTEXT), in order.
+    refusals: Vec<String>,
     setpoint: Option<Setpoint>,
     setpoint_since_s: f64,
     next_setpoint_s: f64,
@@ -401,6 +406,8 @@ impl RemotePilot {
             arm_result: None,
             arm_pending: false,
             arm_retry_s: 0.0,
+            arm_asked_s: None,
+            refusals: Vec::new(),
             setpoint: None,
             setpoint_since_s: 0.0,
             next_setpoint_s: 0.0,
@@ -658,16 +665,31 @@ impl RemotePilot {
     }
 }
 
+/// How long (simulated s) a remote autopilot may stay not ready to arm before the flight
+/// ends as a rig error (retried on a fresh instance). PX4 SITL is ready a few simulated
+/// seconds after it starts, but on a loaded machine its start-up stretches into simulated
+/// time (measured: its logger started at 6.9 s quiet, 11.3 s under a load of 8), so the
+/// built-in autopilot's 2 s would fly the rest of the sequence unarmed.
+pub const ARM_READY_WAIT_S: f64 = 30.0;
+
 impl CommandTarget for RemotePilot {
+    fn arm_wait_s(&self) -> f64 {
+        ARM_READY_WAIT_S
+    }
+
     /// Mission commands as MAVLink. Arm completes only on an ACCEPTED acknowledgement
     /// (until then: `NotReady`, so the mission retries as with the built-in autopilot);
     /// the other commands are sent at once and refusals arrive later as notes.
     fn send(&mut self, c: ApCommand) -> Result<(), ApReject> {
         match c {
             ApCommand::Arm => {
+                self.arm_asked_s.get_or_insert(self.t_s);
                 if let Some(r) = self.arm_result.take() {
                     return match r {
-                        Ok(()) => Ok(()),
+                        Ok(()) => {
+                            self.arm_asked_s = None;
+                            Ok(())
+                        }
                         Err(code) => {
                             self.arm_retry_s = self.t_s + 0.02;
                             Err(
@@ -793,6 +815,18 @@ impl Pilot for RemotePilot {
     fn poll(&mut self, t_s: f64, notes: &mut Vec<PilotNote>) -> Result<(), String> {
         self.t_s = t_s;
         self.check_watchdog()?;
+        // Not ready to arm because the command link never came up: a rig error, retried.
+        // A refusal the autopilot gave is the mission's to record (a case error with its
+        // reason), unconfirmed parameters the parameter setter's (an unknown parameter is a
+        // case error naming it), an unanswered arm command the acknowledgement watch's.
+        if let Some(t0) = self.arm_asked_s
+            && t_s - t0 >= ARM_READY_WAIT_S
+            && !self.command_link_up()
+        {
+            return Err(format!(
+                "the autopilot was not ready to arm {ARM_READY_WAIT_S} s (simulated) after the arm step: no command link"
+            ));
+        }
         let now = Instant::now();
         let peer = self.port.status();
         let silent = self.cfg.heartbeat_timeout.as_secs_f64();
@@ -1118,8 +1152,12 @@ impl RemotePilot {
                             text: text.clone(),
                         }));
                     }
-                    if refusal && !self.words.ever_armed {
-                        self.words.arm_refusal = Some(text.clone());
+                    // Every distinct reason the autopilot gave while the arm was retried: the
+                    // first is usually the specific one ("Preflight Fail: …"), later ones
+                    // generic ("Arming denied: Resolve system health failures first").
+                    if refusal && !self.words.ever_armed && !self.refusals.contains(&text) {
+                        self.refusals.push(text.clone());
+                        self.words.arm_refusal = Some(self.refusals.join("; "));
                     }
                     if failsafe || detection.is_some() {
                         for x in &mut self.internal {

@@ -57,6 +57,12 @@ pub enum MissionAction {
 /// Anything that accepts autopilot commands (the built-in autopilot, or a HIL link).
 pub trait CommandTarget {
     fn send(&mut self, c: ApCommand) -> Result<(), ApReject>;
+
+    /// How long (simulated s) an `arm` step keeps asking an autopilot that is not ready yet
+    /// before the refusal is recorded and the sequence goes on.
+    fn arm_wait_s(&self) -> f64 {
+        2.0
+    }
 }
 
 impl CommandTarget for crate::autopilot::Autopilot {
@@ -236,7 +242,7 @@ impl MissionExecutor {
                 Step::Arm => match ap.send(ApCommand::Arm) {
                     Ok(()) => true,
                     Err(e) => {
-                        if t_s - t0 >= 2.0 {
+                        if t_s - t0 >= ap.arm_wait_s() {
                             out.push(MissionAction::Rejected("arm", e));
                             true
                         } else {
@@ -432,6 +438,63 @@ mod tests {
         }
         assert_eq!(ap.sent, vec![ApCommand::Arm]);
         assert!(ex.is_done());
+    }
+
+    /// An autopilot that is ready to arm only from `ready_t_s` on, and waits `wait_s` for it.
+    struct SlowToArm {
+        t_s: f64,
+        ready_t_s: f64,
+        wait_s: f64,
+        armed: bool,
+    }
+
+    impl CommandTarget for SlowToArm {
+        fn send(&mut self, c: ApCommand) -> Result<(), ApReject> {
+            match c {
+                ApCommand::Arm if self.t_s >= self.ready_t_s => self.armed = true,
+                ApCommand::Arm => return Err(ApReject::NotReady),
+                _ => {}
+            }
+            Ok(())
+        }
+        fn arm_wait_s(&self) -> f64 {
+            self.wait_s
+        }
+    }
+
+    /// Ticks `arm` then `wait 1` until done; `true` when the arm was refused and recorded.
+    fn arm_refused(ready_t_s: f64, wait_s: f64) -> bool {
+        let mut ex = MissionExecutor::new(vec![Step::Arm, Step::Wait { s: 1.0 }]);
+        let mut ap = SlowToArm {
+            t_s: 0.0,
+            ready_t_s,
+            wait_s,
+            armed: false,
+        };
+        let mut acts = Actions::default();
+        let mut refused = false;
+        for i in 0..60_000 {
+            ap.t_s = i as f64 * 0.001;
+            acts.clear();
+            ex.tick(ap.t_s, &status(ap.armed, 0.0), true, &mut ap, &mut acts);
+            refused |= acts
+                .iter()
+                .any(|a| matches!(a, MissionAction::Rejected("arm", ApReject::NotReady)));
+            if ex.is_done() {
+                break;
+            }
+        }
+        assert!(ex.is_done());
+        refused
+    }
+
+    #[test]
+    fn arm_waits_as_long_as_the_autopilot_asks_for_an_autopilot_not_yet_ready() {
+        // The built-in autopilot's 2 s: ready at 5 s is too late, the refusal is recorded.
+        assert!(arm_refused(5.0, 2.0));
+        // A remote autopilot (PX4 starting on a loaded machine) is given longer.
+        assert!(!arm_refused(5.0, 30.0));
+        assert!(arm_refused(40.0, 30.0));
     }
 
     #[test]
