@@ -201,8 +201,8 @@ pub struct Case {
     pub rig: Option<String>,
     /// Hard limit on simulated time (s); the flight ends when the sequence ends or at this limit.
     pub max_time_s: f64,
-    /// Autopilot parameters set before arming (PX4 names, e.g. `SYS_FAILURE_EN`), over the
-    /// rig's; HIL cases on PX4 rigs only.
+    /// Autopilot parameters by their PX4 names: in SIL the built-in autopilot's
+    /// ([`BUILTIN_AUTOPILOT_PARAMS`]); in HIL set on the PX4 rig before arming, over the rig's.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub params: std::collections::BTreeMap<String, f64>,
 }
@@ -295,4 +295,169 @@ impl CaseBuilder {
     pub fn build(self) -> Case {
         self.case
     }
+}
+
+/// One parameter of the built-in autopilot, by its PX4 name (`params:` of a SIL case): what
+/// it sets, its unit and its valid range. The conversion to the built-in's own quantities is
+/// the autopilot's (`AutopilotParams::apply_px4_params`); this table is what a campaign is
+/// checked against, so that the campaign layer needs no autopilot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BuiltinParam {
+    /// PX4's name.
+    pub name: &'static str,
+    /// PX4's unit.
+    pub unit: &'static str,
+    /// Least and greatest accepted value (inclusive).
+    pub min: f64,
+    pub max: f64,
+    /// What it sets in the built-in autopilot.
+    pub meaning: &'static str,
+}
+
+/// The PX4 parameters the built-in autopilot understands (see docs/sensor-faults.md,
+/// "Autopilot parameters").
+pub const BUILTIN_AUTOPILOT_PARAMS: &[BuiltinParam] = &[
+    BuiltinParam {
+        name: "MC_ROLLRATE_P",
+        unit: "1/(rad/s)",
+        min: 0.0,
+        max: 10.0,
+        meaning: "roll-rate P: normalised torque per rate error",
+    },
+    BuiltinParam {
+        name: "MC_ROLLRATE_I",
+        unit: "1/rad",
+        min: 0.0,
+        max: 10.0,
+        meaning: "roll-rate I: normalised torque per integrated rate error",
+    },
+    BuiltinParam {
+        name: "MC_ROLLRATE_D",
+        unit: "1/(rad/s²)",
+        min: 0.0,
+        max: 1.0,
+        meaning: "roll-rate D: normalised torque per rate derivative",
+    },
+    BuiltinParam {
+        name: "MC_PITCHRATE_P",
+        unit: "1/(rad/s)",
+        min: 0.0,
+        max: 10.0,
+        meaning: "pitch-rate P",
+    },
+    BuiltinParam {
+        name: "MC_PITCHRATE_I",
+        unit: "1/rad",
+        min: 0.0,
+        max: 10.0,
+        meaning: "pitch-rate I",
+    },
+    BuiltinParam {
+        name: "MC_PITCHRATE_D",
+        unit: "1/(rad/s²)",
+        min: 0.0,
+        max: 1.0,
+        meaning: "pitch-rate D",
+    },
+    BuiltinParam {
+        name: "MC_YAWRATE_P",
+        unit: "1/(rad/s)",
+        min: 0.0,
+        max: 10.0,
+        meaning: "yaw-rate P",
+    },
+    BuiltinParam {
+        name: "MC_YAWRATE_I",
+        unit: "1/rad",
+        min: 0.0,
+        max: 10.0,
+        meaning: "yaw-rate I",
+    },
+    BuiltinParam {
+        name: "MC_YAWRATE_D",
+        unit: "1/(rad/s²)",
+        min: 0.0,
+        max: 1.0,
+        meaning: "yaw-rate D",
+    },
+    BuiltinParam {
+        name: "MC_DTERM_CUTOFF",
+        unit: "Hz",
+        min: 0.0,
+        max: 1000.0,
+        meaning: "low-pass of the rate loop's D term (PX4 1.10's name; 0: none)",
+    },
+    BuiltinParam {
+        name: "IMU_DGYRO_CUTOFF",
+        unit: "Hz",
+        min: 0.0,
+        max: 1000.0,
+        meaning: "low-pass of the rate loop's D term (PX4 1.15's name; 0: none)",
+    },
+    BuiltinParam {
+        name: "IMU_GYRO_CUTOFF",
+        unit: "Hz",
+        min: 0.0,
+        max: 1000.0,
+        meaning: "low-pass of the body rates the controllers use (0: none)",
+    },
+    BuiltinParam {
+        name: "MC_ROLL_P",
+        unit: "1/s",
+        min: 0.0,
+        max: 50.0,
+        meaning: "roll attitude P: rate setpoint per attitude error",
+    },
+    BuiltinParam {
+        name: "MC_PITCH_P",
+        unit: "1/s",
+        min: 0.0,
+        max: 50.0,
+        meaning: "pitch attitude P",
+    },
+    BuiltinParam {
+        name: "MC_YAW_P",
+        unit: "1/s",
+        min: 0.0,
+        max: 50.0,
+        meaning: "yaw attitude P",
+    },
+    BuiltinParam {
+        name: "MPC_TILTMAX_AIR",
+        unit: "deg",
+        min: 1.0,
+        max: 89.0,
+        meaning: "greatest tilt in the air",
+    },
+];
+
+/// The entry of `name` in [`BUILTIN_AUTOPILOT_PARAMS`].
+pub fn builtin_param(name: &str) -> Option<&'static BuiltinParam> {
+    BUILTIN_AUTOPILOT_PARAMS.iter().find(|p| p.name == name)
+}
+
+/// Checks built-in autopilot parameters: every name known, every value in its range, and
+/// the D-term cutoff not given under both of its names. The message says what was expected.
+pub fn check_builtin_params(
+    params: &std::collections::BTreeMap<String, f64>,
+) -> Result<(), String> {
+    for (name, &v) in params {
+        let Some(p) = builtin_param(name) else {
+            let names: Vec<&str> = BUILTIN_AUTOPILOT_PARAMS.iter().map(|p| p.name).collect();
+            return Err(format!(
+                "parameter `{name}` is not a parameter of the built-in autopilot: expected one of {}",
+                names.join(", ")
+            ));
+        };
+        if !(v.is_finite() && v >= p.min && v <= p.max) {
+            return Err(format!(
+                "parameter `{name}`: value {v} out of range: expected {} to {} {}",
+                p.min, p.max, p.unit
+            ));
+        }
+    }
+    if params.contains_key("MC_DTERM_CUTOFF") && params.contains_key("IMU_DGYRO_CUTOFF") {
+        return Err("parameters `MC_DTERM_CUTOFF` and `IMU_DGYRO_CUTOFF` set the same D-term low-pass: give one".into());
+    }
+    Ok(())
 }

@@ -110,6 +110,7 @@ impl BuiltinPilot {
         let g = site_gravity(&case.site);
         let mut prm = AutopilotParams::for_frame(&case.frame, &case.rates, g);
         prm.estimator.mag_declination_rad = site_declination_rad(&case.site);
+        prm.apply_px4_params(&case.frame, &case.params);
         BuiltinPilot {
             ap: Autopilot::new(&case.frame, prm),
         }
@@ -217,6 +218,9 @@ fn validate(case: &Case) -> Result<(), FlightError> {
             "max_time_s must be a positive number, got {}",
             case.max_time_s
         )));
+    }
+    if case.mode == crate::case::Mode::Sil {
+        crate::case::check_builtin_params(&case.params).map_err(bad)?;
     }
     let r = &case.rates;
     for (name, v) in [

@@ -129,6 +129,35 @@ impl ThrustLaw {
         u.clamp(lo, hi)
     }
 
+    /// Thrust slope (N per unit command) of one rotor at command `u` (0 outside the
+    /// command range).
+    pub fn slope_n(&self, u: f64) -> f64 {
+        match *self {
+            ThrustLaw::Quadratic {
+                ct,
+                cr,
+                wb,
+                u_min,
+                u_max,
+            } => {
+                if u < u_min || u > u_max {
+                    0.0
+                } else {
+                    2.0 * ct * (cr * u + wb).max(0.0) * cr
+                }
+            }
+            ThrustLaw::Linear {
+                at, u_min, u_max, ..
+            } => {
+                if u < u_min || u > u_max {
+                    0.0
+                } else {
+                    at
+                }
+            }
+        }
+    }
+
     /// Idle (armed, least) command.
     pub fn u_min(&self) -> f64 {
         match *self {
@@ -235,6 +264,33 @@ impl Mixer {
 
     pub fn law(&self) -> &ThrustLaw {
         &self.law
+    }
+
+    /// Body torque (N·m) per unit of PX4's normalised torque command on each axis (roll,
+    /// pitch, yaw), with every motor at command `u`. PX4's mix matrix is the desaturation
+    /// directions (a quad X: ±0.707 per rotor for roll and pitch, ±1 for yaw; measured in the
+    /// data set's HITL ULog ST024, `actuator_outputs` against `actuator_controls_0`) and its
+    /// entries are added to the motor commands; each changes its rotor's thrust by the motor
+    /// law's slope at `u`.
+    pub fn torque_per_unit_command(&self, u: f64) -> Vector3<f64> {
+        let slope = self.law.slope_n(u);
+        let mut t = Vector3::zeros();
+        for axis in 0..3 {
+            for i in 0..self.n {
+                t[axis] += self.effect[i][axis] * self.desat[axis + 1][i] * slope;
+            }
+        }
+        t
+    }
+
+    /// PX4's mix matrix entries of rotor `i` (collective, roll, pitch, yaw).
+    pub fn mix_entries(&self, i: usize) -> [f64; 4] {
+        [
+            self.desat[0][i],
+            self.desat[1][i],
+            self.desat[2][i],
+            self.desat[3][i],
+        ]
     }
 
     /// Greatest total thrust (N) with every motor at its maximum.

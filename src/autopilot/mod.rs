@@ -88,6 +88,70 @@ impl AutopilotParams {
     }
 }
 
+impl AutopilotParams {
+    /// Sets the parameters given by their PX4 names (`params:` of a SIL case; the names,
+    /// units and ranges are [`crate::case::BUILTIN_AUTOPILOT_PARAMS`], checked before a
+    /// flight). Rate-loop gains are PX4's, on its normalised torque: the built-in gain
+    /// (angular acceleration per rate error, …) is the PX4 gain times the angular
+    /// acceleration one unit of PX4's torque command gives `frame` at its hover command
+    /// ([`Mixer::torque_per_unit_command`] over the inertia). Names not in the table are
+    /// left to the caller's check and do nothing here.
+    pub fn apply_px4_params(
+        &mut self,
+        frame: &Frame,
+        params: &std::collections::BTreeMap<String, f64>,
+    ) {
+        if params.is_empty() {
+            return;
+        }
+        let k = px4_torque_unit_radps2(frame, self.estimator.gravity_mps2);
+        let c = &mut self.control;
+        for (name, &v) in params {
+            let axis = |n: &str| match n {
+                "ROLL" => 0,
+                "PITCH" => 1,
+                _ => 2,
+            };
+            match name.as_str() {
+                "MC_DTERM_CUTOFF" | "IMU_DGYRO_CUTOFF" => c.dgyro_cutoff_hz = v,
+                "IMU_GYRO_CUTOFF" => self.estimator.gyro_cutoff_hz = v,
+                "MC_ROLL_P" => c.att_p[0] = v,
+                "MC_PITCH_P" => c.att_p[1] = v,
+                "MC_YAW_P" => c.att_p[2] = v,
+                "MPC_TILTMAX_AIR" => c.tilt_max_rad = v.to_radians(),
+                n => {
+                    let Some((ax, term)) =
+                        n.strip_prefix("MC_").and_then(|r| r.split_once("RATE_"))
+                    else {
+                        continue;
+                    };
+                    if !matches!(ax, "ROLL" | "PITCH" | "YAW") {
+                        continue;
+                    }
+                    let i = axis(ax);
+                    match term {
+                        "P" => c.rate_p[i] = v * k[i],
+                        "I" => c.rate_i[i] = v * k[i],
+                        "D" => c.rate_d[i] = v * k[i],
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Angular acceleration (rad/s², roll, pitch, yaw) one unit of PX4's normalised torque
+/// command gives `frame` at its hover command: the conversion of PX4's rate gains.
+pub fn px4_torque_unit_radps2(frame: &Frame, gravity_mps2: f64) -> Vector3<f64> {
+    let mixer = Mixer::new(frame);
+    let n = mixer.motor_count().max(1) as f64;
+    let u_hover = mixer.law().command_for(frame.mass_kg * gravity_mps2 / n);
+    let t = mixer.torque_per_unit_command(u_hover);
+    let j = Vector3::from(frame.inertia_kg_m2);
+    Vector3::new(t.x / j.x, t.y / j.y, t.z / j.z)
+}
+
 /// A command to the autopilot (MAVLink-shaped).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ApCommand {
@@ -666,6 +730,73 @@ mod tests {
             Err(ApReject::NotArmed)
         );
         assert_eq!(ap.command(ApCommand::Arm), Err(ApReject::NotReady));
+    }
+
+    #[test]
+    fn px4_s_torque_unit_is_its_mix_matrix_through_the_motor_slope_at_hover() {
+        let f = mixer::test_frames::f450();
+        let m = Mixer::new(&f);
+        // PX4's quad X mix (as the HITL ULog ST024 shows it): ±0.707 roll/pitch, ±1 yaw.
+        for i in 0..4 {
+            let e = m.mix_entries(i);
+            assert!(
+                (e[1].abs() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-9,
+                "{e:?}"
+            );
+            assert!(
+                (e[2].abs() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-9,
+                "{e:?}"
+            );
+            assert!((e[3].abs() - 1.0).abs() < 1e-9, "{e:?}");
+        }
+        // By hand: hover u from T = ct·(cr·u + wb)² = m·g/4; slope 2·ct·ω·cr; roll torque of
+        // one unit = 4 rotors × 0.707 × slope × arm·sin 45°.
+        let g = 9.80665;
+        let w = (1.515 * g / 4.0 / 1.105e-5_f64).sqrt();
+        let slope = 2.0 * 1.105e-5 * w * 1148.0;
+        let arm = 0.225 * std::f64::consts::FRAC_1_SQRT_2;
+        let roll = 4.0 * std::f64::consts::FRAC_1_SQRT_2 * slope * arm / 0.0211;
+        let yaw = 4.0 * slope * (1.779e-7 / 1.105e-5) / 0.0366;
+        let k = px4_torque_unit_radps2(&f, g);
+        assert!((k.x / roll - 1.0).abs() < 1e-6, "{k} vs {roll}");
+        assert!((k.y / (roll * 0.0211 / 0.0219) - 1.0).abs() < 1e-6, "{k}");
+        assert!((k.z / yaw - 1.0).abs() < 1e-6, "{k} vs {yaw}");
+    }
+
+    #[test]
+    fn px4_names_set_the_matching_parameters() {
+        let f = mixer::test_frames::f450();
+        let base = AutopilotParams::for_frame(&f, &Rates::default(), 9.8);
+        let k = px4_torque_unit_radps2(&f, 9.8);
+        let mut p = base.clone();
+        let set: std::collections::BTreeMap<String, f64> = [
+            ("MC_ROLLRATE_P", 0.15),
+            ("MC_PITCHRATE_I", 0.2),
+            ("MC_YAWRATE_D", 0.001),
+            ("MC_DTERM_CUTOFF", 0.0),
+            ("IMU_GYRO_CUTOFF", 80.0),
+            ("MC_YAW_P", 2.0),
+            ("MPC_TILTMAX_AIR", 45.0),
+        ]
+        .into_iter()
+        .map(|(n, v)| (n.to_string(), v))
+        .collect();
+        p.apply_px4_params(&f, &set);
+        assert_eq!(p.control.rate_p[0], 0.15 * k.x);
+        assert_eq!(p.control.rate_p[1], base.control.rate_p[1]);
+        assert_eq!(p.control.rate_i[1], 0.2 * k.y);
+        assert_eq!(p.control.rate_d[2], 0.001 * k.z);
+        assert_eq!(p.control.dgyro_cutoff_hz, 0.0);
+        assert_eq!(p.estimator.gyro_cutoff_hz, 80.0);
+        assert_eq!(p.control.att_p, [6.5, 6.5, 2.0]);
+        assert!((p.control.tilt_max_rad - 45f64.to_radians()).abs() < 1e-15);
+        // The built-in's own defaults, in PX4's units on this frame (docs/sensor-faults.md).
+        let px4 = |v: f64, k: f64| (v / k * 1e4).round() / 1e4;
+        assert_eq!(px4(base.control.rate_p[0], k.x), 0.0702);
+        assert_eq!(px4(base.control.rate_i[0], k.x), 0.0561);
+        assert_eq!(px4(base.control.rate_d[0], k.x), 0.0008);
+        assert_eq!(px4(base.control.rate_p[2], k.z), 0.5102);
+        assert_eq!(px4(base.control.rate_i[2], k.z), 0.2551);
     }
 
     #[test]

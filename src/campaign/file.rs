@@ -129,6 +129,10 @@ pub struct Defaults {
     /// Hard limit on simulated time per case, s (default 120).
     #[serde(default)]
     pub max_time_s: Option<At<f64>>,
+    /// Autopilot parameters (PX4 names) of every case; a case's own `params` win per name.
+    /// SIL: the built-in autopilot's (`case::BUILTIN_AUTOPILOT_PARAMS`); HIL: set on the PX4 rig.
+    #[serde(default)]
+    pub params: Option<At<std::collections::BTreeMap<String, f64>>>,
 }
 
 /// Rates, each optional (default: physics 1000, rate loop 500, attitude 250, position 50, trace 100 Hz).
@@ -476,7 +480,8 @@ pub struct CaseDef {
     /// relative to the campaign file: the SIL flight is compared with it (`credibility:`).
     #[serde(default)]
     pub real_log: Option<At<String>>,
-    /// PX4 parameters for this case (HIL on a PX4 rig), over the rig's `params`.
+    /// Autopilot parameters (PX4 names) of this case, over `defaults.params` and the rig's
+    /// `params`: the built-in autopilot's in SIL, set on the PX4 rig in HIL.
     #[serde(default)]
     pub params: Option<At<std::collections::BTreeMap<String, f64>>>,
 }

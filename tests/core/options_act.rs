@@ -157,6 +157,21 @@ const ROWS: &[Row] = &[
         (D, "defaults: {max_time_s: 20, site: {gravity_mps2: 9.5}}"),
         Json("/cases/0/indicator_scores"),
     ),
+    row(
+        "defaults.params (built-in autopilot, SIL)",
+        &[],
+        (
+            D,
+            "defaults: {max_time_s: 20, params: {MC_ROLLRATE_P: 0.3}}",
+        ),
+        Json("/cases/0/indicator_scores"),
+    ),
+    row(
+        "cases.params (built-in autopilot, SIL)",
+        &[],
+        ("sequence: s}", "sequence: s, params: {MPC_TILTMAX_AIR: 5}}"),
+        Json("/cases/0/indicator_scores"),
+    ),
     // frames
     row(
         "frames (inline frame map)",

@@ -14,6 +14,11 @@ use std::collections::BTreeMap;
 const MIN_LEVELS_HITL: usize = 19;
 const MIN_LEVELS_SITL: usize = 19;
 const MIN_FALLS_HITL: usize = 29;
+/// The same for campaigns/rflysimsafe-dataset-hitl-params.yaml (the HITL firmware's own
+/// autopilot parameters, docs/sensor-faults.md).
+const HP_MIN_LEVELS_HITL: usize = 20;
+const HP_MIN_LEVELS_SITL: usize = 20;
+const HP_MIN_FALLS_HITL: usize = 28;
 
 /// README §5 rows: (set, case) → (level of the strict rule, ended by fall).
 fn readme_levels(readme: &str) -> BTreeMap<(String, String), (String, bool)> {
@@ -37,21 +42,16 @@ fn readme_levels(readme: &str) -> BTreeMap<(String, String), (String, bool)> {
     m
 }
 
-#[test]
-fn sil_levels_and_falls_agree_with_the_real_runs_as_far_as_reached() {
-    let Some(ds) = dataset() else { return };
+/// Level agreement of `campaign`'s 29 cases with the README's HITL and SITL levels, and fall /
+/// no fall with HITL; None without the data set.
+fn level_agreement(campaign: &str) -> Option<(usize, usize, usize)> {
+    let ds = dataset()?;
     let readme = std::fs::read_to_string(ds.join("README.md")).unwrap();
     let real = readme_levels(&readme);
     assert_eq!(real.len(), 58, "README §5 has 58 rows");
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let (code, _, err) = rflysat(&[
-        "run",
-        "campaigns/rflysimsafe-dataset.yaml",
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-    ]);
+    let (code, _, err) = rflysat(&["run", campaign, "--out", out.to_str().unwrap(), "-q"]);
     assert!(code == 0 || code == 1, "{err}");
     let r: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
@@ -68,10 +68,90 @@ fn sil_levels_and_falls_agree_with_the_real_runs_as_far_as_reached() {
         falls += usize::from(c["is_fall"].as_bool().unwrap() == *h_fell);
         eprintln!("{id}: SIL {level}, HITL {h}, SITL {s}");
     }
-    eprintln!("levels: {hitl}/29 with HITL, {sitl}/29 with SITL; falls {falls}/29 with HITL");
+    eprintln!(
+        "{campaign}: levels {hitl}/29 with HITL, {sitl}/29 with SITL; falls {falls}/29 with HITL"
+    );
+    Some((hitl, sitl, falls))
+}
+
+#[test]
+fn sil_levels_and_falls_agree_with_the_real_runs_as_far_as_reached() {
+    let Some((hitl, sitl, falls)) = level_agreement("campaigns/rflysimsafe-dataset.yaml") else {
+        return;
+    };
     assert!(hitl >= MIN_LEVELS_HITL, "{hitl}/29 levels agree with HITL");
     assert!(sitl >= MIN_LEVELS_SITL, "{sitl}/29 levels agree with SITL");
     assert!(falls >= MIN_FALLS_HITL, "{falls}/29 falls agree with HITL");
+}
+
+#[test]
+fn with_the_hitl_firmware_s_parameters_levels_and_falls_agree_as_far_as_reached() {
+    let Some((hitl, sitl, falls)) =
+        level_agreement("campaigns/rflysimsafe-dataset-hitl-params.yaml")
+    else {
+        return;
+    };
+    assert!(
+        hitl >= HP_MIN_LEVELS_HITL,
+        "{hitl}/29 levels agree with HITL"
+    );
+    assert!(
+        sitl >= HP_MIN_LEVELS_SITL,
+        "{sitl}/29 levels agree with SITL"
+    );
+    assert!(
+        falls >= HP_MIN_FALLS_HITL,
+        "{falls}/29 falls agree with HITL"
+    );
+}
+
+/// Body-rate RMS after the injection, SIL / HITL, of ST022–ST027 flown by `campaign`
+/// (statistics as docs/sensor-faults.md takes them), printed with the noise std.
+fn rate_ratios(campaign: &str) -> Option<Vec<(&'static str, f64)>> {
+    let ds = dataset()?;
+    let tmp = tempfile::tempdir().unwrap();
+    let mut out = vec![];
+    for (id, channel) in [
+        ("ST022", "accel_x"),
+        ("ST023", "accel_x"),
+        ("ST024", "accel_x"),
+        ("ST025", "gyro_z"),
+        ("ST026", "gyro_z"),
+        ("ST027", "gyro_z"),
+    ] {
+        let trace = tmp.path().join(format!("{id}.csv"));
+        let (code, _, err) = rflysat(&[
+            "fly",
+            campaign,
+            "--case",
+            id,
+            "--trace",
+            trace.to_str().unwrap(),
+        ]);
+        assert!(code == 0 || code == 1, "{id}: {err}");
+        let sil = stats::stats_of(&trace, None, 10.0, Some(channel)).unwrap();
+        let real = stats::stats_of(&ds.join("HITL").join(id), None, 10.0, Some(channel)).unwrap();
+        let ratio = sil.response.rate_rms_radps / real.response.rate_rms_radps;
+        eprintln!(
+            "{campaign} {id}: body-rate RMS SIL {:.3} HITL {:.3} rad/s (SIL/HITL {ratio:.2})",
+            sil.response.rate_rms_radps, real.response.rate_rms_radps
+        );
+        out.push((id, ratio));
+    }
+    Some(out)
+}
+
+#[test]
+fn with_the_hitl_firmware_s_parameters_the_gyro_noise_response_is_as_far_as_reached() {
+    let Some(hp) = rate_ratios("campaigns/rflysimsafe-dataset-hitl-params.yaml") else {
+        return;
+    };
+    // Reached (docs/sensor-faults.md): ST026 and ST027 within a factor 1.5 of HITL.
+    for (id, r) in &hp {
+        if *id == "ST026" || *id == "ST027" {
+            assert!((1.0 / 1.5..=1.5).contains(r), "{id}: SIL/HITL {r}");
+        }
+    }
 }
 
 #[test]

@@ -4,6 +4,7 @@
 //! binaries instead of dozens is most of a clean test build on two cores.
 
 mod autopilot_failsafes;
+mod autopilot_params;
 mod flight_dataset;
 mod flight_hover;
 mod flight_paper_cases;

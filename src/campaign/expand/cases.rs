@@ -110,6 +110,8 @@ pub(super) struct Shared<'a> {
     pub(super) rigs: &'a [Rig],
     pub(super) trace_ids: &'a BTreeSet<String>,
     pub(super) dir: Option<&'a Path>,
+    /// `defaults.params`: autopilot parameters of every case.
+    pub(super) params: Option<&'a At<BTreeMap<String, f64>>>,
 }
 
 /// What one case is made of, before it is built.
@@ -209,26 +211,7 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
             ),
         );
     }
-    if let Some(p) = spec.params {
-        check_params(cx, p, &p.value, &format!("case `{}`", spec.id));
-        if spec.mode != Mode::Hil {
-            cx.err(
-                p,
-                format!(
-                    "case `{}`: `params` are autopilot (PX4) parameters and need `mode: hil` on a PX4 rig",
-                    spec.id
-                ),
-            );
-        } else if !sh.rigs.is_empty() && !sh.rigs.iter().any(|r| r.autopilot == Autopilot::Px4) {
-            cx.err(
-                p,
-                format!(
-                    "case `{}`: `params` are PX4 parameters, and no rig has `autopilot: px4`",
-                    spec.id
-                ),
-            );
-        }
-    }
+    let params = check_case_params(cx, sh, &spec);
     if spec.mode == Mode::Hil && sh.rigs.is_empty() {
         cx.err(
             spec.frame,
@@ -406,10 +389,74 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
         traces,
         rig: spec.rig.map(|r| r.value.clone()),
         max_time_s: spec.max_time_s,
-        params: spec.params.map(|p| p.value.clone()).unwrap_or_default(),
+        params,
     };
     case.hash = hash::case_hash(&case);
     Some(case)
+}
+
+/// The case's autopilot parameters: `defaults.params` overridden per name by its own, checked.
+/// A SIL case flies the built-in autopilot, which takes the names of
+/// [`crate::case::BUILTIN_AUTOPILOT_PARAMS`]; a HIL case's go to its PX4 rig. Problems in
+/// `defaults.params` are reported once, at the defaults.
+fn check_case_params(cx: &mut Ctx, sh: &Shared, spec: &CaseSpec) -> BTreeMap<String, f64> {
+    let mut params = BTreeMap::new();
+    let start = cx.errors.len();
+    let mut ok = true;
+    if let Some(d) = sh.params {
+        if spec.mode == Mode::Sil {
+            if let Err(m) = crate::case::check_builtin_params(&d.value) {
+                ok = false;
+                cx.err_once(
+                    d,
+                    format!("defaults.params (SIL cases, built-in autopilot): {m}"),
+                );
+            }
+        } else if !sh.rigs.is_empty() && !sh.rigs.iter().any(|r| r.autopilot == Autopilot::Px4) {
+            cx.err_once(
+                d,
+                "defaults.params: a HIL case's `params` are PX4 parameters, and no rig has `autopilot: px4`",
+            );
+        }
+        params.extend(d.value.iter().map(|(k, v)| (k.clone(), *v)));
+    }
+    if let Some(p) = spec.params {
+        check_params(cx, p, &p.value, &format!("case `{}`", spec.id));
+        if spec.mode == Mode::Sil {
+            if let Err(m) = crate::case::check_builtin_params(&p.value) {
+                ok = false;
+                cx.err(
+                    p,
+                    format!("case `{}` (SIL, built-in autopilot): {m}", spec.id),
+                );
+            }
+        } else if !sh.rigs.is_empty() && !sh.rigs.iter().any(|r| r.autopilot == Autopilot::Px4) {
+            cx.err(
+                p,
+                format!(
+                    "case `{}`: `params` are PX4 parameters, and no rig has `autopilot: px4`",
+                    spec.id
+                ),
+            );
+        }
+        params.extend(p.value.iter().map(|(k, v)| (k.clone(), *v)));
+    }
+    if ok
+        && cx.errors.len() == start
+        && spec.mode == Mode::Sil
+        && !params.is_empty()
+        && let Err(m) = crate::case::check_builtin_params(&params)
+    {
+        // Each map passed on its own; together they name the D-term cutoff twice.
+        let at = spec.params.or(sh.params);
+        if let Some(at) = at {
+            cx.err(
+                at,
+                format!("case `{}` (with defaults.params): {m}", spec.id),
+            );
+        }
+    }
+    params
 }
 
 /// Longest PX4 parameter name (PX4's `param_id` field holds 16 characters).

@@ -53,6 +53,14 @@ impl Ctx<'_> {
     fn err<T>(&mut self, at: &At<T>, m: impl Into<String>) {
         self.errors.push(at.diag(self.path, m));
     }
+    /// [`Ctx::err`], unless the same message at the same place is already reported (a
+    /// campaign-wide setting checked once per case).
+    fn err_once<T>(&mut self, at: &At<T>, m: impl Into<String>) {
+        let d = at.diag(self.path, m);
+        if !self.errors.contains(&d) {
+            self.errors.push(d);
+        }
+    }
     fn err_at(&mut self, line: usize, col: usize, m: impl Into<String>) {
         self.errors.push(Diagnostic::new(self.path, line, col, m));
     }
@@ -194,6 +202,9 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
 
     // Rigs.
     let rigs = resolve_rigs(&mut cx, &file.rigs);
+    if let Some(p) = &d.params {
+        cases::check_params(&mut cx, p, &p.value, "defaults");
+    }
 
     // Cases.
     let shared = Shared {
@@ -208,6 +219,7 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
         rigs: &rigs,
         trace_ids: &trace_ids,
         dir,
+        params: d.params.as_ref(),
     };
     let mut cases: Vec<Case> = Vec::new();
     let mut ids: BTreeSet<String> = BTreeSet::new();

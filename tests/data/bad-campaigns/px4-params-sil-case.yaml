@@ -1,4 +1,4 @@
-# expect: 10:69: case `S1`: `params` are autopilot (PX4) parameters and need `mode: hil` on a PX4 rig
+# expect: 10:69: case `S1` (SIL, built-in autopilot): parameter `SYS_FAILURE_EN` is not a parameter of the built-in autopilot: expected one of MC_ROLLRATE_P, MC_ROLLRATE_I,
 name: PX4 parameters on a SIL case
 id: px4-params-sil
 frames: [rflysim-quadx-default]

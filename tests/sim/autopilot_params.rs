@@ -1,0 +1,206 @@
+//! The built-in autopilot's parameters by their PX4 names (`params:` of a SIL case): every
+//! supported name changes the flight, and the gains, filters and tilt limit act as
+//! campaigns/README.md and docs/sensor-faults.md say.
+
+use rflysat::case::{BUILTIN_AUTOPILOT_PARAMS, Case, CaseFault, Rates, Step};
+use rflysat::fault::{FaultKind, NoiseModel};
+use rflysat::flight::fly;
+use rflysat::frame::builtin_frame;
+use rflysat::trace::MemorySink;
+use std::collections::BTreeMap;
+
+/// The data set's vehicle at `rate_hz` (rate loop and IMU): hover at 5 m, gyroscope noise
+/// (RflySim gain 5, as ST025) from 8 s, then a 20 m move north at 14 s (so the tilt limit
+/// matters).
+fn case(params: &[(&str, f64)], rate_hz: f64) -> Case {
+    let frame = builtin_frame("rflysim-classic-f450").expect("frame");
+    let mut c = Case::builder("params", frame)
+        .fault(CaseFault::of_kind(FaultKind::GyroNoise {
+            noise: NoiseModel::Gain { gain: 5.0 },
+        }))
+        .sequence(vec![
+            Step::Arm,
+            Step::Wait { s: 1.0 },
+            Step::Takeoff { alt_m: 5.0 },
+            Step::Wait { s: 7.0 },
+            Step::Inject { fault: 0 },
+            Step::Wait { s: 6.0 },
+            Step::Goto {
+                ned_m: [20.0, 0.0, -5.0],
+            },
+            Step::Wait { s: 6.0 },
+        ])
+        .seed(7)
+        .rates(Rates {
+            rate_loop_hz: rate_hz,
+            attitude_loop_hz: rate_hz.min(250.0),
+            ..Rates::default()
+        })
+        .max_time_s(23.0)
+        .build();
+    c.params = params
+        .iter()
+        .map(|(k, v)| (k.to_string(), *v))
+        .collect::<BTreeMap<_, _>>();
+    c
+}
+
+/// What a flight shows: per axis the RMS of the true body rate in hover with the noise
+/// (8.5–14 s, rad/s), and the largest true tilt of the move (deg).
+struct Figures {
+    rate_rms: [f64; 3],
+    tilt_max_deg: f64,
+    fell: bool,
+}
+
+fn fly_figures(params: &[(&str, f64)]) -> Figures {
+    fly_at(params, 500.0)
+}
+
+fn fly_at(params: &[(&str, f64)], rate_hz: f64) -> Figures {
+    let mut sink = MemorySink::default();
+    let o = fly(&case(params, rate_hz), &mut sink).expect("flies");
+    let mut sq = [0.0; 3];
+    let mut n = 0.0;
+    let mut tilt_max: f64 = 0.0;
+    for r in sink.rows.iter().filter(|r| r.t_s >= 8.5) {
+        if r.t_s < 14.0 {
+            for (k, s) in sq.iter_mut().enumerate() {
+                *s += r.rates_radps[k] * r.rates_radps[k];
+            }
+            n += 1.0;
+        }
+        let (roll, pitch) = (r.euler_rad[0], r.euler_rad[1]);
+        tilt_max = tilt_max.max(
+            (roll.cos() * pitch.cos())
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees(),
+        );
+    }
+    Figures {
+        rate_rms: sq.map(|s| (s / n).sqrt()),
+        tilt_max_deg: tilt_max,
+        fell: o.is_fall,
+    }
+}
+
+/// A value for each supported name, away from the built-in's default, and the axis whose
+/// body-rate RMS it must change (None: the tilt limit, checked on the largest tilt).
+fn test_value(name: &str) -> (f64, Option<usize>) {
+    match name {
+        "MC_ROLLRATE_P" => (0.04, Some(0)),
+        "MC_ROLLRATE_I" => (0.4, Some(0)),
+        "MC_ROLLRATE_D" => (0.003, Some(0)),
+        "MC_PITCHRATE_P" => (0.04, Some(1)),
+        "MC_PITCHRATE_I" => (0.4, Some(1)),
+        "MC_PITCHRATE_D" => (0.003, Some(1)),
+        "MC_YAWRATE_P" => (0.2, Some(2)),
+        "MC_YAWRATE_I" => (1.5, Some(2)),
+        "MC_YAWRATE_D" => (0.01, Some(2)),
+        "MC_DTERM_CUTOFF" | "IMU_DGYRO_CUTOFF" => (5.0, Some(0)),
+        "IMU_GYRO_CUTOFF" => (10.0, Some(0)),
+        "MC_ROLL_P" => (3.0, Some(0)),
+        "MC_PITCH_P" => (3.0, Some(1)),
+        "MC_YAW_P" => (0.8, Some(2)),
+        "MPC_TILTMAX_AIR" => (8.0, None),
+        other => panic!("no test value for the supported parameter {other}: add one"),
+    }
+}
+
+#[test]
+fn every_supported_parameter_changes_the_flight() {
+    let base = fly_figures(&[]);
+    assert!(!base.fell);
+    for p in BUILTIN_AUTOPILOT_PARAMS {
+        let (v, axis) = test_value(p.name);
+        let f = fly_figures(&[(p.name, v)]);
+        match axis {
+            Some(k) => {
+                let change = f.rate_rms[k] / base.rate_rms[k] - 1.0;
+                eprintln!(
+                    "{} = {v}: axis {k} rate RMS {:.4} -> {:.4} rad/s ({:+.1} %)",
+                    p.name,
+                    base.rate_rms[k],
+                    f.rate_rms[k],
+                    100.0 * change
+                );
+                assert!(
+                    change.abs() > 0.02,
+                    "{} = {v} changed axis {k} by {change}",
+                    p.name
+                );
+            }
+            None => {
+                eprintln!(
+                    "{} = {v}: largest tilt {:.1} -> {:.1} deg",
+                    p.name, base.tilt_max_deg, f.tilt_max_deg
+                );
+                assert!(f.tilt_max_deg < base.tilt_max_deg - 1.0, "{}", p.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_filters_change_the_noise_response_little_next_to_the_gains() {
+    // The data set's 65.7 Hz with the HITL firmware's D (0.003): the built-in's 30 Hz D-term
+    // filter against none (the HITL firmware's MC_DTERM_CUTOFF 0) moves the hover rate RMS
+    // under gyro noise by a few per cent, the D gain itself (0.003 against the built-in's
+    // 0.0008) by tens of per cent (docs/sensor-faults.md).
+    let d = [("MC_ROLLRATE_D", 0.003), ("MC_PITCHRATE_D", 0.003)];
+    let on = fly_at(&d, 65.7);
+    let off = fly_at(&[d[0], d[1], ("MC_DTERM_CUTOFF", 0.0)], 65.7);
+    let builtin = fly_at(&[], 65.7);
+    eprintln!(
+        "65.7 Hz: D 0.003 unfiltered {:?}, D 0.003 30 Hz {:?}, built-in {:?}",
+        off.rate_rms, on.rate_rms, builtin.rate_rms
+    );
+    for k in 0..2 {
+        let filter = (off.rate_rms[k] / on.rate_rms[k] - 1.0).abs();
+        let gain = on.rate_rms[k] / builtin.rate_rms[k] - 1.0;
+        assert!(
+            filter < 0.05 && gain > 0.1,
+            "axis {k}: filter {filter}, gain {gain}"
+        );
+    }
+    // The two names of the D-term filter are one parameter.
+    let a = fly_figures(&[("MC_DTERM_CUTOFF", 12.0)]);
+    let b = fly_figures(&[("IMU_DGYRO_CUTOFF", 12.0)]);
+    assert_eq!(a.rate_rms, b.rate_rms);
+    assert_eq!(a.tilt_max_deg, b.tilt_max_deg);
+}
+
+#[test]
+fn a_larger_rate_d_turns_more_gyro_noise_into_motion() {
+    let base = fly_figures(&[]);
+    let f = fly_figures(&[("MC_ROLLRATE_D", 0.004), ("MC_PITCHRATE_D", 0.004)]);
+    eprintln!("D 0.004: {:?} vs {:?}", f.rate_rms, base.rate_rms);
+    for k in 0..2 {
+        assert!(
+            f.rate_rms[k] > base.rate_rms[k] * 1.1,
+            "axis {k}: {} vs {}",
+            f.rate_rms[k],
+            base.rate_rms[k]
+        );
+    }
+}
+
+#[test]
+fn the_tilt_limit_bounds_the_move() {
+    let f = fly_figures(&[("MPC_TILTMAX_AIR", 8.0)]);
+    assert!(!f.fell);
+    // The limit is on the attitude setpoint; rate noise and the response add a little.
+    assert!(f.tilt_max_deg < 13.0, "largest tilt {}", f.tilt_max_deg);
+}
+
+#[test]
+fn a_sil_case_with_an_unknown_parameter_is_refused_before_flying() {
+    let mut c = case(&[], 500.0);
+    c.params.insert("SYS_FAILURE_EN".into(), 1.0);
+    let e = fly(&c, &mut MemorySink::default()).unwrap_err().to_string();
+    assert!(
+        e.contains("SYS_FAILURE_EN") && e.contains("MC_ROLLRATE_P"),
+        "{e}"
+    );
+}
