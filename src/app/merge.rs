@@ -95,8 +95,11 @@ fn monte_carlo(
 
 /// Copies each merged case's per-case files (`flights/CASE.json`, `flights/CASE.ulg`) from the
 /// input whose attempt was kept into `OUT/flights/`, so the merged reports show the same event
-/// logs and plots as the shards'. A file the input does not have (`--no-ulog`, an errored case)
-/// is not copied; an input that is the output directory itself is left as it is.
+/// logs and plots as the shards', and its PX4 files (`artifacts/CASE/`: PX4's console and
+/// ULogs, every attempt's) into `OUT/artifacts/CASE/`, where the case's `rig_run.artifacts`
+/// paths (relative to the output directory) point. A file the input does not have
+/// (`--no-ulog`, an errored case, a SIL case) is not copied; an input that is the output
+/// directory itself is left as it is.
 fn copy_flights(req: &MergeRequest, merged: &Results, sources: &[usize]) -> std::io::Result<()> {
     use crate::results::detail::FLIGHTS_DIR;
     let out = req.out.join(FLIGHTS_DIR);
@@ -124,11 +127,43 @@ fn copy_flights(req: &MergeRequest, merged: &Results, sources: &[usize]) -> std:
             if same(&from, &to) {
                 continue;
             }
-            // A hard link where the file system allows it (a ULog is ~0.7 MB), else a copy.
-            let _ = std::fs::remove_file(&to);
-            if std::fs::hard_link(&from, &to).is_err() {
-                std::fs::copy(&from, &to)?;
+            link_or_copy(&from, &to)?;
+        }
+        let artifacts = dir.join(ARTIFACTS_DIR).join(&stem);
+        if artifacts.is_dir() {
+            let to = req.out.join(ARTIFACTS_DIR).join(&stem);
+            std::fs::create_dir_all(&to)?;
+            if !same(&artifacts, &to) {
+                copy_tree(&artifacts, &to)?;
             }
+        }
+    }
+    Ok(())
+}
+
+/// Folder of a rig case's kept PX4 files, inside the output directory (see
+/// [`crate::results::RigRun::artifacts`]).
+const ARTIFACTS_DIR: &str = "artifacts";
+
+/// A hard link where the file system allows it (a ULog is ~0.7 MB), else a copy; replaces `to`.
+fn link_or_copy(from: &std::path::Path, to: &std::path::Path) -> std::io::Result<()> {
+    let _ = std::fs::remove_file(to);
+    if std::fs::hard_link(from, to).is_err() {
+        std::fs::copy(from, to)?;
+    }
+    Ok(())
+}
+
+/// Every file under `from` into `to` (which exists), sub-folders (`attempt-2/`) included.
+fn copy_tree(from: &std::path::Path, to: &std::path::Path) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let target = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            std::fs::create_dir_all(&target)?;
+            copy_tree(&entry.path(), &target)?;
+        } else {
+            link_or_copy(&entry.path(), &target)?;
         }
     }
     Ok(())

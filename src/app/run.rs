@@ -4,7 +4,6 @@
 
 use super::{Failure, note};
 use crate::assess::plots::PlotPolicy;
-use crate::basics::fs::write_atomic;
 use crate::campaign::Campaign;
 use crate::case::{Case, Mode};
 use crate::gate::Outcome;
@@ -282,7 +281,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         monte_carlo,
         twin,
     };
-    results.write_to_dir(&out).map_err(|e| {
+    let results_digest = results.write_to_dir(&out).map_err(|e| {
         Failure::infra(format!(
             "writing {}: {e}",
             out.join("results.json").display()
@@ -301,7 +300,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     )
     .map_err(|e| Failure::infra(format!("writing run.json: {e}")))?;
 
-    let paths = crate::report::write_all(&results, &out)
+    let paths = crate::report::write_all_digested(&results, &results_digest, &out)
         .map_err(|e| Failure::infra(format!("writing reports to {}: {e}", out.display())))?;
     if req.quiet {
         // Quiet: only what needs attention — the failures and deferred gates, with the headline.
@@ -592,30 +591,77 @@ fn write_run_json(
     reused: &[bool],
     total: std::time::Duration,
 ) -> std::io::Result<()> {
-    let per_case: Vec<serde_json::Value> = cases
-        .iter()
-        .zip(wall)
-        .zip(reused)
-        .map(|((c, w), r)| serde_json::json!({"id": c.id, "wall_s": w.map(|d| d.as_secs_f64()), "reused": r}))
-        .collect();
     use crate::report::provenance;
-    let v = serde_json::json!({
-        "campaign": campaign.display().to_string(),
-        "started_utc": provenance::utc_iso(started),
-        "finished_utc": provenance::utc_iso(std::time::SystemTime::now()),
-        "rflysat_version": env!("CARGO_PKG_VERSION"),
-        "rflysat_commit": provenance::COMMIT,
-        "binary_sha256": provenance::binary_sha256(),
-        "inputs": input_digests(loaded, campaign),
-        "jobs": jobs,
-        "total_wall_s": total.as_secs_f64(),
-        "cases": per_case,
-        "argv": std::env::args().collect::<Vec<_>>(),
-        "peak_rss_mb": peak_rss_mb(),
-    });
-    let mut text = serde_json::to_string_pretty(&v).map_err(std::io::Error::other)?;
-    text.push('\n');
-    write_atomic(&dir.join("run.json"), text.as_bytes())
+    let file = RunFile {
+        argv: std::env::args().collect(),
+        binary_sha256: provenance::binary_sha256(),
+        campaign: campaign.display().to_string(),
+        cases: PerCase {
+            cases,
+            wall,
+            reused,
+        },
+        finished_utc: provenance::utc_iso(std::time::SystemTime::now()),
+        inputs: input_digests(loaded, campaign),
+        jobs,
+        peak_rss_mb: peak_rss_mb(),
+        rflysat_commit: provenance::COMMIT,
+        rflysat_version: env!("CARGO_PKG_VERSION"),
+        started_utc: provenance::utc_iso(started),
+        total_wall_s: total.as_secs_f64(),
+    };
+    crate::basics::fs::write_atomic_with(&dir.join("run.json"), |w| {
+        use std::io::Write;
+        serde_json::to_writer_pretty(&mut *w, &file).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })
+}
+
+/// run.json's fields (alphabetical, as the file has always had them), serialised straight
+/// to the file: at 100,000 cases a JSON value per case cost tens of MB.
+#[derive(serde::Serialize)]
+struct RunFile<'a> {
+    argv: Vec<String>,
+    binary_sha256: Option<String>,
+    campaign: String,
+    cases: PerCase<'a>,
+    finished_utc: String,
+    inputs: Vec<InputDigest>,
+    jobs: usize,
+    peak_rss_mb: Option<f64>,
+    rflysat_commit: &'static str,
+    rflysat_version: &'static str,
+    started_utc: String,
+    total_wall_s: f64,
+}
+
+/// run.json's `cases`: each case's id, wall time (s; null when not flown in this run) and
+/// whether it came from the journal.
+struct PerCase<'a> {
+    cases: &'a [Case],
+    wall: &'a [Option<std::time::Duration>],
+    reused: &'a [bool],
+}
+
+impl serde::Serialize for PerCase<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        #[derive(serde::Serialize)]
+        struct One<'a> {
+            id: &'a str,
+            reused: bool,
+            wall_s: Option<f64>,
+        }
+        let mut seq = s.serialize_seq(Some(self.cases.len()))?;
+        for ((c, w), r) in self.cases.iter().zip(self.wall).zip(self.reused) {
+            seq.serialize_element(&One {
+                id: &c.id,
+                reused: *r,
+                wall_s: w.map(|d| d.as_secs_f64()),
+            })?;
+        }
+        seq.end()
+    }
 }
 
 /// One input file's digest for run.json.

@@ -266,16 +266,17 @@ pub fn outcome_text(c: &CaseResult) -> String {
 }
 
 impl Certification {
-    /// Assembles the report. `digests` are the other artifacts' digests (results first).
+    /// Assembles the report. `results_sha256` is the hex SHA-256 of the results file's bytes
+    /// (the report id); `digests` are the artifacts' digests (results first).
     pub fn build(
         results: &Results,
-        results_json: &[u8],
+        results_sha256: &str,
         fmea: &FmeaTable,
         digests: Vec<Digest>,
         provenance: &super::provenance::Provenance,
     ) -> Certification {
         let meta = &results.campaign;
-        let sha = super::sha256_hex(results_json);
+        let sha = results_sha256.to_string();
         let outcome = crate::results::outcome::Outcome::of(results);
         let counts = outcome.counts;
 

@@ -101,12 +101,34 @@ pub fn write_all(results: &Results, out_dir: &Path) -> io::Result<Vec<PathBuf>> 
         Some(b) => b,
         None => results_bytes(results)?,
     };
+    let digest = crate::results::WrittenDigest {
+        sha256: sha256_hex(&bytes),
+        bytes: bytes.len(),
+    };
+    drop(bytes);
+    write_all_digested(results, &digest, out_dir)
+}
+
+/// [`write_all`] for results whose file was just written, given that file's digest (what
+/// [`crate::results::Results::write_to_dir`] returns): neither reads the file back nor holds its bytes, so
+/// `rflysat run` reports without a second copy of the results in memory.
+pub fn write_all_digested(
+    results: &Results,
+    results_digest: &crate::results::WrittenDigest,
+    out_dir: &Path,
+) -> io::Result<Vec<PathBuf>> {
+    let results_digest = certification::Digest {
+        file: RESULTS_FILE.to_string(),
+        sha256: results_digest.sha256.clone(),
+        bytes: results_digest.bytes,
+    };
     let opts = ReportOptions {
         provenance: provenance::Provenance::from_dir(out_dir),
         flights_dir: ReportOptions::flights_of(out_dir),
         ..ReportOptions::default()
     };
-    write_all_with(results, &bytes, out_dir, &opts)
+    let rendered = render_digested(results, results_digest, &opts, None)?;
+    write_rendered(&rendered, out_dir)
 }
 
 /// Writes every report given the exact bytes of the results file (hashed into the report id
@@ -138,6 +160,11 @@ pub fn write_all_compared(
     baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Vec<PathBuf>> {
     let rendered = render_all_compared(results, results_json, opts, baseline)?;
+    write_rendered(&rendered, out_dir)
+}
+
+/// Writes rendered outputs into `out_dir` (created if missing); returns the paths.
+fn write_rendered(rendered: &Rendered, out_dir: &Path) -> io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(out_dir)?;
     let mut paths = Vec::with_capacity(rendered.files.len());
     for (name, bytes) in &rendered.files {
@@ -155,20 +182,32 @@ pub fn render_all_compared(
     opts: &ReportOptions,
     baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Rendered> {
+    let digest = certification::Digest::of(RESULTS_FILE, results_json);
+    render_digested(results, digest, opts, baseline)
+}
+
+/// [`render_all_compared`] given the results file's digest instead of its bytes.
+fn render_digested(
+    results: &Results,
+    results_digest: certification::Digest,
+    opts: &ReportOptions,
+    baseline: Option<html::Baseline<'_>>,
+) -> io::Result<Rendered> {
     let flights = opts.flights_dir.as_deref();
     let junit = junit::render_with(results, flights).map_err(io::Error::other)?;
     let table = fmea::FmeaTable::from_results(results, opts.fmea_scale);
     let fmea_csv = table.to_csv();
     let fmea_md = table.to_markdown();
+    let results_sha256 = results_digest.sha256.clone();
     let digests = vec![
-        certification::Digest::of(RESULTS_FILE, results_json),
+        results_digest,
         certification::Digest::of(JUNIT_FILE, junit.as_bytes()),
         certification::Digest::of(FMEA_CSV_FILE, fmea_csv.as_bytes()),
         certification::Digest::of(FMEA_MD_FILE, fmea_md.as_bytes()),
     ];
     let mut cert = certification::Certification::build(
         results,
-        results_json,
+        &results_sha256,
         &table,
         digests,
         &opts.provenance,

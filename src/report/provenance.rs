@@ -85,10 +85,24 @@ pub fn utc_iso(t: SystemTime) -> String {
     )
 }
 
-/// SHA-256 of the running binary, if it can be read.
+/// SHA-256 of the running binary, if it can be read. Streamed through the hash in small
+/// blocks: a release binary with debug information is ~55 MB, which reading it whole added
+/// to every run's peak memory.
 pub fn binary_sha256() -> Option<String> {
     let exe = std::env::current_exe().ok()?;
-    std::fs::read(exe).ok().map(|b| super::sha256_hex(&b))
+    file_sha256(&exe).ok()
+}
+
+/// Lower-case hex SHA-256 of a file's bytes, read in blocks (constant memory).
+pub fn file_sha256(path: &std::path::Path) -> std::io::Result<String> {
+    use sha2::{Digest, Sha256};
+    let mut hasher = Sha256::new();
+    std::io::copy(&mut std::fs::File::open(path)?, &mut hasher)?;
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 #[cfg(test)]

@@ -461,11 +461,61 @@ pub struct ParamRecord {
     pub confirmed_t_s: f64,
 }
 
+/// The digest of a file as it was written: what the certification report cites, known
+/// without reading the file back.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WrittenDigest {
+    /// Lower-case hex SHA-256 of the bytes written.
+    pub sha256: String,
+    pub bytes: usize,
+}
+
+/// A writer that hashes and counts what passes through it.
+struct HashingWriter<'a> {
+    inner: &'a mut dyn std::io::Write,
+    hasher: sha2::Sha256,
+    bytes: usize,
+}
+
+impl std::io::Write for HashingWriter<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        use sha2::Digest;
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        self.bytes += n;
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
 impl Results {
     /// Write `DIR/results.json` ([`Results::write_json`]) atomically, streaming (no copy of
-    /// the whole text in memory).
-    pub fn write_to_dir(&self, dir: &std::path::Path) -> std::io::Result<()> {
-        crate::basics::fs::write_atomic_with(&dir.join("results.json"), |w| self.write_json(w))
+    /// the whole text in memory), and return the digest of the bytes written.
+    pub fn write_to_dir(&self, dir: &std::path::Path) -> std::io::Result<WrittenDigest> {
+        use sha2::Digest;
+        let mut digest = None;
+        crate::basics::fs::write_atomic_with(&dir.join("results.json"), |w| {
+            let mut h = HashingWriter {
+                inner: w,
+                hasher: sha2::Sha256::new(),
+                bytes: 0,
+            };
+            self.write_json(&mut h)?;
+            let sha256 = h
+                .hasher
+                .finalize()
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            digest = Some(WrittenDigest {
+                sha256,
+                bytes: h.bytes,
+            });
+            Ok(())
+        })?;
+        digest.ok_or_else(|| std::io::Error::other("results.json: nothing was written"))
     }
 
     /// The bytes of results.json: compact JSON, one line for the campaign, one per case,

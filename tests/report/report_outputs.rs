@@ -336,3 +336,28 @@ fn a_malformed_results_file_is_reported_with_its_position_and_exit_code_2() {
     assert!(err.contains("results.json:2:"), "{err}");
     assert!(!dir.path().join("report.html").exists());
 }
+
+#[test]
+fn reports_from_the_digest_of_the_results_just_written_equal_those_from_the_file() {
+    // `rflysat run` reports from the digest `write_to_dir` returns, without reading
+    // results.json back: the reports must be those `write_all` makes from the file.
+    let results = report_fixture::results();
+    let a = tempfile::tempdir().unwrap();
+    let digest = results.write_to_dir(a.path()).unwrap();
+    let on_disk = std::fs::read(a.path().join("results.json")).unwrap();
+    assert_eq!(digest.sha256, report::sha256_hex(&on_disk));
+    assert_eq!(digest.bytes, on_disk.len());
+    let b = tempfile::tempdir().unwrap();
+    std::fs::write(b.path().join("results.json"), &on_disk).unwrap();
+    let from_digest = report::write_all_digested(&results, &digest, a.path()).unwrap();
+    report::write_all(&results, b.path()).unwrap();
+    assert_eq!(from_digest.len(), 5);
+    for p in &from_digest {
+        let name = p.file_name().unwrap();
+        assert_eq!(
+            std::fs::read(p).unwrap(),
+            std::fs::read(b.path().join(name)).unwrap(),
+            "{name:?} differs"
+        );
+    }
+}

@@ -395,3 +395,53 @@ fn the_gate_command_reapplies_the_gate_to_a_results_file() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("garbage.json:1:"));
 }
+
+#[test]
+fn the_merge_copies_each_rig_case_s_px4_files_from_its_shard() {
+    // A PX4 rig case keeps PX4's console and ULog in OUT/artifacts/CASE/ (every attempt's);
+    // its results name them relative to OUT, so the merged directory must hold them too.
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, mut shards) = whole_and_shards(&[Verdict::Pass, Verdict::Pass, Verdict::Pass], 2);
+    let d001 = shards[1].cases.iter_mut().find(|c| c.id == "D001").unwrap();
+    d001.rig_run = Some(rflysat::results::RigRun {
+        artifacts: vec![
+            "artifacts/D001/attempt-2/px4-console.txt".into(),
+            "artifacts/D001/attempt-2/px4-12_00_00.ulg".into(),
+        ],
+        ..Default::default()
+    });
+    let a = write(tmp.path(), "shard-1", &shards[0]);
+    let b = write(tmp.path(), "shard-2", &shards[1]);
+    let files = [
+        ("artifacts/D001/px4-console.txt", "first attempt console"),
+        (
+            "artifacts/D001/attempt-2/px4-console.txt",
+            "kept attempt console",
+        ),
+        ("artifacts/D001/attempt-2/px4-12_00_00.ulg", "ULog bytes"),
+    ];
+    for (f, text) in files {
+        let p = b.join(f);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, text).unwrap();
+    }
+    let out = tmp.path().join("merged");
+    let o = merge(&[a, b], &out);
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    for (f, text) in files {
+        assert_eq!(
+            std::fs::read_to_string(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")),
+            text
+        );
+    }
+    let m = merged(&out);
+    let kept = m.cases.iter().find(|c| c.id == "D001").unwrap();
+    for rel in &kept.rig_run.as_ref().unwrap().artifacts {
+        assert!(
+            out.join(rel).is_file(),
+            "{rel} is named but not in the merge"
+        );
+    }
+    // Cases without PX4 files get no folder.
+    assert!(!out.join("artifacts/D000").exists());
+}
