@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 /// Generous ACK time-out (a loaded CI machine may be slow to answer).
 fn patient() -> CommanderConfig {
     CommanderConfig {
-        ack_timeout: Duration::from_millis(1000),
+        ack_timeout: Duration::from_secs(5),
         attempts: 3,
         heartbeat_timeout: Duration::from_secs(10),
         ..CommanderConfig::default()
@@ -142,13 +142,21 @@ fn in_progress_extends_the_wait_for_the_final_ack() {
     if !python_peer_available("in_progress_extends_the_wait_for_the_final_ack") {
         return;
     }
-    // The final ACK comes 1.2 s after IN_PROGRESS, well past the 400 ms ACK time-out.
-    let (_, port, peer) = tcp_rig(&["--in-progress", "22", "--in-progress-s", "1.2"]);
-    let mut c = Commander::new(port, impatient(400)).expect("commander");
+    // The final ACK comes 4 s after IN_PROGRESS, well past the 1.5 s ACK time-out (which
+    // leaves a loaded machine's Python peer time to send IN_PROGRESS before a resend).
+    let (_, port, peer) = tcp_rig(&[
+        "--in-progress",
+        "22",
+        "--in-progress-s",
+        "4",
+        "--idle-exit",
+        "30",
+    ]);
+    let mut c = Commander::new(port, impatient(1500)).expect("commander");
     let r = c.takeoff(None).expect("link");
     assert_eq!(r.outcome, CommandOutcome::Accepted);
     assert_eq!(r.attempts, 1);
-    assert!(r.latency_s >= 1.19, "{}", r.latency_s);
+    assert!(r.latency_s >= 3.99, "{}", r.latency_s);
     drop(c);
     let rep = peer.finish();
     assert!(commands_of(&rep, 22)[0]["params"][6].is_null()); // NaN: default height

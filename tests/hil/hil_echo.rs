@@ -1,10 +1,11 @@
 //! The HIL stack against the in-process Rust echo autopilot: runs everywhere (no Python),
 //! over TCP and UDP loopback.
 
+use crate::hil_common;
 use rflysat::hil::connection;
 use rflysat::hil::echo_peer::{EchoConfig, EchoPeer};
 use rflysat::hil::link::{self, LinkOptions, LinkSpec};
-use rflysat::hil::{Commander, CommanderConfig, DriverConfig, HilDriver, Pacing, PointMass};
+use rflysat::hil::{Commander, CommanderConfig, DriverConfig, HilDriver, PointMass};
 use std::net::{TcpListener, UdpSocket};
 use std::time::Duration;
 
@@ -16,12 +17,9 @@ fn opts() -> LinkOptions {
     }
 }
 
+/// Every reply waited for: the tests count them exactly.
 fn lockstep() -> DriverConfig {
-    DriverConfig {
-        pacing: Pacing::Lockstep,
-        heartbeat_timeout: Duration::from_secs(10),
-        ..DriverConfig::default()
-    }
+    hil_common::patient_lockstep()
 }
 
 #[test]
@@ -35,7 +33,7 @@ fn lockstep_against_the_echo_peer_over_tcp_delivers_every_message_in_order() {
     let mut cmd = Commander::new(
         port,
         CommanderConfig {
-            ack_timeout: Duration::from_millis(500),
+            ack_timeout: Duration::from_secs(5),
             ..CommanderConfig::default()
         },
     )

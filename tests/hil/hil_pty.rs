@@ -7,18 +7,14 @@ use crate::hil_common;
 use hil_common::{Peer, python_peer_available, test_options, u64s};
 use rflysat::hil::connection;
 use rflysat::hil::link::{self, LinkError, LinkSpec};
-use rflysat::hil::{DriverConfig, HilDriver, Pacing, PointMass};
+use rflysat::hil::{DriverConfig, HilDriver, PointMass};
 use serialport::SerialPort;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// Every reply waited for: the tests count them exactly.
 fn lockstep_config() -> DriverConfig {
-    DriverConfig {
-        pacing: Pacing::Lockstep,
-        reply_timeout: Duration::from_secs(2),
-        heartbeat_timeout: Duration::from_secs(10),
-        ..DriverConfig::default()
-    }
+    hil_common::patient_lockstep()
 }
 
 /// Start a peer that creates a pty and links its slave at `dir/tty:hil0`; wait for the link.

@@ -21,22 +21,9 @@ fn driver(sim: rflysat::hil::SimPort, pacing: Pacing, reply_timeout_ms: u64) -> 
     )
 }
 
-/// A lockstep driver that waits for every reply (step, pre-roll and watchdog 30 s), for the
-/// tests that count replies exactly: on a loaded machine the Python peer may take longer than
-/// the default 200 ms step wait, and a stepped-over reply is not what those tests are about.
+/// A lockstep driver that waits for every reply ([`hil_common::patient_lockstep`]).
 fn patient_driver(sim: rflysat::hil::SimPort) -> HilDriver {
-    let patience = Duration::from_secs(30);
-    HilDriver::new(
-        sim,
-        DriverConfig {
-            pacing: Pacing::Lockstep,
-            reply_timeout: patience,
-            step_timeout: patience,
-            preroll_wait: patience,
-            heartbeat_timeout: Duration::from_secs(10),
-            ..DriverConfig::default()
-        },
-    )
+    HilDriver::new(sim, hil_common::patient_lockstep())
 }
 
 fn finish(d: HilDriver, peer: Peer) -> serde_json::Value {
@@ -143,8 +130,19 @@ fn a_stalled_autopilot_is_stepped_over_until_the_watchdog() {
     if !python_peer_available("a_stalled_autopilot_is_stepped_over_until_the_watchdog") {
         return;
     }
-    let (sim, _, peer) = tcp_rig(&["--mode", "stall", "--after", "30"]);
-    let mut d = driver(sim, Pacing::Lockstep, 300);
+    let (sim, _, peer) = tcp_rig(&["--mode", "stall", "--after", "30", "--idle-exit", "30"]);
+    // Each of the 30 answered steps may take the Python peer up to 2 s on a loaded machine
+    // (counted exactly below); after the stall each step waits 2 s, the watchdog is 6 s.
+    let mut d = HilDriver::new(
+        sim,
+        DriverConfig {
+            pacing: Pacing::Lockstep,
+            reply_timeout: Duration::from_secs(6),
+            step_timeout: Duration::from_secs(2),
+            heartbeat_timeout: Duration::from_secs(10),
+            ..DriverConfig::default()
+        },
+    );
     d.wait_for_autopilot().expect("heartbeat");
     let mut plant = PointMass::new(0.001);
     let e = d.run_for(&mut plant, 1_000_000).unwrap_err();
@@ -159,8 +157,8 @@ fn a_stalled_autopilot_is_stepped_over_until_the_watchdog() {
         "{e}"
     );
     let stats = d.stats();
-    // 30 answered steps, then each unanswered one waits `step_timeout` (200 ms) and steps on
-    // with the last outputs, until the autopilot has been silent past the 300 ms watchdog.
+    // 30 answered steps, then each unanswered one waits `step_timeout` (2 s) and steps on
+    // with the last outputs, until the autopilot has been silent past the 6 s watchdog.
     assert_eq!(stats.replies, 30);
     assert!(stats.missed_replies >= 1, "{stats:?}");
     assert_eq!(stats.steps, stats.replies + stats.missed_replies - 1);

@@ -38,19 +38,22 @@ pub struct Peer {
 }
 
 impl Peer {
-    /// Start the peer with `args` (transport and behaviour); its report goes to a temp file.
+    /// Start the peer with `args` (transport and behaviour, after the defaults so a test can
+    /// override them); its report goes to a temp file. The peer ends when the link closes; its
+    /// idle exit (5 s without input) and life limit (120 s) only bound a test gone wrong, and are
+    /// long enough that a loaded machine pausing the test does not end a healthy link.
     pub fn spawn(args: &[&str]) -> Peer {
         let dir = tempfile::tempdir().expect("temp dir");
         let out = dir.path().join("peer.json");
         let child = Command::new("python3")
             .arg(PEER)
+            .arg("--idle-exit")
+            .arg("5")
+            .arg("--max-seconds")
+            .arg("120")
             .args(args)
             .arg("--out")
             .arg(&out)
-            .arg("--idle-exit")
-            .arg("1.0")
-            .arg("--max-seconds")
-            .arg("20")
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
@@ -91,6 +94,21 @@ impl Drop for Peer {
             let _ = self.child.kill();
             let _ = self.child.wait();
         }
+    }
+}
+
+/// A lockstep driver configuration that waits for every reply (step, pre-roll and watchdog
+/// 30 s), for the tests that count replies exactly: on a loaded machine a peer may take longer
+/// than the default 200 ms step wait, and a stepped-over reply is not what those tests are about.
+pub fn patient_lockstep() -> DriverConfig {
+    let patience = Duration::from_secs(30);
+    DriverConfig {
+        pacing: Pacing::Lockstep,
+        reply_timeout: patience,
+        step_timeout: patience,
+        preroll_wait: patience,
+        heartbeat_timeout: Duration::from_secs(10),
+        ..DriverConfig::default()
     }
 }
 
