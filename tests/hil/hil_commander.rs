@@ -6,9 +6,7 @@ use crate::hil_common;
 use hil_common::{f, python_peer_available, tcp_rig};
 use nalgebra::Vector3;
 use rflysat::hil::commander::{FailureType, FailureUnit, Setpoint};
-use rflysat::hil::{
-    CommandOutcome, Commander, CommanderConfig, DriverConfig, HilDriver, Pacing, PointMass, Px4Mode,
-};
+use rflysat::hil::{CommandOutcome, Commander, CommanderConfig, HilDriver, PointMass, Px4Mode};
 use serde_json::Value;
 use std::time::{Duration, Instant};
 
@@ -214,15 +212,8 @@ fn sim_side_and_commander_share_one_link() {
     let (sim, port, peer) = tcp_rig(&["--throttle", "0.6"]);
     let mut c = Commander::new(port, patient()).expect("commander");
     let flight = std::thread::spawn(move || {
-        let mut d = HilDriver::new(
-            sim,
-            DriverConfig {
-                pacing: Pacing::Lockstep,
-                reply_timeout: Duration::from_secs(2),
-                heartbeat_timeout: Duration::from_secs(10),
-                ..DriverConfig::default()
-            },
-        );
+        // Every reply waited for: they are counted exactly below.
+        let mut d = HilDriver::new(sim, hil_common::patient_lockstep());
         d.wait_for_autopilot().expect("heartbeat");
         let mut plant = PointMass::new(0.001);
         // Fly disarmed until the commander's arm lands mid-flight (whenever the machine gets

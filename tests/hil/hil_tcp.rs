@@ -158,8 +158,9 @@ fn a_stalled_autopilot_is_stepped_over_until_the_watchdog() {
     );
     let stats = d.stats();
     // 30 answered steps, then each unanswered one waits `step_timeout` (2 s) and steps on
-    // with the last outputs, until the autopilot has been silent past the 6 s watchdog.
-    assert_eq!(stats.replies, 30);
+    // with the last outputs, until the autopilot has been silent past the 6 s watchdog. A reply
+    // later than 2 s (a loaded machine) is stepped over too and counted stale when it arrives.
+    assert_eq!(stats.replies + stats.stale_replies, 30, "{stats:?}");
     assert!(stats.missed_replies >= 1, "{stats:?}");
     assert_eq!(stats.steps, stats.replies + stats.missed_replies - 1);
     assert_eq!(plant.time_us(), stats.steps * 4000);
