@@ -38,7 +38,9 @@ defaults:
   # HITL ULogs records them in its parameter section (identical in all 29; read with pyulog
   # from ../shared/data/rflysimsafe/HITL/ST0xx/log/ST0xx.ulg, docs/sensor-faults.md): facts
   # of the rig, not tuning. IMU_GYRO_CUTOFF is not in those logs (PX4 1.10 did not filter HIL
-  # gyro samples); at 65.7 Hz the built-in's 40 Hz filter is off anyway.
+  # gyro samples); at 65.7 Hz the built-in's 40 Hz filter is off anyway. EKF2_ACC_NOISE
+  # (0.35 in the logs) is left out: measured, it does not reproduce the HITL response
+  # (docs/sensor-faults.md).
   params: {MC_ROLLRATE_P: 0.15, MC_ROLLRATE_I: 0.2, MC_ROLLRATE_D: 0.003,
            MC_PITCHRATE_P: 0.15, MC_PITCHRATE_I: 0.2, MC_PITCHRATE_D: 0.003,
            MC_YAWRATE_P: 0.2, MC_YAWRATE_I: 0.1, MC_YAWRATE_D: 0,

@@ -429,6 +429,13 @@ pub const BUILTIN_AUTOPILOT_PARAMS: &[BuiltinParam] = &[
         max: 89.0,
         meaning: "greatest tilt in the air",
     },
+    BuiltinParam {
+        name: "EKF2_ACC_NOISE",
+        unit: "m/s²",
+        min: 0.01,
+        max: 10.0,
+        meaning: "accelerometer noise of the position filters, fixed (not raised with the measured variance)",
+    },
 ];
 
 /// The entry of `name` in [`BUILTIN_AUTOPILOT_PARAMS`].

@@ -35,6 +35,11 @@ pub struct EstimatorParams {
     pub gyro_only_max_s: f64,
     /// Nominal accelerometer noise for the position filters (m/s², 1σ).
     pub accel_sigma_mps2: f64,
+    /// Whether the position filters' accelerometer noise rises with the measured variance
+    /// (the built-in's own behaviour: a noisy accelerometer is weighted down). Off, the
+    /// accelerometer keeps the weight `accel_sigma_mps2` gives it, as PX4's EKF2 keeps
+    /// `EKF2_ACC_NOISE`.
+    pub accel_sigma_adaptive: bool,
     /// Innovation gate in standard deviations.
     pub innovation_gate_sigma: f64,
     /// Consecutive rejected samples after which a sensor is flagged.
@@ -65,6 +70,7 @@ impl Default for EstimatorParams {
             acc_gate_mps2: 2.5,
             gyro_only_max_s: 2.0,
             accel_sigma_mps2: 0.35,
+            accel_sigma_adaptive: true,
             innovation_gate_sigma: 5.0,
             reject_count_gps: 5,
             reject_count_baro: 50,
@@ -498,10 +504,13 @@ impl Estimator {
         // Position prediction.
         let acc_ned = self.att.transform_vector(&a) + Vector3::new(0.0, 0.0, g);
         // Difference variance = 2σ² for white noise.
-        let sigma = self
-            .prm
-            .accel_sigma_mps2
-            .max((0.5 * self.accel_var_est).sqrt());
+        let sigma = if self.prm.accel_sigma_adaptive {
+            self.prm
+                .accel_sigma_mps2
+                .max((0.5 * self.accel_var_est).sqrt())
+        } else {
+            self.prm.accel_sigma_mps2
+        };
         for k in 0..3 {
             self.kf[k].predict(acc_ned[k], dt, sigma);
         }

@@ -119,6 +119,10 @@ impl AutopilotParams {
                 "MC_PITCH_P" => c.att_p[1] = v,
                 "MC_YAW_P" => c.att_p[2] = v,
                 "MPC_TILTMAX_AIR" => c.tilt_max_rad = v.to_radians(),
+                "EKF2_ACC_NOISE" => {
+                    self.estimator.accel_sigma_mps2 = v;
+                    self.estimator.accel_sigma_adaptive = false;
+                }
                 n => {
                     let Some((ax, term)) =
                         n.strip_prefix("MC_").and_then(|r| r.split_once("RATE_"))

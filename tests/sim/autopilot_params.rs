@@ -13,11 +13,19 @@ use std::collections::BTreeMap;
 /// (RflySim gain 5, as ST025) from 8 s, then a 20 m move north at 14 s (so the tilt limit
 /// matters).
 fn case(params: &[(&str, f64)], rate_hz: f64) -> Case {
+    case_with(
+        params,
+        rate_hz,
+        FaultKind::GyroNoise {
+            noise: NoiseModel::Gain { gain: 5.0 },
+        },
+    )
+}
+
+fn case_with(params: &[(&str, f64)], rate_hz: f64, fault: FaultKind) -> Case {
     let frame = builtin_frame("rflysim-classic-f450").expect("frame");
     let mut c = Case::builder("params", frame)
-        .fault(CaseFault::of_kind(FaultKind::GyroNoise {
-            noise: NoiseModel::Gain { gain: 5.0 },
-        }))
+        .fault(CaseFault::of_kind(fault))
         .sequence(vec![
             Step::Arm,
             Step::Wait { s: 1.0 },
@@ -49,6 +57,8 @@ fn case(params: &[(&str, f64)], rate_hz: f64) -> Case {
 /// (8.5–14 s, rad/s), and the largest true tilt of the move (deg).
 struct Figures {
     rate_rms: [f64; 3],
+    /// RMS of the velocity estimate's error in hover with the noise (m/s).
+    vel_est_err_rms_mps: f64,
     tilt_max_deg: f64,
     fell: bool,
 }
@@ -58,8 +68,12 @@ fn fly_figures(params: &[(&str, f64)]) -> Figures {
 }
 
 fn fly_at(params: &[(&str, f64)], rate_hz: f64) -> Figures {
+    fly_case(&case(params, rate_hz))
+}
+
+fn fly_case(c: &Case) -> Figures {
     let mut sink = MemorySink::default();
-    let o = fly(&case(params, rate_hz), &mut sink).expect("flies");
+    let o = fly(c, &mut sink).expect("flies");
     let mut sq = [0.0; 3];
     let mut n = 0.0;
     let mut tilt_max: f64 = 0.0;
@@ -78,8 +92,18 @@ fn fly_at(params: &[(&str, f64)], rate_hz: f64) -> Figures {
                 .to_degrees(),
         );
     }
+    let mut v = 0.0;
+    let mut m = 0.0;
+    for r in sink.rows.iter().filter(|r| (8.5..14.0).contains(&r.t_s)) {
+        let e: f64 = (0..3)
+            .map(|k| (r.est_vel_ned_mps[k] - r.vel_ned_mps[k]).powi(2))
+            .sum();
+        v += e;
+        m += 1.0;
+    }
     Figures {
         rate_rms: sq.map(|s| (s / n).sqrt()),
+        vel_est_err_rms_mps: (v / m).sqrt(),
         tilt_max_deg: tilt_max,
         fell: o.is_fall,
     }
@@ -104,6 +128,7 @@ fn test_value(name: &str) -> (f64, Option<usize>) {
         "MC_PITCH_P" => (3.0, Some(1)),
         "MC_YAW_P" => (0.8, Some(2)),
         "MPC_TILTMAX_AIR" => (8.0, None),
+        "EKF2_ACC_NOISE" => (2.0, Some(0)),
         other => panic!("no test value for the supported parameter {other}: add one"),
     }
 }
@@ -203,4 +228,25 @@ fn a_sil_case_with_an_unknown_parameter_is_refused_before_flying() {
         e.contains("SYS_FAILURE_EN") && e.contains("MC_ROLLRATE_P"),
         "{e}"
     );
+}
+
+#[test]
+fn a_fixed_accelerometer_noise_keeps_weighting_a_noisy_accelerometer() {
+    // Accelerometer noise at RflySim gain 30 (as ST024), the data set's 65.7 Hz.
+    let noisy = |params: &[(&str, f64)]| {
+        fly_case(&case_with(
+            params,
+            65.7,
+            FaultKind::AccelNoise {
+                noise: NoiseModel::Gain { gain: 30.0 },
+            },
+        ))
+    };
+    let adaptive = noisy(&[]);
+    let fixed = noisy(&[("EKF2_ACC_NOISE", 0.35)]);
+    eprintln!(
+        "velocity estimate error {:.3} -> {:.3} m/s, rate RMS {:?} -> {:?}",
+        adaptive.vel_est_err_rms_mps, fixed.vel_est_err_rms_mps, adaptive.rate_rms, fixed.rate_rms
+    );
+    assert!(fixed.vel_est_err_rms_mps > adaptive.vel_est_err_rms_mps * 1.1);
 }
