@@ -162,7 +162,13 @@ fn a_stalled_autopilot_is_stepped_over_until_the_watchdog() {
     // later than 2 s (a loaded machine) is stepped over too and counted stale when it arrives.
     assert_eq!(stats.replies + stats.stale_replies, 30, "{stats:?}");
     assert!(stats.missed_replies >= 1, "{stats:?}");
-    assert_eq!(stats.steps, stats.replies + stats.missed_replies - 1);
+    // Every step is answered, stepped over, or a pre-roll step (the first reply later than the
+    // 20 ms pre-roll wait); the last, failing wait is a missed reply without a step.
+    assert_eq!(
+        stats.steps,
+        stats.replies + stats.missed_replies + stats.preroll_steps - 1,
+        "{stats:?}"
+    );
     assert_eq!(plant.time_us(), stats.steps * 4000);
     let rep = finish(d, peer);
     let t = u64s(&rep["sensor_time_us"]);
