@@ -9,6 +9,7 @@ mod flight_dataset;
 mod flight_hover;
 mod flight_paper_cases;
 mod mission_reference_defaults;
+mod portable_results;
 mod sim_analytic;
 mod sim_faults;
 mod sim_reference;
