@@ -21,6 +21,7 @@ pub mod outcome;
 mod testplant;
 
 use crate::autopilot::{ApMode, ApStatus, Autopilot, AutopilotParams};
+use crate::basics::math;
 use crate::case::{Case, CaseFault, Trigger};
 use crate::fault::EffectCheck;
 use crate::fault::{FaultKind, Sensor};
@@ -183,8 +184,8 @@ pub fn site_gravity(site: &crate::case::Site) -> f64 {
         return g;
     }
     let phi = site.lat_deg.to_radians();
-    let s2 = phi.sin().powi(2);
-    let s22 = (2.0 * phi).sin().powi(2);
+    let s2 = math::sin(phi).powi(2);
+    let s22 = math::sin(2.0 * phi).powi(2);
     9.780327 * (1.0 + 0.0053024 * s2 - 0.0000058 * s22) - 3.086e-6 * site.alt_m
 }
 
@@ -391,8 +392,8 @@ impl<P: Plant, A: Pilot> Loop<'_, P, A> {
     }
 
     fn row(&mut self, tr: &TruthState, st: &ApStatus) {
-        let (r, p, y) = tr.att.euler_angles();
-        let (er, ep, ey) = st.estimate.att.euler_angles();
+        let (r, p, y) = math::euler_angles(&tr.att);
+        let (er, ep, ey) = math::euler_angles(&st.estimate.att);
         let v3 = |v: &Vector3<f64>| [v.x, v.y, v.z];
         let sp = st.pos_sp_ned_m.map_or([f64::NAN; 3], |v| [v.x, v.y, v.z]);
         let sv = self.plant.last_sensor_values();
@@ -461,7 +462,7 @@ pub fn fly_with(
 /// an autopilot looks up from its GPS position.
 pub fn site_declination_rad(site: &crate::case::Site) -> f64 {
     let m = crate::sim::geomagnetic_field_ned_gauss(site.lat_deg, site.lon_deg, site.alt_m);
-    m.y.atan2(m.x)
+    math::atan2(m.y, m.x)
 }
 
 /// Flies `case` on `plant` with the built-in autopilot, streaming the trace to `sinks`.

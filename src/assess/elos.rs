@@ -7,6 +7,7 @@
 //! Table VI is only reproduced with it (`shared/spec/safety-math.md` §2). Keeping P_elos at or
 //! below the target P_clos requires t_mtbf ≥ P_crash·A_exp·ρ·P_pen·(1 − P_mit) / P_clos.
 
+use crate::basics::math;
 use crate::results::MtbfRow;
 use serde::Serialize;
 
@@ -70,8 +71,8 @@ pub fn crash_probability(safety_score: f64, penalty: f64, eta: f64) -> Result<f6
         eta.is_finite() && eta >= 0.0,
         "a finite number ≥ 0",
     )?;
-    let score_term = 100.0 * safety_score.powf(2.0 / (1.0 - penalty));
-    Ok(1.0 / (1.0 + (-eta * penalty).exp() + score_term))
+    let score_term = 100.0 * math::powf(safety_score, 2.0 / (1.0 - penalty));
+    Ok(1.0 / (1.0 + math::exp(-eta * penalty) + score_term))
 }
 
 /// Ground-risk parameters of Eq. 6 other than the district (density) and mitigation.
@@ -268,7 +269,7 @@ mod tests {
     #[test]
     fn a_zero_score_gives_the_limit_without_dividing_by_zero() {
         let p = crash_probability(0.0, 0.6, 5.0).unwrap();
-        assert_eq!(p, 1.0 / (1.0 + (-3.0f64).exp()));
+        assert_eq!(p, 1.0 / (1.0 + math::exp(-3.0f64)));
     }
 
     #[test]

@@ -139,6 +139,12 @@ pub enum ProfustError {
 /// C library `pow(x, y)`. The exponent goes through `black_box` so the compiler cannot rewrite
 /// `pow(x, 2.0)` as `x*x` or `pow(x, 0.5)` as `sqrt(x)`: glibc's `pow` differs from both by one
 /// ulp on about 0.08 % of inputs, and the reference uses `pow`.
+///
+/// Deliberately the C library (not `basics::math`): the public golden cases were computed with
+/// glibc's `pow`, `exp` and `log` and are matched bit for bit; the pure-Rust libm differs from
+/// them on 21 of the 35 cases (S69's score 0.703 for 0.702). The one CPU-dependent path left
+/// (docs/performance.md, "Portable results").
+#[allow(clippy::disallowed_methods)]
 pub fn c_pow(x: f64, y: f64) -> f64 {
     x.powf(black_box(y))
 }
@@ -196,6 +202,7 @@ pub const CRASH_K: f64 = 5.0 * 1e-6;
 ///
 /// A positive energy so small that (β/E)^2.5 overflows gives 0.1 (numpy float semantics, as in
 /// the platform, where the energy is a numpy float64).
+#[allow(clippy::disallowed_methods)] // the reference's C library `exp`: see `c_pow`
 pub fn crash_score(energy_j: f64) -> Result<f64, ProfustError> {
     check_fall_energy(energy_j)?;
     if energy_j == 0.0 {
@@ -234,6 +241,7 @@ pub struct DecayModel {
 
 /// The four decay models (Normal, Slight, Serious, Hazard) of a quantity, derived in the
 /// reference's evaluation order with the C library `log`.
+#[allow(clippy::disallowed_methods)] // the reference's C library `log`: see `c_pow`
 pub fn decay_models(quantity: Quantity) -> [DecayModel; 4] {
     let standard = quantity.error_standard();
     std::array::from_fn(|b| {
@@ -249,6 +257,7 @@ pub fn decay_models(quantity: Quantity) -> [DecayModel; 4] {
 
 /// Decay score of one error value: the first state whose `[e_lo, e_hi)` holds `e`, else the
 /// crash score (also for NaN, and even without a crash: the reference's fallback).
+#[allow(clippy::disallowed_methods)] // the reference's C library `exp`: see `c_pow`
 fn decay_score(models: &[DecayModel; 4], e: f64, crash: f64) -> f64 {
     models
         .iter()

@@ -4,6 +4,7 @@
 
 use super::filters::FirstOrder;
 use super::mixer::Saturation;
+use crate::basics::math;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// Gains and limits of the cascade.
@@ -173,7 +174,7 @@ impl PosVelCtl {
 }
 
 fn limit_xy(v: &mut Vector3<f64>, max: f64) {
-    let h = v.x.hypot(v.y);
+    let h = math::hypot(v.x, v.y);
     if h > max {
         v.x *= max / h;
         v.y *= max / h;
@@ -194,15 +195,15 @@ pub fn thrust_and_attitude(
     // Keep a little upward thrust (the attitude needs a thrust direction), and the tilt
     // within its limit.
     f.z = f.z.min(-0.03 * mass_kg * g);
-    let h = f.x.hypot(f.y);
-    let h_max = -f.z * p.tilt_max_rad.tan();
+    let h = math::hypot(f.x, f.y);
+    let h_max = -f.z * math::tan(p.tilt_max_rad);
     if h > h_max {
         f.x *= h_max / h;
         f.y *= h_max / h;
     }
     let thrust = f.norm().min(max_thrust_n);
     let z_b = -f / f.norm();
-    let y_c = Vector3::new(-yaw_rad.sin(), yaw_rad.cos(), 0.0);
+    let y_c = Vector3::new(-math::sin(yaw_rad), math::cos(yaw_rad), 0.0);
     let mut x_b = y_c.cross(&z_b);
     if x_b.norm() < 1e-6 {
         x_b = Vector3::new(1.0, 0.0, 0.0);
@@ -225,7 +226,7 @@ pub fn attitude_rates(
     }
     let v = qe.imag() * 2.0;
     let mut r = Vector3::new(v.x * p.att_p[0], v.y * p.att_p[1], v.z * p.att_p[2]);
-    let rp = r.x.hypot(r.y);
+    let rp = math::hypot(r.x, r.y);
     if rp > p.rate_max_rp_radps {
         r.x *= p.rate_max_rp_radps / rp;
         r.y *= p.rate_max_rp_radps / rp;
@@ -318,7 +319,7 @@ mod tests {
     fn hover_acceleration_gives_level_attitude_and_weight_thrust() {
         let p = ControlParams::for_motor_lag(0.02);
         let (q, t) = thrust_and_attitude(&p, &Vector3::zeros(), 0.3, 1.5, 9.8, 100.0);
-        let (r, pi, y) = q.euler_angles();
+        let (r, pi, y) = math::euler_angles(&q);
         assert!(r.abs() < 1e-9 && pi.abs() < 1e-9 && (y - 0.3).abs() < 1e-9);
         assert!((t - 1.5 * 9.8).abs() < 1e-9);
     }
@@ -327,7 +328,7 @@ mod tests {
     fn forward_acceleration_pitches_nose_down_within_the_tilt_limit() {
         let p = ControlParams::for_motor_lag(0.02);
         let (q, _) = thrust_and_attitude(&p, &Vector3::new(30.0, 0.0, 0.0), 0.0, 1.0, 9.8, 100.0);
-        let (_, pitch, _) = q.euler_angles();
+        let (_, pitch, _) = math::euler_angles(&q);
         assert!(
             pitch < 0.0 && pitch >= -p.tilt_max_rad - 1e-9,
             "pitch {pitch}"
@@ -337,7 +338,7 @@ mod tests {
     #[test]
     fn attitude_error_about_x_commands_a_roll_rate() {
         let p = ControlParams::for_motor_lag(0.02);
-        let sp = UnitQuaternion::from_euler_angles(0.1, 0.0, 0.0);
+        let sp = math::quat_from_euler(0.1, 0.0, 0.0);
         let r = attitude_rates(&p, &UnitQuaternion::identity(), &sp);
         assert!(r.x > 0.5 && r.y.abs() < 1e-9 && r.z.abs() < 1e-9);
     }

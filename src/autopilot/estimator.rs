@@ -13,6 +13,7 @@
 //!   grow noisy is flagged as faulty with the time of detection.
 
 use super::filters::Butterworth2;
+use crate::basics::math;
 use crate::fault::Sensor;
 use crate::signals::{BaroSample, GpsSample, ImuSample, MagSample};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -483,8 +484,8 @@ impl Estimator {
             }
             if mn > 0.7 * self.mag_ref_norm && mn < 1.3 * self.mag_ref_norm {
                 let m_ned = self.att.transform_vector(&m);
-                if m_ned.x.hypot(m_ned.y) > 1e-6 {
-                    let err = wrap_pi(m_ned.y.atan2(m_ned.x) - self.prm.mag_declination_rad);
+                if math::hypot(m_ned.x, m_ned.y) > 1e-6 {
+                    let err = wrap_pi(math::atan2(m_ned.y, m_ned.x) - self.prm.mag_declination_rad);
                     let w_ned = Vector3::new(0.0, 0.0, -err * self.prm.kp_mag);
                     corr += self.att.inverse_transform_vector(&w_ned);
                 }
@@ -495,7 +496,7 @@ impl Estimator {
         self.gyro_bias = self.gyro_bias.map(|b| b.clamp(-bmax, bmax));
         let w_c = w - self.gyro_bias;
         let omega = w_c + corr;
-        self.att *= UnitQuaternion::from_scaled_axis(omega * dt);
+        self.att *= math::quat_from_scaled_axis(omega * dt);
         self.att.renormalize_fast();
         // The controllers' rates: PX4's IMU_GYRO_CUTOFF low-pass on the corrected gyro (the
         // attitude above integrates it unfiltered, as PX4's estimator does).
@@ -517,17 +518,17 @@ impl Estimator {
     }
 
     fn init_attitude(&mut self, a: &Vector3<f64>) {
-        let roll = (-a.y).atan2(-a.z);
-        let pitch = a.x.atan2(a.y.hypot(a.z));
-        let q_rp = UnitQuaternion::from_euler_angles(roll, pitch, 0.0);
+        let roll = math::atan2(-a.y, -a.z);
+        let pitch = math::atan2(a.x, math::hypot(a.y, a.z));
+        let q_rp = math::quat_from_euler(roll, pitch, 0.0);
         let yaw = match self.mag_pending {
             Some(m) => {
                 let mh = q_rp.transform_vector(&m);
-                self.prm.mag_declination_rad - mh.y.atan2(mh.x)
+                self.prm.mag_declination_rad - math::atan2(mh.y, mh.x)
             }
             None => 0.0,
         };
-        self.att = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+        self.att = math::quat_from_euler(roll, pitch, yaw);
         self.att_init = true;
     }
 
@@ -589,7 +590,7 @@ impl Estimator {
         let (lat0, lon0, alt0) = *home;
         const R_EARTH_M: f64 = 6_378_137.0;
         let n = (s.lat_deg - lat0).to_radians() * R_EARTH_M;
-        let e = (s.lon_deg - lon0).to_radians() * R_EARTH_M * lat0.to_radians().cos();
+        let e = (s.lon_deg - lon0).to_radians() * R_EARTH_M * math::cos(lat0.to_radians());
         let d = -(s.alt_msl_m - alt0);
         if self.flags.is_flagged(Sensor::Gps) {
             return;
@@ -661,8 +662,11 @@ mod tests {
         let mut e = Estimator::new(EstimatorParams::default());
         let th: f64 = 0.2;
         let g = 9.80665;
-        e.on_imu(0, &imu([g * th.sin(), 0.0, -g * th.cos()], [0.0; 3]));
-        let (r, p, _) = e.estimate().att.euler_angles();
+        e.on_imu(
+            0,
+            &imu([g * math::sin(th), 0.0, -g * math::cos(th)], [0.0; 3]),
+        );
+        let (r, p, _) = math::euler_angles(&e.estimate().att);
         assert!(r.abs() < 1e-9 && (p - th).abs() < 1e-9, "{r} {p}");
     }
 
@@ -676,7 +680,7 @@ mod tests {
         for i in 0..=500u64 {
             e.on_imu(i * 2000, &imu([0.0, 0.0, -g], [0.0, 0.0, 0.5]));
         }
-        let (_, _, y) = e.estimate().att.euler_angles();
+        let (_, _, y) = math::euler_angles(&e.estimate().att);
         assert!((y - 0.5).abs() < 0.01, "yaw {y}");
     }
 

@@ -12,6 +12,7 @@
 //! The coefficients are fixed by (sample rate, cutoff): the output depends only on the
 //! samples, never on jitter of their time stamps.
 
+use crate::basics::math;
 use nalgebra::Vector3;
 
 /// Whether a low-pass at `cutoff_hz` can run at `sample_hz` (cutoff positive, below Nyquist).
@@ -36,7 +37,7 @@ impl Butterworth2 {
     /// A filter at `cutoff_hz` for samples at `sample_hz`; pass-through if unusable there.
     pub fn new(sample_hz: f64, cutoff_hz: f64) -> Butterworth2 {
         let coef = lowpass_usable(sample_hz, cutoff_hz).then(|| {
-            let k = (std::f64::consts::PI * cutoff_hz / sample_hz).tan();
+            let k = math::tan(std::f64::consts::PI * cutoff_hz / sample_hz);
             let q = std::f64::consts::SQRT_2;
             let c = 1.0 + q * k + k * k;
             let b0 = k * k / c;
@@ -127,7 +128,7 @@ mod tests {
         let n = (fs * 4.0) as usize;
         let mut peak: f64 = 0.0;
         for i in 0..n {
-            let y = apply((std::f64::consts::TAU * f_hz * i as f64 / fs).sin());
+            let y = apply(math::sin(std::f64::consts::TAU * f_hz * i as f64 / fs));
             if i > n / 2 {
                 peak = peak.max(y.abs());
             }

@@ -7,6 +7,7 @@
 //! then roll, then pitch reduced; yaw last, with 15 % headroom bought by lowering the
 //! collective (see [`Mixer`]).
 
+use crate::basics::math;
 use crate::frame::{Frame, MotorModel, Spin};
 use crate::signals::MAX_MOTORS;
 use nalgebra::{DMatrix, Vector3};
@@ -225,7 +226,7 @@ impl Mixer {
         for (i, r) in rotors.iter().take(n).enumerate() {
             let arm = r.arm_m.unwrap_or(frame.arm_length_m);
             let a = r.angle_deg.to_radians();
-            let (x, y) = (arm * a.cos(), arm * a.sin());
+            let (x, y) = (arm * math::cos(a), arm * math::sin(a));
             // Thrust along −z_body at (x, y, 0): torque r × F = (−y·T, x·T, 0).
             b[(0, i)] = 1.0;
             b[(1, i)] = -y;
@@ -541,7 +542,7 @@ mod tests {
         let tau = Vector3::new(0.5, 0.0, 0.0);
         m.mix(m.max_total_thrust_n(), &tau, &mut u);
         let t: Vec<f64> = u[..4].iter().map(|&x| m.law().thrust_n(x)).collect();
-        let roll = -0.225 * (45f64.to_radians().sin()) * (t[0] - t[1] - t[2] + t[3]);
+        let roll = -0.225 * math::sin(45f64.to_radians()) * (t[0] - t[1] - t[2] + t[3]);
         assert!((roll - 0.5).abs() < 1e-6, "roll torque {roll}");
     }
 

@@ -28,6 +28,7 @@ pub mod estimator;
 pub mod filters;
 pub mod mixer;
 
+use crate::basics::math;
 use crate::case::Rates;
 use crate::fault::Sensor;
 use crate::frame::{BatteryModel, Frame, MotorModel};
@@ -348,7 +349,7 @@ impl Autopilot {
             hover_thrust_n: frame.mass_kg * g,
             // (cos is decreasing on [0, π] only; a non-positive threshold always compares.)
             crash_cos_margin: if prm.crash_tilt_rad > 0.0 {
-                prm.crash_tilt_rad.cos() + 1e-9
+                math::cos(prm.crash_tilt_rad) + 1e-9
             } else {
                 f64::INFINITY
             },
@@ -415,7 +416,7 @@ impl Autopilot {
                 self.mode = ApMode::Idle;
                 self.landed = true;
                 self.pos_sp = e.pos_ned_m;
-                self.yaw_sp = e.att.euler_angles().2;
+                self.yaw_sp = math::euler_angles(&e.att).2;
                 self.posvel.reset();
                 self.rate.reset();
                 self.sat = Saturation::default();
@@ -597,7 +598,7 @@ impl Autopilot {
         // (cos well above its cosine); near the threshold the exact comparison decides.
         let tilted = !self.landed
             && cos_tilt <= self.crash_cos_margin
-            && cos_tilt.acos() > self.prm.crash_tilt_rad;
+            && math::acos(cos_tilt) > self.prm.crash_tilt_rad;
         if tilted {
             let since = *self.tilt_since_us.get_or_insert(t);
             if t - since > 300_000 {

@@ -1,5 +1,7 @@
 //! Rounding as the reference implementations round, so stored numbers match them bit for bit.
 
+use crate::basics::math;
+
 /// numpy's `round(x, decimals)` for a float64 scalar: scale, round half to even, unscale.
 /// (Not decimal rounding: `round_np(0.0025, 3) == 0.002`.)
 pub fn round_np(x: f64, decimals: u32) -> f64 {
@@ -17,7 +19,7 @@ pub fn hours_text(h: f64) -> String {
     if a >= 1000.0 || a == 0.0 {
         format!("{h:.0}")
     } else if a >= 0.001 {
-        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        let decimals = (2 - math::log10(a).floor() as i32).max(0) as usize;
         format!("{h:.decimals$}")
     } else {
         format!("{h:.2e}")

@@ -46,6 +46,7 @@
 //!   Beside them, the deviation of the true position and velocity from the mission's command
 //!   at that instant (`pos_dev`, `vel_dev`), which the default indicators score.
 
+use crate::basics::math;
 use crate::basics::num::round_np;
 use crate::campaign::{FallRule, FallRuleKind};
 use crate::fault::EffectCheck;
@@ -60,7 +61,10 @@ use serde::Serialize;
 /// directly (one atan2; the step loop calls it after every injection).
 fn heading_rad(att: &nalgebra::UnitQuaternion<f64>) -> f64 {
     let q = att.quaternion();
-    (2.0 * (q.w * q.k + q.i * q.j)).atan2(1.0 - 2.0 * (q.j * q.j + q.k * q.k))
+    math::atan2(
+        2.0 * (q.w * q.k + q.i * q.j),
+        1.0 - 2.0 * (q.j * q.j + q.k * q.k),
+    )
 }
 
 /// `a − b` for two angles in ±π, wrapped to ±π (rad).
@@ -394,7 +398,7 @@ impl OutcomeAccumulator {
             let up = tr.att.transform_vector(&Vector3::new(0.0, 0.0, -1.0));
             (-up.z).clamp(-1.0, 1.0)
         };
-        let tilt = || tilt_cos().acos();
+        let tilt = || math::acos(tilt_cos());
         let dt = (t - self.prev_t).max(0.0);
         self.prev_t = t;
         self.rate_mean += (tr.rates_radps - self.rate_mean) * (dt / 0.5).min(1.0);
@@ -611,7 +615,7 @@ impl OutcomeAccumulator {
                 rate_rms_radps: post_rms,
                 pre_rate_rms_radps: pre_rms,
                 max_path_deviation_m: self.max_path_dev,
-                max_tilt_deg: self.min_tilt_cos.acos().to_degrees(),
+                max_tilt_deg: math::acos(self.min_tilt_cos).to_degrees(),
                 hold: std::mem::take(&mut self.hold).rounded(),
             },
             fault_effective,

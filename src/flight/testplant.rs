@@ -3,6 +3,7 @@
 //! noise, and a handful of fault kinds. Semi-implicit Euler at 1 kHz.
 
 use super::Plant;
+use crate::basics::math;
 use crate::fault::EffectCheck;
 use crate::fault::{FaultKind, NoiseModel};
 use crate::frame::{DragModel, Frame, MotorModel, Spin};
@@ -51,7 +52,7 @@ impl TestPlant {
                 let a = r.angle_deg.to_radians();
                 let l = r.arm_m.unwrap_or(frame.arm_length_m);
                 let s = if r.spin == Spin::Ccw { k_yaw } else { -k_yaw };
-                (l * a.cos(), l * a.sin(), s)
+                (l * math::cos(a), l * math::sin(a), s)
             })
             .collect::<Vec<_>>();
         TestPlant {
@@ -93,7 +94,7 @@ impl TestPlant {
     fn gauss(&mut self) -> f64 {
         let u1 = self.uniform().max(1e-300);
         let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        (-2.0 * math::ln(u1)).sqrt() * math::cos(std::f64::consts::TAU * u2)
     }
 
     /// Thrust (N) and steady target of rotor state from the applied command.
@@ -207,13 +208,13 @@ impl Plant for TestPlant {
             self.vel.y *= 0.9;
             self.w *= 0.9;
             // Ground levels the vehicle.
-            let (r, p, y) = self.att.euler_angles();
-            self.att = UnitQuaternion::from_euler_angles(r * 0.98, p * 0.98, y);
+            let (r, p, y) = math::euler_angles(&self.att);
+            self.att = math::quat_from_euler(r * 0.98, p * 0.98, y);
             self.on_ground = true;
         } else {
             self.on_ground = false;
         }
-        self.att *= UnitQuaternion::from_scaled_axis(self.w * dt);
+        self.att *= math::quat_from_scaled_axis(self.w * dt);
         let _ = contact;
         self.sf = self
             .att
@@ -289,7 +290,7 @@ impl Plant for TestPlant {
             let v = self.vel + Vector3::new(self.sym(0.1), self.sym(0.1), self.sym(0.2));
             s.gps = Some(GpsSample {
                 lat_deg: lat0 + (n / 6_378_137.0).to_degrees(),
-                lon_deg: 116.0 + (e / (6_378_137.0 * lat0.to_radians().cos())).to_degrees(),
+                lon_deg: 116.0 + (e / (6_378_137.0 * math::cos(lat0.to_radians()))).to_degrees(),
                 alt_msl_m: 50.0 - d,
                 vel_ned_mps: v,
                 fix_type: self.gps_fix.0,

@@ -17,6 +17,7 @@ use super::codec::Frame;
 use super::link::{LinkError, LinkReader, LinkWriter};
 use super::messages::{FIELDS_ACCEL, FIELDS_BARO, FIELDS_GYRO, FIELDS_MAG, FLAG_LOCKSTEP};
 use crate::autopilot::{ApCommand, ApMode, ApReject, Autopilot, AutopilotParams};
+use crate::basics::math;
 use crate::case::{Case, Rates, Site};
 use crate::signals::{BaroSample, GpsSample, ImuSample, MagSample, SensorFrame};
 use mavlink::dialects::common::{
@@ -560,7 +561,7 @@ impl Emulator {
                 vz: e.vel_ned_mps.z as f32,
             }),
         )?;
-        let (roll, pitch, yaw) = e.att.euler_angles();
+        let (roll, pitch, yaw) = math::euler_angles(&e.att);
         self.send_gcs(
             w,
             &MavMessage::ATTITUDE(ATTITUDE_DATA {

@@ -2,6 +2,7 @@
 //! expects (see `shared/spec/hil-protocol.md`): HIL_SENSOR, HIL_GPS and HIL_STATE_QUATERNION
 //! out, HIL_ACTUATOR_CONTROLS in.
 
+use crate::basics::math;
 use crate::signals::{ActuatorCommand, GpsSample, MAX_MOTORS, SensorFrame, TruthState};
 use mavlink::dialects::common::{
     HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA,
@@ -130,7 +131,7 @@ impl GeoOrigin {
     pub fn offset(&self, north_m: f64, east_m: f64) -> (f64, f64) {
         let lat = self.lat_deg + (north_m / EARTH_RADIUS_M).to_degrees();
         let lon = self.lon_deg
-            + (east_m / (EARTH_RADIUS_M * self.lat_deg.to_radians().cos())).to_degrees();
+            + (east_m / (EARTH_RADIUS_M * math::cos(self.lat_deg.to_radians()))).to_degrees();
         (lat, lon)
     }
 }
@@ -204,10 +205,10 @@ fn round_u16(x: f64) -> u16 {
 
 /// Course over ground, centidegrees in [0, 36000), or [`COG_UNKNOWN`] when nearly still.
 pub fn course_cdeg(vn_mps: f64, ve_mps: f64) -> u16 {
-    if vn_mps.hypot(ve_mps) < COG_MIN_SPEED_MPS {
+    if math::hypot(vn_mps, ve_mps) < COG_MIN_SPEED_MPS {
         return COG_UNKNOWN;
     }
-    let deg = ve_mps.atan2(vn_mps).to_degrees().rem_euclid(360.0);
+    let deg = math::atan2(ve_mps, vn_mps).to_degrees().rem_euclid(360.0);
     ((deg * 100.0).round() as u16) % 36000
 }
 
@@ -221,7 +222,7 @@ pub fn hil_gps(gps: &GpsSample, time_us: u64, id: u8) -> MavMessage {
         alt: round_i32(gps.alt_msl_m * 1000.0),
         eph: round_u16(gps.eph_m * 100.0),
         epv: round_u16(gps.epv_m * 100.0),
-        vel: round_u16(v.x.hypot(v.y) * 100.0),
+        vel: round_u16(math::hypot(v.x, v.y) * 100.0),
         vn: round_i16(v.x * 100.0),
         ve: round_i16(v.y * 100.0),
         vd: round_i16(v.z * 100.0),

@@ -2,6 +2,7 @@
 //! simulator would only cost time. It has no fault model.
 
 use super::messages::GeoOrigin;
+use crate::basics::math;
 use crate::fault::{EffectCheck, FaultKind};
 use crate::signals::{
     ActuatorCommand, BaroSample, GpsSample, ImuSample, MAX_MOTORS, MagSample, SensorFrame,
@@ -163,7 +164,7 @@ impl Plant for PointMass {
 
 /// ISA static pressure at `alt_m` above mean sea level (troposphere), Pa.
 pub fn isa_pressure_pa(alt_m: f64) -> f64 {
-    101_325.0 * (1.0 - 2.255_77e-5 * alt_m).powf(5.255_88)
+    101_325.0 * math::powf(1.0 - 2.255_77e-5 * alt_m, 5.255_88)
 }
 
 #[cfg(test)]

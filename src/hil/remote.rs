@@ -26,6 +26,7 @@ use super::params::{ParamFailure, ParamRecord, ParamSetter};
 use super::sim_side::{DriverConfig, HilDriver, Pacing};
 use crate::autopilot::estimator::{Estimate, SensorFlags};
 use crate::autopilot::{ApCommand, ApMode, ApReject, ApStatus};
+use crate::basics::math;
 use crate::case::CaseFault;
 use crate::fault::EffectCheck;
 use crate::flight::{Pilot, PilotNote};
@@ -785,7 +786,7 @@ impl Pilot for RemotePilot {
                 (v(p.pos_ned_m) - home, v(p.vel_ned_mps))
             });
         let att = tel.euler_rad.map_or(UnitQuaternion::identity(), |e| {
-            UnitQuaternion::from_euler_angles(f64::from(e[0]), f64::from(e[1]), f64::from(e[2]))
+            math::quat_from_euler(f64::from(e[0]), f64::from(e[1]), f64::from(e[2]))
         });
         ApStatus {
             armed,

@@ -31,6 +31,7 @@
 
 use super::ulog_write::{Level, Record, UlogWriter};
 use crate::autopilot::ApMode;
+use crate::basics::math;
 use crate::signals::MAX_MOTORS;
 use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
 use std::fs::File;
@@ -206,9 +207,9 @@ fn release_number(version: &str) -> u32 {
 
 /// Quaternion (w, x, y, z) of roll, pitch, yaw (Z-Y-X), body FRD → NED.
 fn quaternion(e: &[f64; 3]) -> [f64; 4] {
-    let (sr, cr) = (e[0] / 2.0).sin_cos();
-    let (sp, cp) = (e[1] / 2.0).sin_cos();
-    let (sy, cy) = (e[2] / 2.0).sin_cos();
+    let (sr, cr) = math::sin_cos(e[0] / 2.0);
+    let (sp, cp) = math::sin_cos(e[1] / 2.0);
+    let (sy, cy) = math::sin_cos(e[2] / 2.0);
     [
         cr * cp * cy + sr * sp * sy,
         sr * cp * cy - cr * sp * sy,

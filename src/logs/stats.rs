@@ -27,6 +27,7 @@ use super::LogError;
 use super::dataset;
 use super::truedata::read_truedata;
 use super::ulog::{UlogFlight, read_ulog};
+use crate::basics::math;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -188,7 +189,7 @@ fn welch(x: &[f64], seg: usize) -> Option<Vec<f64>> {
         return None;
     }
     let win: Vec<f64> = (0..seg)
-        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / seg as f64).cos())
+        .map(|i| 0.5 - 0.5 * math::cos(2.0 * std::f64::consts::PI * i as f64 / seg as f64))
         .collect();
     let bins = seg / 2 + 1;
     let mut p = vec![0.0; bins];
@@ -202,8 +203,8 @@ fn welch(x: &[f64], seg: usize) -> Option<Vec<f64>> {
             for (i, v) in s.iter().enumerate() {
                 let a = 2.0 * std::f64::consts::PI * (k * i) as f64 / seg as f64;
                 let y = (v - m) * win[i];
-                re += y * a.cos();
-                im -= y * a.sin();
+                re += y * math::cos(a);
+                im -= y * math::sin(a);
             }
             *pk += re * re + im * im;
         }
@@ -422,12 +423,12 @@ pub fn tilt_of_quaternion(q: [f64; 4]) -> f64 {
     let n2 = w * w + x * x + y * y + z * z;
     // R[2][2] of the rotation, normalised.
     let c = (w * w - x * x - y * y + z * z) / n2;
-    c.clamp(-1.0, 1.0).acos()
+    math::acos(c.clamp(-1.0, 1.0))
 }
 
 /// Tilt (rad) of roll and pitch Euler angles.
 pub fn tilt_of_euler(roll_rad: f64, pitch_rad: f64) -> f64 {
-    (roll_rad.cos() * pitch_rad.cos()).clamp(-1.0, 1.0).acos()
+    math::acos((math::cos(roll_rad) * math::cos(pitch_rad)).clamp(-1.0, 1.0))
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -871,7 +872,7 @@ mod tests {
             assert!((share - 0.25).abs() < 0.05, "{lo}–{hi} Hz: {share}");
         }
         let sine: Vec<f64> = (0..4000)
-            .map(|i| (2.0 * std::f64::consts::PI * 40.0 * i as f64 / 100.0).sin())
+            .map(|i| math::sin(2.0 * std::f64::consts::PI * 40.0 * i as f64 / 100.0))
             .collect();
         let b = band_shares(&sine, 100.0);
         // 40 Hz at 100 Hz: Nyquist 50 Hz, last band 37.5–50 Hz.
@@ -881,7 +882,7 @@ mod tests {
 
     #[test]
     fn tilt_of_a_quaternion_and_of_euler_angles_agree() {
-        let q = nalgebra::UnitQuaternion::from_euler_angles(0.2, -0.1, 1.0);
+        let q = math::quat_from_euler(0.2, -0.1, 1.0);
         let c = q.quaternion().coords;
         let t = tilt_of_quaternion([c.w, c.x, c.y, c.z]);
         assert!((t - tilt_of_euler(0.2, -0.1)).abs() < 1e-12);

@@ -3,6 +3,7 @@
 //! and self-contained (no script, no external font).
 
 use super::text::xml_escape;
+use crate::basics::math;
 use std::fmt::Write;
 
 /// Colours of successive series (colour-blind-safe palette).
@@ -50,7 +51,7 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
         return vec![lo];
     }
     let raw = (hi - lo) / target.max(1) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
+    let mag = math::powf(10f64, math::log10(raw).floor());
     // The 1/2/5 step whose tick count is nearest the target.
     let count = |s: f64| ((hi - lo) / s - target as f64).abs();
     let step = [1.0, 2.0, 5.0, 10.0]
@@ -75,7 +76,7 @@ fn tick_label(v: f64, step: f64) -> String {
     let decimals = if step >= 1.0 {
         0
     } else {
-        (-step.log10().floor()) as usize
+        (-math::log10(step).floor()) as usize
     };
     let s = format!("{v:.decimals$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {

@@ -4,6 +4,7 @@
 //! FRD. Rotor forces are held over a step ([`StepInputs`]); drag, gyroscopic moment and ground
 //! contact are re-evaluated at every RK4 stage.
 
+use crate::basics::math;
 use crate::frame::DragModel;
 use crate::signals::MAX_MOTORS;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
@@ -153,8 +154,8 @@ fn forces(x: &BodyState, inp: &StepInputs, mp: &MassProps, aero: &AeroParams) ->
             );
             force_b += r.inverse_transform_vector(&friction);
             let down_b = r.inverse_transform_vector(&Vector3::z());
-            let roll = down_b.y.atan2(down_b.z);
-            let pitch = (-down_b.x).clamp(-1.0, 1.0).asin();
+            let roll = math::atan2(down_b.y, down_b.z);
+            let pitch = math::asin((-down_b.x).clamp(-1.0, 1.0));
             let scale = m * g * 0.0333;
             ground_moment_b = Some(
                 Vector3::new(
@@ -297,7 +298,7 @@ mod tests {
         BodyState {
             pos_ned_m: Vector3::new(1.0, -2.0, -3.0),
             vel_ned_mps: Vector3::new(0.7, -1.3, 0.4),
-            att: *UnitQuaternion::from_euler_angles(0.2, -0.1, 1.1).quaternion(),
+            att: *math::quat_from_euler(0.2, -0.1, 1.1).quaternion(),
             rates_radps: Vector3::new(0.3, -0.5, 0.9),
         }
     }

@@ -3,6 +3,7 @@
 //! Everything that depends only on the site is computed once, in [`SiteEnv::new`]; the step
 //! loop only evaluates the cheap height terms.
 
+use crate::basics::math;
 use crate::case::Site;
 use nalgebra::Vector3;
 
@@ -39,7 +40,7 @@ pub struct Atmosphere {
 pub fn isa(h_m: f64) -> Atmosphere {
     let h = h_m.clamp(-1000.0, 11_000.0);
     let t = ISA_T0_K - ISA_LAPSE_K_PER_M * h;
-    let p = ISA_P0_PA * (t / ISA_T0_K).powf(ISA_G0 / (ISA_R * ISA_LAPSE_K_PER_M));
+    let p = ISA_P0_PA * math::powf(t / ISA_T0_K, ISA_G0 / (ISA_R * ISA_LAPSE_K_PER_M));
     Atmosphere {
         temperature_k: t,
         pressure_pa: p,
@@ -49,7 +50,10 @@ pub fn isa(h_m: f64) -> Atmosphere {
 
 /// ISA pressure altitude (m above mean sea level) of a static pressure.
 pub fn isa_pressure_altitude_m(pressure_pa: f64) -> f64 {
-    let ratio = (pressure_pa.max(1.0) / ISA_P0_PA).powf(ISA_R * ISA_LAPSE_K_PER_M / ISA_G0);
+    let ratio = math::powf(
+        pressure_pa.max(1.0) / ISA_P0_PA,
+        ISA_R * ISA_LAPSE_K_PER_M / ISA_G0,
+    );
     (ISA_T0_K / ISA_LAPSE_K_PER_M) * (1.0 - ratio)
 }
 
@@ -58,7 +62,7 @@ pub fn isa_pressure_altitude_m(pressure_pa: f64) -> f64 {
 /// Model, Taylor series"). Returns (γ at h, dγ/dh, d²γ/dh²) so the step loop can evaluate
 /// gravity at any altitude with a multiply-add.
 fn normal_gravity_series(lat_deg: f64) -> (f64, f64, f64) {
-    let s2 = lat_deg.to_radians().sin().powi(2);
+    let s2 = math::sin(lat_deg.to_radians()).powi(2);
     let gamma0 = WGS84_GAMMA_E * (1.0 + WGS84_K * s2) / (1.0 - WGS84_E2 * s2).sqrt();
     let c1 = -2.0 / WGS84_A_M * (1.0 + WGS84_F + WGS84_M - 2.0 * WGS84_F * s2);
     let c2 = 3.0 / (WGS84_A_M * WGS84_A_M);
@@ -88,7 +92,7 @@ const IGRF_REF_RADIUS_M: f64 = 6_371_200.0;
 
 /// Schmidt semi-normalised associated Legendre functions P_n^m(cos θ), n ≤ 3.
 fn schmidt_p(theta: f64) -> [[f64; 4]; 4] {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = math::sin_cos(theta);
     let mut p = [[0.0; 4]; 4];
     p[0][0] = 1.0;
     p[1][0] = c;
@@ -117,12 +121,12 @@ pub fn geomagnetic_field_ned_gauss(lat_deg: f64, lon_deg: f64, alt_m: f64) -> Ve
     for n in 1..4 {
         let rn = ratio.powi(n as i32 + 2);
         for m in 0..=n {
-            let (sm, cm) = (m as f64 * phi).sin_cos();
+            let (sm, cm) = math::sin_cos(m as f64 * phi);
             let g = IGRF_G[n][m];
             let hh = IGRF_H[n][m];
             let dp = (pp[n][m] - pm[n][m]) / (2.0 * h);
             x += rn * (g * cm + hh * sm) * dp;
-            y += rn * m as f64 * (g * sm - hh * cm) * p[n][m] / theta.sin();
+            y += rn * m as f64 * (g * sm - hh * cm) * p[n][m] / math::sin(theta);
             z -= rn * (n as f64 + 1.0) * (g * cm + hh * sm) * p[n][m];
         }
     }
@@ -152,7 +156,7 @@ pub struct SiteEnv {
 impl SiteEnv {
     pub fn new(site: &Site) -> SiteEnv {
         let (g0, g1, g2) = normal_gravity_series(site.lat_deg);
-        let s2 = site.lat_deg.to_radians().sin().powi(2);
+        let s2 = math::sin(site.lat_deg.to_radians()).powi(2);
         let w = (1.0 - WGS84_E2 * s2).sqrt();
         let r_n = WGS84_A_M / w;
         let r_m = WGS84_A_M * (1.0 - WGS84_E2) / (w * w * w);
@@ -166,7 +170,7 @@ impl SiteEnv {
             g_override: site.gravity_mps2,
             mag_ned_gauss: geomagnetic_field_ned_gauss(site.lat_deg, site.lon_deg, site.alt_m),
             m_per_rad_lat: r_m + site.alt_m,
-            m_per_rad_lon: (r_n + site.alt_m) * site.lat_deg.to_radians().cos(),
+            m_per_rad_lon: (r_n + site.alt_m) * math::cos(site.lat_deg.to_radians()),
         }
     }
 
@@ -226,8 +230,8 @@ mod tests {
         // Beijing, 2020: declination about −7°, inclination about 59°, intensity ~0.54 G.
         let b = geomagnetic_field_ned_gauss(40.154, 116.259, 50.0);
         let h = (b.x * b.x + b.y * b.y).sqrt();
-        let decl = b.y.atan2(b.x).to_degrees();
-        let incl = b.z.atan2(h).to_degrees();
+        let decl = math::atan2(b.y, b.x).to_degrees();
+        let incl = math::atan2(b.z, h).to_degrees();
         let total = b.norm();
         println!("field at the reference site: D {decl:.2}°, I {incl:.2}°, F {total:.4} G");
         assert!((-12.0..-2.0).contains(&decl), "declination {decl}");

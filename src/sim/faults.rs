@@ -7,6 +7,7 @@ use super::effects::Monitor;
 use super::rng::Rng;
 use super::sensors::{SensorFaults, gain_scale, sensor_index};
 use super::wind::{Dryden, Gusts, WindSource};
+use crate::basics::math;
 use crate::fault::{BaroFault, FaultKind, NoiseModel, Sensor};
 use crate::signals::MAX_MOTORS;
 use nalgebra::{Matrix3, Vector3};
@@ -135,7 +136,7 @@ impl Simulator {
                 let d = fin(*direction_deg, 0.0).to_radians();
                 Some(WindSource::Shear {
                     w6_mps: fin(*w6_mps, 0.0) * fin(*scale, 1.0),
-                    dir: Vector3::new(d.cos(), d.sin(), 0.0),
+                    dir: Vector3::new(math::cos(d), math::sin(d), 0.0),
                 })
             }
             _ => None,

@@ -53,6 +53,7 @@ pub use plant::{Plant, SensorValues};
 pub use rng::Rng;
 pub use sensors::{SensorRates, gain_scale};
 
+use crate::basics::math;
 use crate::case::{Rates, Site};
 use crate::fault::{EffectCheck, FaultKind};
 use crate::frame::Frame;
@@ -398,7 +399,7 @@ impl Simulator {
             if self.agg.vibration[i] {
                 let w = out[i].speed_radps;
                 let f = PROP_IMBALANCE_KG_M * (1.0 - self.agg.prop_factor[i]).abs() * w * w;
-                let (s, c) = self.motors.phase_rad[i].sin_cos();
+                let (s, c) = math::sin_cos(self.motors.phase_rad[i]);
                 vib[i] = Vector3::new(f * c, f * s, 0.0);
             }
         }

@@ -4,6 +4,7 @@
 //! each physics step, held over the step (RflySim's generated model behaves this way: its
 //! specific force in a step is constant, see `tests/sim/sim_reference.rs`).
 
+use crate::basics::math;
 use crate::frame::{Frame, MotorModel, Spin};
 use crate::signals::MAX_MOTORS;
 use nalgebra::Vector3;
@@ -138,7 +139,7 @@ pub fn validate(frame: &Frame) -> Result<(), String> {
 
 fn lag_alpha(time_constant_s: f64, dt_s: f64) -> f64 {
     if time_constant_s > 0.0 {
-        1.0 - (-dt_s / time_constant_s).exp()
+        1.0 - math::exp(-dt_s / time_constant_s)
     } else {
         1.0
     }
@@ -154,7 +155,7 @@ impl MotorBank {
         for (i, r) in rotors.iter().enumerate() {
             let arm = r.arm_m.unwrap_or(frame.arm_length_m);
             let a = r.angle_deg.to_radians();
-            hub_m[i] = Vector3::new(arm * a.cos(), arm * a.sin(), 0.0);
+            hub_m[i] = Vector3::new(arm * math::cos(a), arm * math::sin(a), 0.0);
             dir[i] = match r.spin {
                 Spin::Cw => 1.0,
                 Spin::Ccw => -1.0,
@@ -341,7 +342,7 @@ impl MotorBank {
                     power_w: if poly.is_some() {
                         q * w
                     } else {
-                        t.powf(1.5) / (2.0 * 1.225 * 0.1f64).sqrt() / 0.6
+                        math::powf(t, 1.5) / (2.0 * 1.225 * 0.1f64).sqrt() / 0.6
                     },
                 }
             }
@@ -493,7 +494,7 @@ mod tests {
         m.advance(&u, 0.001);
         m.outputs(&f, &mut out);
         let ss = 842.1 * 0.5 + 22.83;
-        let expect = ss * (1.0 - (-0.001f64 / 0.0214).exp());
+        let expect = ss * (1.0 - math::exp(-0.001f64 / 0.0214));
         assert!((out[0].speed_radps - expect).abs() < 1e-9);
     }
 

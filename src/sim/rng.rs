@@ -7,6 +7,8 @@
 //! stream derived from the case seed and a stream id, so enabling one fault never shifts the
 //! noise of another sensor.
 
+use crate::basics::math;
+
 /// One xoshiro256++ stream.
 #[derive(Debug, Clone)]
 pub struct Rng {
@@ -76,8 +78,8 @@ impl Rng {
         // 1 − U is in (0, 1], so the logarithm is finite.
         let u1 = 1.0 - self.uniform01();
         let u2 = self.uniform01();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        let r = (-2.0 * math::ln(u1)).sqrt();
+        let (s, c) = math::sin_cos(std::f64::consts::TAU * u2);
         self.spare = Some(r * s);
         r * c
     }

@@ -9,6 +9,7 @@
 
 use super::env::{SiteEnv, isa, isa_pressure_altitude_m};
 use super::rng::Rng;
+use crate::basics::math;
 use crate::fault::Sensor;
 use crate::signals::{BaroSample, GpsSample, ImuSample, MagSample, SensorFrame};
 use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
@@ -204,7 +205,7 @@ impl Sensors {
     ) -> Sensors {
         let w = IMU_OMEGA_N;
         let a = Matrix2::new(0.0, 1.0, -w * w, -2.0 * IMU_ZETA * w);
-        let phi = (a * dt_s).exp();
+        let phi = math::exp_matrix2(a * dt_s);
         let b = Vector2::new(0.0, w * w);
         // Γ = A⁻¹(Φ − I)B; A is invertible (det = ω²).
         let gamma = a
@@ -214,7 +215,7 @@ impl Sensors {
         Sensors {
             phi,
             gamma,
-            gps_vel_alpha: 1.0 - (-GPS_VEL_BANDWIDTH * dt_s).exp(),
+            gps_vel_alpha: 1.0 - math::exp(-GPS_VEL_BANDWIDTH * dt_s),
             accel: Response {
                 y: specific_force_b,
                 yd: Vector3::zeros(),

@@ -3,6 +3,7 @@
 //! random stream; the wind at the vehicle is their sum (NED, velocity of the air).
 
 use super::rng::Rng;
+use crate::basics::math;
 use nalgebra::Vector3;
 
 const FT: f64 = 0.3048;
@@ -17,7 +18,7 @@ pub fn log_profile_mps(w_ref_mps: f64, h_m: f64) -> f64 {
     if h_m <= SHEAR_Z0_M {
         return 0.0;
     }
-    w_ref_mps * (h_m / SHEAR_Z0_M).ln() / (REF_HEIGHT_M / SHEAR_Z0_M).ln()
+    w_ref_mps * math::ln(h_m / SHEAR_Z0_M) / math::ln(REF_HEIGHT_M / SHEAR_Z0_M)
 }
 
 /// Dryden turbulence, MIL-F-8785C low-altitude form (h < 1000 ft):
@@ -53,8 +54,8 @@ impl Dryden {
         let h_ft = (h_m / FT).clamp(10.0, 1000.0);
         let k = 0.177 + 0.000823 * h_ft;
         let sigma_w = 0.1 * self.w20_mps;
-        let sigma_u = sigma_w / k.powf(0.4);
-        let l_u = h_ft / k.powf(1.2) * FT;
+        let sigma_u = sigma_w / math::powf(k, 0.4);
+        let l_u = h_ft / math::powf(k, 1.2) * FT;
         let l_w = h_ft * FT;
         (sigma_u, sigma_w, l_u, l_w)
     }
@@ -63,8 +64,8 @@ impl Dryden {
     pub fn advance(&mut self, dt_s: f64, h_m: f64, v_mps: f64, rng: &mut Rng) -> Vector3<f64> {
         let (su, sw, lu, lw) = self.params(h_m);
         let v = v_mps.max(1.0);
-        let au = (-dt_s * v / lu).exp();
-        let aw = (-dt_s * v / lw).exp();
+        let au = math::exp(-dt_s * v / lu);
+        let aw = math::exp(-dt_s * v / lw);
         self.u = au * self.u + su * (1.0 - au * au).sqrt() * rng.gaussian();
         // Second-order: x1 first-order with variance σ²/2, x2 follows x1, y = √3x1 + (1−√3)x2.
         let kv = su * (0.5 * (1.0 - au * au)).sqrt();
@@ -122,12 +123,12 @@ impl Gusts {
             self.start_s = now_s;
             self.dur_s = self.interval_s * rng.range(0.3, 0.7);
             let psi = rng.range(0.0, std::f64::consts::TAU);
-            self.dir = Vector3::new(psi.cos(), psi.sin(), 0.0);
+            self.dir = Vector3::new(math::cos(psi), math::sin(psi), 0.0);
             self.next_s = now_s + self.interval_s * rng.range(0.8, 1.2);
         }
         let tau = now_s - self.start_s;
         let gust = if tau >= 0.0 && tau <= self.dur_s {
-            0.5 * self.peak_mps * (1.0 - (std::f64::consts::TAU * tau / self.dur_s).cos())
+            0.5 * self.peak_mps * (1.0 - math::cos(std::f64::consts::TAU * tau / self.dur_s))
         } else {
             0.0
         };
@@ -186,9 +187,9 @@ mod tests {
         let (su, sw, lu, lw) = d.params(20.0 * FT);
         let k: f64 = 0.177 + 0.000823 * 20.0;
         assert!((sw - 1.5).abs() < 1e-12);
-        assert!((su - 1.5 / k.powf(0.4)).abs() < 1e-12);
+        assert!((su - 1.5 / math::powf(k, 0.4)).abs() < 1e-12);
         assert!((lw - 20.0 * FT).abs() < 1e-12);
-        assert!((lu - 20.0 / k.powf(1.2) * FT).abs() < 1e-9);
+        assert!((lu - 20.0 / math::powf(k, 1.2) * FT).abs() < 1e-9);
     }
 
     #[test]

@@ -125,6 +125,7 @@ fn a_rate_of_5_hz_or_less_is_rejected_instead_of_looping_forever() {
 }
 
 #[test]
+#[allow(clippy::disallowed_methods)] // the reference's C library `exp`, as the library uses it
 fn squared_errors_use_the_c_library_pow_not_a_product() {
     // Find a deviation whose glibc pow(x, 2) differs from the rounded product x*x by enough to
     // change the decay score, then check that the assessment follows pow.
@@ -150,6 +151,7 @@ fn squared_errors_use_the_c_library_pow_not_a_product() {
 }
 
 #[test]
+#[allow(clippy::disallowed_methods)] // the reference's C library `exp`, as the library uses it
 fn the_worked_example_s62_scores_0_917_and_ties_go_to_the_less_severe_level() {
     let east = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.15, 0.15];
     let case = input(10.0, 0, 10, vec![vel_indicator(&east)]);
@@ -267,6 +269,7 @@ fn invalid_axes_energies_and_empty_indicator_lists_are_rejected() {
 }
 
 #[test]
+#[allow(clippy::disallowed_methods)] // the reference's C library `exp`, as the library uses it
 fn angular_rate_errors_are_differences_of_consecutive_pair_means() {
     // Pair means 0, 0.02, 0.02: errors 0.02 (Slight) then 0 (Normal).
     let case = input(

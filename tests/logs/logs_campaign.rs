@@ -2,6 +2,7 @@
 //! `real_log:`), `rflysat assess LOG` against a SIL case (same fields), and the fall rules on
 //! the shared data set's real runs.
 
+use rflysat::basics::math;
 use rflysat::campaign::{FallRule, FallRuleKind};
 use rflysat::logs::dataset::replay_dataset;
 use rflysat::logs::offline::{OfflineOptions, assess_log};
@@ -39,10 +40,10 @@ fn write_synthetic_set(dir: &Path) -> PathBuf {
         let (z, vz) = if t < 5.0 {
             (0.0, 0.0)
         } else if t < 20.0 {
-            let e = (-(t - 5.0) / 2.0).exp();
+            let e = math::exp(-(t - 5.0) / 2.0);
             (-15.0 * (1.0 - e), -7.5 * e)
         } else {
-            let z0 = *z_fall_start.get_or_insert(-15.0 * (1.0 - (-7.5f64).exp()));
+            let z0 = *z_fall_start.get_or_insert(-15.0 * (1.0 - math::exp(-7.5f64)));
             let tf = t - 20.0;
             (z0 + 4.9 * tf * tf, 9.8 * tf)
         };

@@ -28,8 +28,16 @@ const MISSION_FILTER: &str = "id(*-m1_050-mission-s1) | id(*-wind_08-mission-s1)
 /// returns results.json's bytes.
 fn results(campaign: &str, filter: Option<&str>, out: &Path, no_fma: bool) -> Vec<u8> {
     let mut cmd = Command::new(BIN);
-    cmd.args(["run", campaign, "--quiet", "--no-ulog", "--jobs", "2", "--out"])
-        .arg(out);
+    cmd.args([
+        "run",
+        campaign,
+        "--quiet",
+        "--no-ulog",
+        "--jobs",
+        "2",
+        "--out",
+    ])
+    .arg(out);
     if let Some(f) = filter {
         cmd.args(["--filter", f]);
     }

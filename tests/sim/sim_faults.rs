@@ -2,6 +2,7 @@
 //! stops at any time, combines with others, and its effect check reports what it did.
 
 use nalgebra::Vector3;
+use rflysat::basics::math;
 use rflysat::case::{Rates, Site};
 use rflysat::fault::EffectCheck;
 use rflysat::fault::{BaroFault, FaultKind, NoiseModel, Sensor};
@@ -608,7 +609,7 @@ fn gusts_turbulence_and_shear_put_wind_at_the_vehicle() {
     fly(&mut sim, 1);
     let w = sim.truth().wind_ned_mps;
     let z0 = 0.15 * 0.3048;
-    let expect = 5.0 * (50.0f64 / z0).ln() / (6.0f64 / z0).ln();
+    let expect = 5.0 * math::ln(50.0f64 / z0) / math::ln(6.0f64 / z0);
     assert!(w.x.abs() < 1e-9 && (w.y - expect).abs() < 0.01, "{w}");
     assert!(check_of(&sim, 0, "wind_shear").effective);
 }

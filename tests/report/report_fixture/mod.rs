@@ -8,6 +8,7 @@
 //! a failsafe landing and a claimed MTBF.
 #![allow(dead_code)]
 
+use rflysat::basics::math;
 use rflysat::campaign::{Assessment, Density, Elos, Gates, SafetyLevel, TraceItem};
 use rflysat::case::Mode;
 use rflysat::fault::EffectCheck;
@@ -121,25 +122,25 @@ fn plots(inj_s: f64, end_s: f64, fall_s: Option<f64>, motors: usize) -> PlotSeri
         } else if falling {
             (1.0 - (t - fall_s.unwrap_or(0.0) + 1.0) * 0.8).max(0.0)
         } else {
-            1.0 + 0.05 * (after * 3.0).sin() * after.min(1.0)
+            1.0 + 0.05 * math::sin(after * 3.0) * after.min(1.0)
         };
         p.t_s.push(t);
         p.alt_m.push((alt * 1e4_f64).round() / 1e4);
         p.vel_n_mps
-            .push(((0.3 * after).sin() * after.min(2.0) * 1e4).round() / 1e4);
+            .push((math::sin(0.3 * after) * after.min(2.0) * 1e4).round() / 1e4);
         p.vel_e_mps
-            .push(((0.7 * after).cos() * 0.2 * after.min(1.0) * 1e4).round() / 1e4);
+            .push((math::cos(0.7 * after) * 0.2 * after.min(1.0) * 1e4).round() / 1e4);
         p.vel_d_mps.push(if falling { 3.2 } else { 0.0 });
         p.roll_deg
-            .push(((after * 5.0).sin() * 8.0 * after.min(1.0) * 1e2).round() / 1e2);
+            .push((math::sin(after * 5.0) * 8.0 * after.min(1.0) * 1e2).round() / 1e2);
         p.pitch_deg
-            .push(((after * 4.0).cos() * 5.0 * after.min(1.0) * 1e2).round() / 1e2);
+            .push((math::cos(after * 4.0) * 5.0 * after.min(1.0) * 1e2).round() / 1e2);
         p.yaw_deg.push((after * 2.0 * 1e2).round() / 1e2);
         for (k, m) in p.rotor_speed_radps.iter_mut().enumerate() {
             let w = if k == 0 && after > 0.0 && motors == 4 && fall_s.is_some() {
                 0.0
             } else {
-                900.0 + 40.0 * ((after + k as f64) * 2.0).sin() * after.min(1.0)
+                900.0 + 40.0 * math::sin((after + k as f64) * 2.0) * after.min(1.0)
             };
             m.push(w);
         }
@@ -148,7 +149,7 @@ fn plots(inj_s: f64, end_s: f64, fall_s: Option<f64>, motors: usize) -> PlotSeri
     while t <= end_s {
         p.profust_t_s.push((t * 1e4_f64).round() / 1e4);
         p.profust_h
-            .push(((-(t - inj_s) / 3.0).exp() * 1e4).round() / 1e4);
+            .push((math::exp(-(t - inj_s) / 3.0) * 1e4).round() / 1e4);
         t += 0.2;
     }
     p
