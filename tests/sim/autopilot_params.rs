@@ -2,6 +2,7 @@
 //! supported name changes the flight, and the gains, filters and tilt limit act as
 //! campaigns/README.md and docs/sensor-faults.md say.
 
+use rflysat::basics::math;
 use rflysat::case::{BUILTIN_AUTOPILOT_PARAMS, Case, CaseFault, Rates, Step};
 use rflysat::fault::{FaultKind, NoiseModel};
 use rflysat::flight::fly;
@@ -85,12 +86,8 @@ fn fly_case(c: &Case) -> Figures {
             n += 1.0;
         }
         let (roll, pitch) = (r.euler_rad[0], r.euler_rad[1]);
-        tilt_max = tilt_max.max(
-            (roll.cos() * pitch.cos())
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees(),
-        );
+        tilt_max = tilt_max
+            .max(math::acos((math::cos(roll) * math::cos(pitch)).clamp(-1.0, 1.0)).to_degrees());
     }
     let mut v = 0.0;
     let mut m = 0.0;
