@@ -105,20 +105,23 @@ fn with_the_hitl_firmware_s_parameters_levels_and_falls_agree_as_far_as_reached(
     );
 }
 
+/// The data set's noise-gain cases and the channel each one faults.
+const NOISE_GAIN_CASES: [(&str, &str); 6] = [
+    ("ST022", "accel_x"),
+    ("ST023", "accel_x"),
+    ("ST024", "accel_x"),
+    ("ST025", "gyro_z"),
+    ("ST026", "gyro_z"),
+    ("ST027", "gyro_z"),
+];
+
 /// Body-rate RMS after the injection, SIL / HITL, of ST022–ST027 flown by `campaign`
 /// (statistics as docs/sensor-faults.md takes them), printed with the noise std.
 fn rate_ratios(campaign: &str) -> Option<Vec<(&'static str, f64)>> {
     let ds = dataset()?;
     let tmp = tempfile::tempdir().unwrap();
     let mut out = vec![];
-    for (id, channel) in [
-        ("ST022", "accel_x"),
-        ("ST023", "accel_x"),
-        ("ST024", "accel_x"),
-        ("ST025", "gyro_z"),
-        ("ST026", "gyro_z"),
-        ("ST027", "gyro_z"),
-    ] {
+    for (id, channel) in NOISE_GAIN_CASES {
         let trace = tmp.path().join(format!("{id}.csv"));
         let (code, _, err) = rflysat(&[
             "fly",
@@ -158,14 +161,7 @@ fn with_the_hitl_firmware_s_parameters_the_gyro_noise_response_is_as_far_as_reac
 fn sil_noise_std_is_within_20_percent_of_the_hitl_ulog_for_st022_to_st027() {
     let Some(ds) = dataset() else { return };
     let tmp = tempfile::tempdir().unwrap();
-    for (id, channel) in [
-        ("ST022", "accel_x"),
-        ("ST023", "accel_x"),
-        ("ST024", "accel_x"),
-        ("ST025", "gyro_z"),
-        ("ST026", "gyro_z"),
-        ("ST027", "gyro_z"),
-    ] {
+    for (id, channel) in NOISE_GAIN_CASES {
         let trace = tmp.path().join(format!("{id}.csv"));
         let (code, _, err) = rflysat(&[
             "fly",
