@@ -203,8 +203,8 @@ pub struct RemotePilot {
     /// Outcome of the last arm request not yet handed to the mission: `Ok` or the MAV_RESULT.
     arm_result: Option<Result<(), u8>>,
     arm_pending: bool,
-    /// No new arm request before this simulated time (20 ms after a refusal: the mission
-    /// retries arming every tick, which would flood a real autopilot).
+    /// No new arm request before this simulated time (20 ms, after 2 s [`ARM_RETRY_S`], after a
+    /// refusal: the mission retries arming every tick, which would flood a real autopilot).
     arm_retry_s: f64,
     /// When the mission first asked to arm and the autopilot was not ready (cleared once it
     /// armed): the rig is given up on [`ARM_READY_WAIT_S`] later.
@@ -673,6 +673,14 @@ impl RemotePilot {
 /// built-in autopilot's 2 s would fly the rest of the sequence unarmed.
 pub const ARM_READY_WAIT_S: f64 = 30.0;
 
+/// Simulated time between two arm requests once the first 2 s of refusals are over (in those
+/// 2 s the mission retries every 20 ms, as with the built-in autopilot). PX4 answers every
+/// request with its failing checks ("Preflight Fail: …", then "Arming denied: …") on its log
+/// queue; retried every 20 ms for the whole 30 s wait, a loaded PX4 dropped the specific line
+/// and kept only the generic one (px4_sitl's blocks-arming case, 2 runs in 4 under two busy
+/// loops).
+pub const ARM_RETRY_S: f64 = 1.0;
+
 impl CommandTarget for RemotePilot {
     fn arm_wait_s(&self) -> f64 {
         ARM_READY_WAIT_S
@@ -692,7 +700,15 @@ impl CommandTarget for RemotePilot {
                             Ok(())
                         }
                         Err(code) => {
-                            self.arm_retry_s = self.t_s + 0.02;
+                            // Every tick for the built-in autopilot's 2 s (an autopilot
+                            // that is ready soon arms as soon as in SIL), then spaced.
+                            let asked_s = self.arm_asked_s.unwrap_or(self.t_s);
+                            let gap_s = if self.t_s - asked_s < 2.0 {
+                                0.02
+                            } else {
+                                ARM_RETRY_S
+                            };
+                            self.arm_retry_s = self.t_s + gap_s;
                             Err(
                                 if code == MavResult::MAV_RESULT_TEMPORARILY_REJECTED as u8 {
                                     ApReject::NotReady
