@@ -8,6 +8,7 @@ use crate::logs_common::{dataset, rflysat};
 use rflysat::logs::stats;
 use serde_json::Value;
 use std::collections::BTreeMap;
+use std::path::Path;
 
 /// Level agreement reached by the shipped campaign (seed 1): with the SIL (HITL rig) and with
 /// the SITL runs, and fall / no fall with HITL.
@@ -115,6 +116,30 @@ const NOISE_GAIN_CASES: [(&str, &str); 6] = [
     ("ST027", "gyro_z"),
 ];
 
+/// Case `id` of `campaign` flown with its trace in `dir`, and the post-injection statistics
+/// of that trace and of the HITL log, both taken on `channel`.
+fn sil_and_hitl(
+    ds: &Path,
+    dir: &Path,
+    campaign: &str,
+    id: &str,
+    channel: &str,
+) -> (stats::InjectionStats, stats::InjectionStats) {
+    let trace = dir.join(format!("{id}.csv"));
+    let (code, _, err) = rflysat(&[
+        "fly",
+        campaign,
+        "--case",
+        id,
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{id}: {err}");
+    let sil = stats::stats_of(&trace, None, 10.0, Some(channel)).unwrap();
+    let real = stats::stats_of(&ds.join("HITL").join(id), None, 10.0, Some(channel)).unwrap();
+    (sil, real)
+}
+
 /// Body-rate RMS after the injection, SIL / HITL, of ST022–ST027 flown by `campaign`
 /// (statistics as docs/sensor-faults.md takes them), printed with the noise std.
 fn rate_ratios(campaign: &str) -> Option<Vec<(&'static str, f64)>> {
@@ -122,18 +147,7 @@ fn rate_ratios(campaign: &str) -> Option<Vec<(&'static str, f64)>> {
     let tmp = tempfile::tempdir().unwrap();
     let mut out = vec![];
     for (id, channel) in NOISE_GAIN_CASES {
-        let trace = tmp.path().join(format!("{id}.csv"));
-        let (code, _, err) = rflysat(&[
-            "fly",
-            campaign,
-            "--case",
-            id,
-            "--trace",
-            trace.to_str().unwrap(),
-        ]);
-        assert!(code == 0 || code == 1, "{id}: {err}");
-        let sil = stats::stats_of(&trace, None, 10.0, Some(channel)).unwrap();
-        let real = stats::stats_of(&ds.join("HITL").join(id), None, 10.0, Some(channel)).unwrap();
+        let (sil, real) = sil_and_hitl(&ds, tmp.path(), campaign, id, channel);
         let ratio = sil.response.rate_rms_radps / real.response.rate_rms_radps;
         eprintln!(
             "{campaign} {id}: body-rate RMS SIL {:.3} HITL {:.3} rad/s (SIL/HITL {ratio:.2})",
@@ -162,18 +176,13 @@ fn sil_noise_std_is_within_20_percent_of_the_hitl_ulog_for_st022_to_st027() {
     let Some(ds) = dataset() else { return };
     let tmp = tempfile::tempdir().unwrap();
     for (id, channel) in NOISE_GAIN_CASES {
-        let trace = tmp.path().join(format!("{id}.csv"));
-        let (code, _, err) = rflysat(&[
-            "fly",
+        let (sil, real) = sil_and_hitl(
+            &ds,
+            tmp.path(),
             "campaigns/rflysimsafe-dataset.yaml",
-            "--case",
             id,
-            "--trace",
-            trace.to_str().unwrap(),
-        ]);
-        assert!(code == 0 || code == 1, "{id}: {err}");
-        let sil = stats::stats_of(&trace, None, 10.0, Some(channel)).unwrap();
-        let real = stats::stats_of(&ds.join("HITL").join(id), None, 10.0, Some(channel)).unwrap();
+            channel,
+        );
         let (a, b) = (
             sil.faulted_channel().unwrap().post_std,
             real.faulted_channel().unwrap().post_std,
