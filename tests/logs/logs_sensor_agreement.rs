@@ -147,7 +147,7 @@ fn rate_ratios(campaign: &str) -> Option<Vec<(&'static str, f64)>> {
     let tmp = tempfile::tempdir().unwrap();
     let mut out = vec![];
     for (id, channel) in NOISE_GAIN_CASES {
-        let (sil, real) = sil_and_hitl(&ds, tmp.path(), campaign, id, channel);
+        let (sil, real) = sil_and_hitl(ds, tmp.path(), campaign, id, channel);
         let ratio = sil.response.rate_rms_radps / real.response.rate_rms_radps;
         eprintln!(
             "{campaign} {id}: body-rate RMS SIL {:.3} HITL {:.3} rad/s (SIL/HITL {ratio:.2})",
@@ -177,7 +177,7 @@ fn sil_noise_std_is_within_20_percent_of_the_hitl_ulog_for_st022_to_st027() {
     let tmp = tempfile::tempdir().unwrap();
     for (id, channel) in NOISE_GAIN_CASES {
         let (sil, real) = sil_and_hitl(
-            &ds,
+            ds,
             tmp.path(),
             "campaigns/rflysimsafe-dataset.yaml",
             id,
