@@ -10,16 +10,12 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Level agreement reached by the shipped campaign (seed 1): with the SIL (HITL rig) and with
-/// the SITL runs, and fall / no fall with HITL.
-const MIN_LEVELS_HITL: usize = 19;
-const MIN_LEVELS_SITL: usize = 19;
-const MIN_FALLS_HITL: usize = 29;
-/// The same for campaigns/rflysimsafe-dataset-hitl-params.yaml (the HITL firmware's own
-/// autopilot parameters, docs/sensor-faults.md).
-const HP_MIN_LEVELS_HITL: usize = 20;
-const HP_MIN_LEVELS_SITL: usize = 20;
-const HP_MIN_FALLS_HITL: usize = 28;
+/// Level agreement reached by the shipped campaign (seed 1, flown with the data-set
+/// firmware's own autopilot parameters): with the HITL and the SITL runs, and fall / no fall
+/// with HITL (docs/sensor-faults.md; issue 19 asks for >= 18, >= 20 and >= 27).
+const MIN_LEVELS_HITL: usize = 20;
+const MIN_LEVELS_SITL: usize = 20;
+const MIN_FALLS_HITL: usize = 28;
 
 /// README §5 rows: (set, case) → (level of the strict rule, ended by fall).
 fn readme_levels(readme: &str) -> BTreeMap<(String, String), (String, bool)> {
@@ -85,27 +81,6 @@ fn sil_levels_and_falls_agree_with_the_real_runs_as_far_as_reached() {
     assert!(falls >= MIN_FALLS_HITL, "{falls}/29 falls agree with HITL");
 }
 
-#[test]
-fn with_the_hitl_firmware_s_parameters_levels_and_falls_agree_as_far_as_reached() {
-    let Some((hitl, sitl, falls)) =
-        level_agreement("campaigns/rflysimsafe-dataset-hitl-params.yaml")
-    else {
-        return;
-    };
-    assert!(
-        hitl >= HP_MIN_LEVELS_HITL,
-        "{hitl}/29 levels agree with HITL"
-    );
-    assert!(
-        sitl >= HP_MIN_LEVELS_SITL,
-        "{sitl}/29 levels agree with SITL"
-    );
-    assert!(
-        falls >= HP_MIN_FALLS_HITL,
-        "{falls}/29 falls agree with HITL"
-    );
-}
-
 /// The data set's noise-gain cases and the channel each one faults.
 const NOISE_GAIN_CASES: [(&str, &str); 6] = [
     ("ST022", "accel_x"),
@@ -159,8 +134,8 @@ fn rate_ratios(campaign: &str) -> Option<Vec<(&'static str, f64)>> {
 }
 
 #[test]
-fn with_the_hitl_firmware_s_parameters_the_gyro_noise_response_is_as_far_as_reached() {
-    let Some(hp) = rate_ratios("campaigns/rflysimsafe-dataset-hitl-params.yaml") else {
+fn the_gyro_noise_response_is_within_a_factor_1_5_of_hitl_as_far_as_reached() {
+    let Some(hp) = rate_ratios("campaigns/rflysimsafe-dataset.yaml") else {
         return;
     };
     // Reached (docs/sensor-faults.md): ST026 and ST027 within a factor 1.5 of HITL.
