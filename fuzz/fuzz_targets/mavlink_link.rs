@@ -1,7 +1,8 @@
 //! MAVLink HIL link input: the frame decoder fed in chunks (the first byte picks the chunk
 //! size), then the simulator side's handling of every decoded message: actuator decoding for
 //! SITL and HITL rigs, PX4 mode names, version and text fields. The same bytes in one piece
-//! must decode to the same frames.
+//! must decode to the same frames (a chunk boundary never decides what is a frame; only the
+//! stream going quiet does).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 use mavlink::dialects::common::MavMessage;
@@ -16,6 +17,11 @@ fn decode(data: &[u8], chunk: usize) -> Vec<Frame> {
         while let Some(f) = d.next_frame() {
             frames.push(f);
         }
+    }
+    // The stream goes quiet: what is still pending is judged as the link does on a read
+    // time-out.
+    while let Some(f) = d.next_frame_when_idle() {
+        frames.push(f);
     }
     frames
 }

@@ -110,8 +110,23 @@ impl FrameDecoder {
         self.buf.len() - self.start
     }
 
-    /// The next complete, valid message in the buffer, if any.
+    /// The next complete, valid message in the buffer, if any. A frame candidate that is still
+    /// arriving holds back what follows it, so the frames decoded do not depend on how the
+    /// stream was cut into chunks (a frame carried inside another frame's payload stays
+    /// inside it).
     pub fn next_frame(&mut self) -> Option<Frame> {
+        self.next(false)
+    }
+
+    /// [`Self::next_frame`] for a stream that has gone quiet (a read timed out): a pending
+    /// candidate that is still incomplete is taken for noise when a complete valid frame starts
+    /// after it, so a false marker with a long length field cannot hold back (and stall) the
+    /// frames behind it.
+    pub fn next_frame_when_idle(&mut self) -> Option<Frame> {
+        self.next(true)
+    }
+
+    fn next(&mut self, idle: bool) -> Option<Frame> {
         loop {
             let rest = &self.buf[self.start..];
             let Some(offset) = rest.iter().position(|&b| is_marker(b)) else {
@@ -123,6 +138,9 @@ impl FrameDecoder {
             self.start += offset;
             match inspect(&self.buf[self.start..]) {
                 Candidate::Incomplete => {
+                    if !idle {
+                        return None;
+                    }
                     // A false marker with a long length field would hold back every frame
                     // behind it (and stall a lockstep loop): if a complete valid frame
                     // starts further on, the pending candidate was noise.
@@ -340,9 +358,57 @@ mod tests {
         stream.extend_from_slice(&hb);
         let mut dec = FrameDecoder::new();
         dec.push(&stream);
-        assert!(dec.next_frame().is_some());
+        // While bytes may still come, the candidate waits; once the stream is quiet, it is
+        // noise and the heartbeat behind it is decoded.
+        assert!(dec.next_frame().is_none());
+        assert!(dec.next_frame_when_idle().is_some());
         assert_eq!(dec.stats().bytes_skipped, 6);
         assert_eq!(dec.pending(), 0);
+    }
+
+    #[test]
+    fn a_frame_inside_another_frame_s_payload_is_not_taken_out_of_it_when_bytes_arrive_in_pieces() {
+        use mavlink::dialects::common::HIL_ACTUATOR_CONTROLS_DATA;
+        let mut enc = FrameEncoder::new(1, 1);
+        let inner = enc.encode(&heartbeat()).to_vec();
+        // An outer frame whose controls carry the heartbeat's bytes (found by the
+        // mavlink_link fuzz target: the decoded frames depended on the chunk size).
+        let mut bytes = [0x11u8; 64];
+        bytes[8..8 + inner.len()].copy_from_slice(&inner);
+        let mut controls = [0f32; 16];
+        for (c, b) in controls.iter_mut().zip(bytes.chunks(4)) {
+            *c = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+        let outer = enc
+            .encode(&MavMessage::HIL_ACTUATOR_CONTROLS(
+                HIL_ACTUATOR_CONTROLS_DATA {
+                    time_usec: 1,
+                    controls,
+                    mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                    flags: mavlink::dialects::common::HilActuatorControlsFlags::empty(),
+                },
+            ))
+            .to_vec();
+        let at = outer.windows(inner.len()).position(|w| w == inner).unwrap();
+        let decode = |cut: usize| {
+            let mut dec = FrameDecoder::new();
+            let mut ids = vec![];
+            for part in [&outer[..cut], &outer[cut..]] {
+                dec.push(part);
+                while let Some(f) = dec.next_frame() {
+                    ids.push(f.msg.message_id());
+                }
+            }
+            ids
+        };
+        let whole = decode(outer.len());
+        assert_eq!(whole, vec![outer_id()]);
+        // Cut just after the inner frame: the outer one is still arriving.
+        assert_eq!(decode(at + inner.len()), whole);
+    }
+
+    fn outer_id() -> u32 {
+        93 // HIL_ACTUATOR_CONTROLS
     }
 
     #[test]

@@ -564,7 +564,8 @@ impl LinkReader {
                 self.decoder.push(&self.buf[..n]);
                 Ok(self.decoder.next_frame())
             }
-            Err(e) if is_timeout(&e) => Ok(None),
+            // Quiet for one poll interval: a candidate still incomplete may be noise.
+            Err(e) if is_timeout(&e) => Ok(self.decoder.next_frame_when_idle()),
             Err(e) => Err(LinkError::io("read from the link", e)),
         }
     }

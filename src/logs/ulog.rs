@@ -403,8 +403,9 @@ fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
 }
 
 /// A message the ULog parser would index past its end (px4-ulog 0.6.1 reads an
-/// add-logged-message's multi id and msg id without checking that its 3 bytes are there;
-/// found by the `ulog` fuzz target): its offset and what was expected, or `None`. Walks
+/// add-logged-message's multi id and msg id, and a parameter's key, without checking that
+/// their bytes are there; found by the `ulog` fuzz target): its offset and what was expected,
+/// or `None`. Walks
 /// the 3-byte message headers after the 16-byte file header, skipping each body.
 fn too_short_message(path: &Path) -> std::io::Result<Option<String>> {
     use std::io::{BufReader, Read, Seek, SeekFrom};
@@ -424,7 +425,24 @@ fn too_short_message(path: &Path) -> std::io::Result<Option<String>> {
                 "the add-logged-message at byte {offset} holds {size} byte(s), at least 3 expected (multi id, msg id)"
             )));
         }
-        r.seek_relative(i64::from(size))?;
+        let mut skip = i64::from(size);
+        if head[2] == b'P' {
+            // A parameter: key length, key, 4-byte value (found by the ulog fuzz target).
+            let mut key_len = [0u8; 1];
+            if size == 0 || r.read_exact(&mut key_len).is_err() {
+                return Ok(Some(format!(
+                    "the parameter message at byte {offset} holds no key length"
+                )));
+            }
+            if 1 + usize::from(key_len[0]) > usize::from(size) {
+                return Ok(Some(format!(
+                    "the parameter message at byte {offset} holds {size} byte(s), but its key alone is {} byte(s) long",
+                    key_len[0]
+                )));
+            }
+            skip -= 1;
+        }
+        r.seek_relative(skip)?;
         offset += 3 + u64::from(size);
     }
 }

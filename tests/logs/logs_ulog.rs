@@ -218,3 +218,23 @@ fn an_add_logged_message_too_short_for_its_ids_is_an_error_not_a_panic() {
         "{err}"
     );
 }
+
+#[test]
+fn a_parameter_whose_key_runs_past_its_message_is_an_error_not_a_panic() {
+    // Found by the `ulog` fuzz target: px4-ulog slices a parameter's value at 1 + key length
+    // without checking that the message holds that many bytes.
+    let mut bytes = b"ULog\x01\x12\x35\x01".to_vec();
+    bytes.extend_from_slice(&1000u64.to_le_bytes());
+    bytes.extend(ulog_message(b'B', &[0; 40]));
+    let mut param = vec![80u8];
+    param.extend_from_slice(b"int32_t SYS_AUTOSTART");
+    bytes.extend(ulog_message(b'P', &param));
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("long-key.ulg");
+    std::fs::write(&bad, &bytes).unwrap();
+    let err = read_ulog(&bad).unwrap_err().to_string();
+    assert!(
+        err.contains("long-key.ulg") && err.contains("parameter message at byte 59"),
+        "{err}"
+    );
+}
