@@ -489,9 +489,9 @@ fn parameters_of_the_rig_and_the_case_are_set_and_confirmed_by_px4_before_arming
     }
 }
 
-/// Fly the hover with the case's `params` (a YAML map) and return the case's error text,
-/// checking that the case ended as an error (not a rig error, not retried).
-fn hover_error_with_params(test: &str, offset: u16, params: &str) -> Option<String> {
+/// Fly the hover with the case's `params` (a YAML map) and return the case's error text and
+/// its record, checking that the case ended as an error (not a rig error, not retried).
+fn hover_error_with_params(test: &str, offset: u16, params: &str) -> Option<(String, Value)> {
     let cases = format!(
         "  - {{id: HOVER, frame: rflysim-quadx-default, faults: [], sequence: hover, params: {params}}}\n"
     );
@@ -501,23 +501,29 @@ fn hover_error_with_params(test: &str, offset: u16, params: &str) -> Option<Stri
     assert_eq!(h["verdict"], "error", "{h}");
     assert_ne!(code, 0);
     assert!(h["attempts"].is_null(), "a case error is not retried: {h}");
-    Some(h["error"].as_str().expect("error text").to_string())
+    Some((
+        h["error"].as_str().expect("error text").to_string(),
+        h.clone(),
+    ))
 }
 
 #[test]
 fn an_unknown_parameter_is_a_case_error_naming_it() {
-    let Some(err) = hover_error_with_params("an_unknown_parameter", 9, "{RFLYSAT_NO_SUCH: 1}")
+    let Some((err, h)) = hover_error_with_params("an_unknown_parameter", 9, "{RFLYSAT_NO_SUCH: 1}")
     else {
         return;
     };
     assert!(err.contains("unknown parameter RFLYSAT_NO_SUCH"), "{err}");
+    // The errored case still records which PX4 it ran on (the certification report's
+    // configuration names it): found missing in a held-out walk.
+    assert_eq!(h["rig_run"]["firmware_version"], "1.15.0-dev", "{h}");
 }
 
 #[test]
 fn a_parameter_that_blocks_arming_is_a_case_error_with_px4s_reason() {
     // COM_OBS_AVOID = 1 makes PX4 require an obstacle-avoidance system before arming; SITL
     // has none, so PX4 refuses to arm and says why.
-    let Some(err) =
+    let Some((err, _)) =
         hover_error_with_params("a_parameter_that_blocks_arming", 10, "{COM_OBS_AVOID: 1}")
     else {
         return;
@@ -526,6 +532,12 @@ fn a_parameter_that_blocks_arming_is_a_case_error_with_px4s_reason() {
     assert!(
         err.contains("Avoidance system not ready"),
         "PX4's reason missing: {err}"
+    );
+    // PX4's lines longer than one STATUSTEXT (50 bytes) come in chunks: quoted whole, not cut
+    // at 50 ("… health failures firs"; found in a held-out walk).
+    assert!(
+        err.contains("Arming denied: Resolve system health failures first"),
+        "{err}"
     );
 }
 
@@ -751,5 +763,128 @@ fn px4_killed_at_random_moments_loses_no_case_and_leaves_no_process() {
         retried >= hits.len(),
         "{retried} retries for {} kills",
         hits.len()
+    );
+}
+
+/// Wait up to `within` for no process of the run under `out` to be left; kill (and name)
+/// whatever is left then.
+fn assert_px4_gone_within(out: &Path, within: Duration, what: &str) {
+    let needle = out.join("artifacts").display().to_string();
+    let deadline = Instant::now() + within;
+    loop {
+        let left = processes_mentioning(&needle);
+        if left.is_empty() {
+            return;
+        }
+        if Instant::now() >= deadline {
+            for pid in &left {
+                let _ = Command::new("kill")
+                    .arg("-KILL")
+                    .arg(pid.to_string())
+                    .status();
+            }
+            panic!("PX4 outlived rflysat ({what}): {left:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn px4_does_not_outlive_an_interrupted_or_killed_rflysat() {
+    // Ctrl-C ends a run at once (exit 130, resume with --resume) and SIGKILL gives rflysat no
+    // say at all: either way the PX4 it started must end with it, not fly on as an orphan
+    // holding its instance's ports (found in a held-out walk: both left PX4 running).
+    let Some(t) = Setup::new("px4_does_not_outlive", &[12], HOVER, "") else {
+        return;
+    };
+    for signal in ["INT", "KILL"] {
+        let out = t.dir.path().join(format!("out-{signal}"));
+        let mut p = start_run(&t.campaign, &out, &t.px4, &[]);
+        let needle = out.join("artifacts").display().to_string();
+        let deadline = Instant::now() + RUN_WATCHDOG;
+        while processes_mentioning(&needle).is_empty() {
+            assert!(Instant::now() < deadline, "PX4 never started");
+            assert!(
+                p.0.try_wait().expect("wait").is_none(),
+                "the run ended before PX4 started"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let sent = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(p.0.id().to_string())
+            .status()
+            .expect("kill");
+        assert!(sent.success());
+        let st = p.0.wait().expect("rflysat ends");
+        assert!(!st.success(), "SIG{signal}: {st:?}");
+        // The kernel ends PX4 with its parent; give a loaded machine time to reap it.
+        assert_px4_gone_within(&out, Duration::from_secs(60), &format!("SIG{signal}"));
+    }
+}
+
+#[test]
+fn the_px4_tree_is_looked_up_in_the_documented_order() {
+    // --px4 DIR, else the rig's px4_dir (relative to the campaign file), else RFLYSAT_PX4. Each
+    // source is shown by a tree that is not a PX4 tree: the error names the one used and where
+    // it came from. No PX4 needed.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let not_trees: Vec<PathBuf> = ["cli", "rig", "env"]
+        .iter()
+        .map(|n| {
+            let d = dir.path().join(format!("not-px4-{n}"));
+            std::fs::create_dir_all(&d).unwrap();
+            d
+        })
+        .collect();
+    let sub = dir.path().join("campaigns");
+    std::fs::create_dir_all(&sub).unwrap();
+    let plain = campaign(&sub, &[13], HOVER, "");
+    let with_rig_dir = sub.join("rig-dir.yaml");
+    let text = std::fs::read_to_string(&plain).unwrap();
+    std::fs::write(
+        &with_rig_dir,
+        text.replace(
+            "connect_timeout_s: 60}",
+            "connect_timeout_s: 60, px4_dir: ../not-px4-rig}",
+        ),
+    )
+    .unwrap();
+    let run = |c: &Path, cli: Option<&Path>, env: Option<&Path>| {
+        let mut cmd = Command::new(BIN);
+        cmd.arg("run")
+            .arg(c)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .env_remove("RFLYSAT_PX4");
+        if let Some(p) = cli {
+            cmd.arg("--px4").arg(p);
+        }
+        if let Some(e) = env {
+            cmd.env("RFLYSAT_PX4", e);
+        }
+        let o = cmd.output().expect("run rflysat");
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        err
+    };
+    let names = |err: &str, tree: &Path, source: &str| {
+        let shown = tree.file_name().unwrap().to_str().unwrap();
+        assert!(err.contains(shown), "`{shown}` not named: {err}");
+        assert!(err.contains(source), "source `{source}` not named: {err}");
+    };
+    let [cli, rig, env] = [&not_trees[0], &not_trees[1], &not_trees[2]];
+    // All three given: --px4 wins.
+    let err = run(&with_rig_dir, Some(cli), Some(env));
+    names(&err, cli, "--px4");
+    // The rig's px4_dir, relative to the campaign's folder, wins over the environment.
+    let err = run(&with_rig_dir, None, Some(env));
+    names(&err, rig, "px4_dir");
+    // The environment alone.
+    let err = run(&plain, None, Some(env));
+    names(&err, env, "RFLYSAT_PX4");
+    assert!(
+        !dir.path().join("out/results.json").exists(),
+        "nothing flown"
     );
 }

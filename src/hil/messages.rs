@@ -60,6 +60,106 @@ pub fn char_text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(&bytes[..end]).trim().to_string()
 }
 
+/// One STATUSTEXT line, whole: the autopilot's severity, its text and the simulated time its
+/// first chunk arrived, s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatusLine {
+    pub severity: mavlink::dialects::common::MavSeverity,
+    pub text: String,
+    pub t_s: f64,
+}
+
+/// Joins STATUSTEXT chunks into lines. A line longer than the message's 50 bytes comes as
+/// chunks with one `id` and `chunk_seq` 0, 1, …, every chunk but the last full; the last one
+/// is NUL-padded, or absent when the line is a whole number of chunks long (PX4 sends nothing
+/// after it). So a full chunk waits for its successor: the line is complete at the first
+/// chunk with a NUL, at any message that does not continue it, or once it has waited
+/// [`StatusTextJoiner::MAX_WAIT_S`] (PX4 sends a line's chunks back to back).
+#[derive(Debug, Default)]
+pub struct StatusTextJoiner {
+    partial: Option<Partial>,
+}
+
+/// The line being joined: its id, the next chunk number it expects, its bytes so far.
+#[derive(Debug)]
+struct Partial {
+    id: u16,
+    next: u8,
+    severity: mavlink::dialects::common::MavSeverity,
+    t_s: f64,
+    bytes: Vec<u8>,
+}
+
+impl Partial {
+    /// The line, without surrounding blanks; `None` when nothing is left.
+    fn line(self) -> Option<StatusLine> {
+        let text = String::from_utf8_lossy(&self.bytes).trim().to_string();
+        (!text.is_empty()).then_some(StatusLine {
+            severity: self.severity,
+            text,
+            t_s: self.t_s,
+        })
+    }
+}
+
+impl StatusTextJoiner {
+    /// Simulated time a line ending in a full chunk waits for another chunk, s.
+    pub const MAX_WAIT_S: f64 = 0.2;
+
+    /// Take one STATUSTEXT received at simulated time `t_s`; returns the lines it completes
+    /// (none, one, or two when it ends a waiting line and is a line of its own).
+    pub fn push(
+        &mut self,
+        st: &mavlink::dialects::common::STATUSTEXT_DATA,
+        t_s: f64,
+    ) -> Vec<StatusLine> {
+        let bytes: &[u8] = &st.text[..];
+        let end = bytes.iter().position(|&b| b == 0);
+        let chunk = &bytes[..end.unwrap_or(bytes.len())];
+        let last = end.is_some();
+        let mut done = Vec::new();
+        if let Some(p) = &mut self.partial
+            && p.id == st.id
+            && p.next == st.chunk_seq
+        {
+            p.bytes.extend_from_slice(chunk);
+            p.next = p.next.wrapping_add(1);
+            if last {
+                done.extend(self.take());
+            }
+            return done;
+        }
+        done.extend(self.take());
+        let p = Partial {
+            id: st.id,
+            next: 1,
+            severity: st.severity,
+            t_s,
+            bytes: chunk.to_vec(),
+        };
+        if last || st.chunk_seq != 0 {
+            // Complete, or a continuation whose start never came: as it stands.
+            done.extend(p.line());
+        } else {
+            self.partial = Some(p);
+        }
+        done
+    }
+
+    /// The waiting line, if it has waited [`Self::MAX_WAIT_S`] at simulated time `t_s`.
+    pub fn stale(&mut self, t_s: f64) -> Option<StatusLine> {
+        match &self.partial {
+            Some(p) if t_s - p.t_s >= Self::MAX_WAIT_S => self.take(),
+            _ => None,
+        }
+    }
+
+    /// The waiting line as it stands (end of the flight).
+    pub fn take(&mut self) -> Option<StatusLine> {
+        self.partial.take().and_then(Partial::line)
+    }
+}
+
 /// AUTOPILOT_VERSION's `flight_sw_version` as text: `major.minor.patch` and the release type
 /// (`-dev`, `-alpha`, `-beta`, `-rc`; nothing for an official release).
 pub fn firmware_version_text(v: u32) -> String {

@@ -59,8 +59,14 @@ impl Px4Tree {
         rig_dir: Option<&Path>,
         campaign_dir: &Path,
     ) -> Result<Option<Px4Tree>, String> {
+        // A tree that does not open is named with where it came from.
+        let from = |source: &str, d: &Path| {
+            Px4Tree::open(d)
+                .map(Some)
+                .map_err(|e| format!("{source}: {e}"))
+        };
         if let Some(d) = cli {
-            return Px4Tree::open(d).map(Some);
+            return from("--px4", d);
         }
         if let Some(d) = rig_dir {
             let d = if d.is_relative() {
@@ -68,10 +74,10 @@ impl Px4Tree {
             } else {
                 d.to_path_buf()
             };
-            return Px4Tree::open(&d).map(Some);
+            return from("the rig's px4_dir", &d);
         }
         match std::env::var_os(PX4_ENV) {
-            Some(d) if !d.is_empty() => Px4Tree::open(Path::new(&d)).map(Some),
+            Some(d) if !d.is_empty() => from(PX4_ENV, Path::new(&d)),
             _ => Ok(None),
         }
     }
@@ -143,6 +149,24 @@ impl Px4Tree {
             // Its own process group: PX4's start-up script and module clients are stopped
             // with it.
             .process_group(0);
+        // PX4 must not outlive rflysat, however rflysat ends (Ctrl-C's immediate exit, SIGTERM,
+        // SIGKILL, a crash): the kernel kills it when the thread that started it is gone. That
+        // thread is the attempt's, which stops PX4 itself at the attempt's end.
+        let parent = std::process::id() as libc::pid_t;
+        // SAFETY: prctl(2), getppid(2) and _exit(2) are async-signal-safe and touch no memory
+        // of the parent; nothing is allocated between fork and exec.
+        unsafe {
+            cmd.pre_exec(move || {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong) != 0 {
+                    return Err(io::Error::last_os_error());
+                }
+                // rflysat died between fork and prctl: the death signal would never come.
+                if libc::getppid() != parent {
+                    libc::_exit(1);
+                }
+                Ok(())
+            });
+        }
         let child = cmd
             .spawn()
             .map_err(|e| format!("start {}: {e}", self.binary().display()))?;

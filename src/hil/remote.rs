@@ -227,6 +227,8 @@ pub struct RemotePilot {
     pub counters: CommandCounters,
     /// What the autopilot said about itself: STATUSTEXT lines, modes, version, refusals.
     words: AutopilotWords,
+    /// STATUSTEXT chunks of a line not yet whole.
+    statustext: super::messages::StatusTextJoiner,
     /// Parameters to set before arming, and the first one that could not be set.
     params: ParamSetter,
     param_failure: Option<ParamFailure>,
@@ -427,6 +429,7 @@ impl RemotePilot {
             words: AutopilotWords::default(),
             params: ParamSetter::default(),
             param_failure: None,
+            statustext: Default::default(),
         })
     }
 
@@ -1141,49 +1144,63 @@ impl RemotePilot {
         &self.words
     }
 
-    /// Read STATUSTEXT, AUTOPILOT_VERSION and mode changes into [`AutopilotWords`] and
-    /// events; ask once for AUTOPILOT_VERSION when the command link is up.
+    /// The flight is over: a line still waiting for a chunk is whole as it stands (its event
+    /// comes too late for the flight's log, its words still count).
+    pub fn flush_words(&mut self) {
+        if let Some(line) = self.statustext.take() {
+            self.on_line(line, &mut Vec::new());
+        }
+    }
+
+    /// One whole STATUSTEXT line: an event, and what it says about failsafes, failures and
+    /// arming refusals.
+    fn on_line(&mut self, line: super::messages::StatusLine, notes: &mut Vec<PilotNote>) {
+        use crate::trace::EventKind;
+        let (t_s, text) = (line.t_s, line.text);
+        let severity = severity_name(line.severity);
+        let (failsafe, detection, refusal) = classify(&text);
+        notes.push(PilotNote::Event(EventKind::AutopilotMessage {
+            severity,
+            text: text.clone(),
+        }));
+        if failsafe {
+            notes.push(PilotNote::Event(EventKind::AutopilotFailsafe {
+                text: text.clone(),
+            }));
+        }
+        if let Some(sensor) = detection {
+            notes.push(PilotNote::Event(EventKind::AutopilotDetected {
+                sensor,
+                text: text.clone(),
+            }));
+        }
+        // Every distinct reason the autopilot gave while the arm was retried: the first is
+        // usually the specific one ("Preflight Fail: …"), later ones generic ("Arming denied:
+        // Resolve system health failures first").
+        if refusal && !self.words.ever_armed && !self.refusals.contains(&text) {
+            self.refusals.push(text.clone());
+            self.words.arm_refusal = Some(self.refusals.join("; "));
+        }
+        if failsafe || detection.is_some() {
+            for x in &mut self.internal {
+                if x.accepted == Some(true) && !x.cleared && x.reaction.is_none() {
+                    x.reaction = Some((t_s, text.clone()));
+                }
+            }
+        }
+        self.words.lines.push((t_s, severity, text));
+    }
+
+    /// Read STATUSTEXT (chunks joined into lines), AUTOPILOT_VERSION and mode changes into
+    /// [`AutopilotWords`] and events; ask once for AUTOPILOT_VERSION when the command link is up.
     fn take_words(&mut self, t_s: f64, notes: &mut Vec<PilotNote>) -> Result<(), LinkError> {
         use crate::trace::EventKind;
         while let Some(m) = self.port.try_recv_other()? {
             match m.msg {
                 MavMessage::STATUSTEXT(st) => {
-                    let text = super::messages::char_text(&st.text[..]);
-                    if text.is_empty() {
-                        continue;
+                    for line in self.statustext.push(&st, t_s) {
+                        self.on_line(line, notes);
                     }
-                    let severity = severity_name(st.severity);
-                    let (failsafe, detection, refusal) = classify(&text);
-                    notes.push(PilotNote::Event(EventKind::AutopilotMessage {
-                        severity,
-                        text: text.clone(),
-                    }));
-                    if failsafe {
-                        notes.push(PilotNote::Event(EventKind::AutopilotFailsafe {
-                            text: text.clone(),
-                        }));
-                    }
-                    if let Some(sensor) = detection {
-                        notes.push(PilotNote::Event(EventKind::AutopilotDetected {
-                            sensor,
-                            text: text.clone(),
-                        }));
-                    }
-                    // Every distinct reason the autopilot gave while the arm was retried: the
-                    // first is usually the specific one ("Preflight Fail: …"), later ones
-                    // generic ("Arming denied: Resolve system health failures first").
-                    if refusal && !self.words.ever_armed && !self.refusals.contains(&text) {
-                        self.refusals.push(text.clone());
-                        self.words.arm_refusal = Some(self.refusals.join("; "));
-                    }
-                    if failsafe || detection.is_some() {
-                        for x in &mut self.internal {
-                            if x.accepted == Some(true) && !x.cleared && x.reaction.is_none() {
-                                x.reaction = Some((t_s, text.clone()));
-                            }
-                        }
-                    }
-                    self.words.lines.push((t_s, severity, text));
                 }
                 MavMessage::PARAM_VALUE(v) if self.param_failure.is_none() => {
                     match self.params.on_value(&v, self.target, Instant::now(), t_s) {
@@ -1203,6 +1220,9 @@ impl RemotePilot {
                 }
                 _ => {}
             }
+        }
+        if let Some(line) = self.statustext.stale(t_s) {
+            self.on_line(line, notes);
         }
         let peer = self.port.status();
         if peer.heartbeats > 0 {

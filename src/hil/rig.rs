@@ -521,6 +521,13 @@ fn fly_recorded(
     run.preroll_steps = stats.preroll_steps;
     run.missed_replies = stats.missed_replies;
     run.params = pilot.params_confirmed().to_vec();
+    pilot.flush_words();
+    let words = pilot.words();
+    // Also for a case error: the configuration flown is part of the evidence either way.
+    if let Some((v, h)) = &words.version {
+        run.firmware_version = Some(v.clone());
+        run.firmware_git_hash = h.clone();
+    }
     if let Some(f) = pilot.param_failure(flown.is_ok()) {
         run.param_failed = Some(f.name.clone());
         return Err(FlightError::InvalidCase {
@@ -529,10 +536,6 @@ fn fly_recorded(
         });
     }
     let words = pilot.words();
-    if let Some((v, h)) = &words.version {
-        run.firmware_version = Some(v.clone());
-        run.firmware_git_hash = h.clone();
-    }
     let outcome = flown?;
     if !words.ever_armed
         && let Some(reason) = &words.arm_refusal

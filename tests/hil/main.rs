@@ -11,6 +11,7 @@ mod hil_emulate;
 mod hil_pty;
 mod hil_run;
 mod hil_sim;
+mod hil_statustext;
 mod hil_tcp;
 #[path = "../px4_common/mod.rs"]
 mod px4_common;
