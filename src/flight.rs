@@ -515,6 +515,9 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
     let mut notes: Vec<PilotNote> = Vec::new();
     let mut step: u64 = 0;
     let mut rest_since: Option<f64> = None;
+    // The step in progress when the fall was first seen (it and the later ones were not
+    // flown as written).
+    let mut fall_step: Option<usize> = None;
     let mut prev_ground = true;
     // The previous step's velocity: its norm is the impact speed (taken only at an impact).
     let mut prev_vel = Vector3::zeros();
@@ -608,6 +611,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
             lp.row(&full, &st);
         }
         if let Some((_, tf)) = lp.acc.fall() {
+            fall_step.get_or_insert(lp.mission.step_index());
             let still = tr.on_ground && tr.vel_ned_mps.norm() < 0.1 && tr.rates_radps.norm() < 0.2;
             if still {
                 let since = *rest_since.get_or_insert(tr.t_s);
@@ -657,6 +661,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         max_time_s: case.max_time_s,
         airborne_at_end,
         link_lost_since,
+        fall: lp.acc.fall().map(|(_, t)| (t, fall_step.unwrap_or(0))),
     };
     let mut outcome = lp.acc.finish(&case.id, case.seed, end_reason, effects);
     outcome.mission = Some(mission_completion(
@@ -680,11 +685,14 @@ struct MissionFlown {
     airborne_at_end: Option<f64>,
     /// Onset (s) of a link loss that was still active when the flight ended.
     link_lost_since: Option<f64>,
+    /// When the vehicle fell, if it did, and the step then in progress.
+    fall: Option<(f64, usize)>,
 }
 
 /// How the flight fell short of its sequence: a `wait_until` that timed out, a `land` never
 /// completed, a flight ended by `max_time_s` (airborne or not) or by a fall before the
-/// sequence completed, a link lost for good without the autopilot taking a failsafe.
+/// sequence completed, a fall while the sequence still ran (its last steps then "completed"
+/// on the ground), a link lost for good without the autopilot taking a failsafe.
 fn mission_completion(
     steps: &[crate::case::Step],
     f: &MissionFlown,
@@ -758,6 +766,23 @@ fn mission_completion(
             detail,
         });
     }
+    // A fall that did not end the flight before the sequence did (the sequence's last wait
+    // ran out on the ground, or max_time_s came first): the steps were not flown as written.
+    if let Some((t, i)) = f.fall
+        && (f.done || f.end_reason == "max_time")
+    {
+        problems.push(MissionProblem {
+            t_s: t,
+            step: (i < n).then_some(i),
+            kind: "fell_during_sequence".into(),
+            detail: format!(
+                "the vehicle fell at {t:.2} s, at step {} of {n} ({}), before the sequence's end ({:.2} s): the rest of it was not flown as written",
+                i + 1,
+                name(i),
+                f.end_t_s
+            ),
+        });
+    }
     if let Some(t0) = f.link_lost_since
         && f.airborne_at_end.is_some()
         && !failsafes.iter().any(|(_, t)| *t >= t0)
@@ -774,7 +799,8 @@ fn mission_completion(
     problems.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     // A `wait_until` that timed out let the sequence move on, but it did not complete as
     // written: it does not count as completed.
-    let reached = f.steps_completed.min(n);
+    // Nor do the step in progress at a fall and the ones after it.
+    let reached = f.steps_completed.min(n).min(f.fall.map_or(n, |(_, i)| i));
     let timed_out = f.timed_out.iter().filter(|(i, _)| *i < reached).count();
     MissionCompletion {
         steps: n,

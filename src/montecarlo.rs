@@ -143,6 +143,50 @@ pub fn defer_gates(families: &mut [FamilyResult]) {
 /// appearance. `pairs` holds each case with its result (`None` if it was not run); a case
 /// whose hash repeats an earlier one is the same flight and is counted once.
 pub fn aggregate(campaign: &Campaign, pairs: &[(&Case, Option<&CaseResult>)]) -> Vec<FamilyResult> {
+    let min_seeds = campaign
+        .monte_carlo
+        .clone()
+        .unwrap_or_default()
+        .min_seeds
+        .max(1);
+    aggregate_where(campaign, pairs, |_, members| members >= min_seeds)
+}
+
+/// A shard's families, every gate deferred (see [`defer_gates`]): the families of the whole
+/// selection `all` (every shard's cases) of at least `min_seeds` cases, each over the seeds
+/// this shard flew (`pairs`), however few. A shard that flew 1 of a family's 4 seeds records
+/// it too, so the shard says the gate is deferred and the merge must decide it (it cannot
+/// drop a family no shard recorded).
+pub fn aggregate_shard(
+    campaign: &Campaign,
+    pairs: &[(&Case, Option<&CaseResult>)],
+    all: &[Case],
+) -> Vec<FamilyResult> {
+    let min_seeds = campaign
+        .monte_carlo
+        .clone()
+        .unwrap_or_default()
+        .min_seeds
+        .max(1);
+    let mut sizes: std::collections::HashMap<String, usize> = Default::default();
+    let mut seen = std::collections::HashSet::new();
+    for c in all.iter().filter(|c| seen.insert(c.hash.as_str())) {
+        *sizes.entry(family_hash(c)).or_default() += 1;
+    }
+    let mut families = aggregate_where(campaign, pairs, |h, _| {
+        sizes.get(h).is_some_and(|n| *n >= min_seeds)
+    });
+    defer_gates(&mut families);
+    families
+}
+
+/// The families of `pairs` (in order of first appearance) that `keep(family hash, members)`
+/// accepts.
+fn aggregate_where(
+    campaign: &Campaign,
+    pairs: &[(&Case, Option<&CaseResult>)],
+    keep: impl Fn(&str, usize) -> bool,
+) -> Vec<FamilyResult> {
     let settings = campaign.monte_carlo.clone().unwrap_or_default();
     let mut order: Vec<String> = Vec::new();
     let mut groups: std::collections::HashMap<String, Vec<(&Case, Option<&CaseResult>)>> =
@@ -163,7 +207,7 @@ pub fn aggregate(campaign: &Campaign, pairs: &[(&Case, Option<&CaseResult>)]) ->
     let mut out = Vec::new();
     for h in order {
         let members = &groups[&h];
-        if members.len() < settings.min_seeds.max(1) {
+        if !keep(&h, members.len()) {
             continue;
         }
         out.push(family(campaign, &settings, &h, members));

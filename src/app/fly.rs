@@ -165,7 +165,9 @@ fn summary(o: &FlightOutcome, r: &CaseResult) -> String {
         "  after the fault  {}\n",
         o.status_after_fault
             .map_or("-".into(), |s| serde_json::to_string(&s)
-                .unwrap_or_default())
+                .unwrap_or_default()
+                .trim_matches('"')
+                .to_string())
     ));
     t.push_str(&format!(
         "  fault effective  {}\n",
@@ -176,6 +178,19 @@ fn summary(o: &FlightOutcome, r: &CaseResult) -> String {
         o.detected,
         opt(o.detection_time_s, "s")
     ));
+    if let Some(m) = r.assessment.as_ref().and_then(|a| a.mission.as_ref()) {
+        let problems: Vec<&str> = m.problems.iter().map(|p| p.detail.as_str()).collect();
+        t.push_str(&format!(
+            "  mission          {} of {} steps completed as written{}\n",
+            m.steps_completed,
+            m.steps,
+            if problems.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", problems.join("; "))
+            }
+        ));
+    }
     if let Some(a) = &r.assessment {
         t.push_str(&format!(
             "  profust          score {:.3}, level {}, P_crash {:.3} (penalty k {})\n",

@@ -262,11 +262,20 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         .iter()
         .zip(output.records.iter().map(Option::as_ref))
         .collect();
-    let mut monte_carlo = crate::montecarlo::aggregate(&campaign, &pairs);
-    if shard.is_some() {
-        // A shard holds only some seeds of a family: the merge decides the family gates.
-        crate::montecarlo::defer_gates(&mut monte_carlo);
-    }
+    let monte_carlo = if shard.is_some() {
+        // A shard holds only some seeds of a family (maybe fewer than `min_seeds`): it
+        // records every family of the whole selection it flew seeds of, and the merge
+        // decides the family gates.
+        let all: Vec<Case> = campaign
+            .cases
+            .iter()
+            .filter(|c| filter.matches(c))
+            .cloned()
+            .collect();
+        crate::montecarlo::aggregate_shard(&campaign, &pairs, &all)
+    } else {
+        crate::montecarlo::aggregate(&campaign, &pairs)
+    };
     // Searches run once: in an unsharded run, or in shard 1.
     let searches = if shard.is_none_or(|s| s.k == 1) {
         run_searches(&campaign, &exec.sil, jobs, req.quiet)?

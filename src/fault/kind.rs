@@ -367,6 +367,14 @@ impl FaultKind {
         out
     }
 
+    /// Whether the flight checks this kind's effect (an `EffectCheck` in the case's
+    /// `effect_checks`, see `sim::effects`). A link loss withholds the mission's commands
+    /// rather than acting on the vehicle: it has no check, and what it did shows in the
+    /// mission's completion (`mission_completed`) instead.
+    pub fn effect_checked(&self) -> bool {
+        !matches!(self, FaultKind::LinkLoss { .. })
+    }
+
     /// The sensor this kind acts on, if it is a sensor fault.
     pub fn sensor(&self) -> Option<Sensor> {
         match self {

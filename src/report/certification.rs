@@ -856,10 +856,16 @@ fn family_rows(results: &Results) -> Vec<FamilyRow> {
         .map(|f| FamilyRow {
             family: f.family.clone(),
             frame: f.frame.clone(),
-            faults: if f.faults.is_empty() {
-                "none".into()
-            } else {
-                f.faults.join(", ")
+            // As every other table names faults (campaign key, then what it is), from the
+            // family's first case; its own list of names if that case is not in the results.
+            faults: match f
+                .case_ids
+                .first()
+                .and_then(|id| results.cases.iter().find(|c| &c.id == id))
+            {
+                Some(c) => fault_list(c),
+                None if f.faults.is_empty() => "none".into(),
+                None => f.faults.join(", "),
             },
             flights: f.flights,
             errors: f.errors,

@@ -474,7 +474,7 @@ fn plot_block(c: &CaseResult, p: &PlotSeries) -> Option<PlotBlock> {
     }
     if !p.profust_h.is_empty() {
         charts.push(chart(
-            "Profust real-time health h: what the score measured (its indicators, weighted as in the score)",
+            "Profust health h: indicators weighted as in the score",
             "health h (–)",
             vec![s("h", &p.profust_t_s, &p.profust_h)],
             &markers,

@@ -37,8 +37,14 @@ fn never(_: &Gates, _: &Campaign) -> Option<String> {
     None
 }
 
-fn no_fault(c: &Campaign) -> bool {
-    c.cases.iter().all(|k| k.faults.is_empty())
+/// No case injects a fault whose effect the flight checks (none at all, or only link losses,
+/// which have no effect check): `require_fault_effective` has nothing it could find ineffective.
+fn no_checked_fault(c: &Campaign) -> bool {
+    !c.cases.iter().any(|k| {
+        k.faults
+            .iter()
+            .any(|f| f.effects.iter().any(|e| e.effect_checked()))
+    })
 }
 
 /// Every gate rflysat knows, in the order reports list them.
@@ -195,8 +201,16 @@ pub const REGISTRY: &[GateDef] = &[
                 .then(|| "require_fault_effective: every fault visibly acted".into())
         },
         cannot_fail: |_, c| {
-            no_fault(c)
-                .then(|| "require_fault_effective cannot fail: no case injects a fault".to_string())
+            no_checked_fault(c).then(|| {
+                if c.cases.iter().all(|k| k.faults.is_empty()) {
+                    "require_fault_effective cannot fail: no case injects a fault".to_string()
+                } else {
+                    "require_fault_effective cannot fail: the only faults injected are link \
+                     losses, which have no effect check (gate their effect with \
+                     `mission_completed`)"
+                        .to_string()
+                }
+            })
         },
         check: |g, a| {
             (g.require_fault_effective && a.fault_effective == Some(false)).then(|| {
@@ -246,7 +260,13 @@ pub const REGISTRY: &[GateDef] = &[
                 )
             })
         },
-        cannot_fail: |_, c| {
+        cannot_fail: |g, c| {
+            if g.max_crash_rate_upper == Some(1.0) {
+                return Some(
+                    "max_crash_rate_upper 1 cannot fail: a crash rate's upper bound is never above 1"
+                        .into(),
+                );
+            }
             let min_seeds = c.monte_carlo.clone().unwrap_or_default().min_seeds.max(1);
             let mut sizes: std::collections::HashMap<String, usize> = Default::default();
             for k in &c.cases {

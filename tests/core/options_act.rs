@@ -42,6 +42,14 @@ const REQ: &str = "requirements: [{id: REQ-1, text: shall keep its score}]";
 const REQ_CASE: &str =
     "cases:\n  - {id: C1, frame: rflysim-quadx-default, faults: [w], sequence: s, traces: [REQ-1]}";
 
+/// The sequence with a `goto` after the injection.
+const GOTO: &str = "  s: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 2}}, inject, {goto: {ned_m: [0, 0, -2]}}, {wait: {s: 3}}, land]";
+/// The sequence with a `velocity` step after the injection.
+const VELOCITY: &str = "  s: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 2}}, inject, {velocity: {ned_mps: [0, 0, 0]}}, {wait: {s: 3}}, land]";
+/// The sequence injecting when a condition holds (the condition [`WU`], time-out 8 s).
+const WAIT_UNTIL: &str = "  s: [arm, {takeoff: {alt_m: 2}}, {wait_until: {condition: {altitude_above: {alt_m: 1.0}}, timeout_s: 8}}, inject, {wait: {s: 3}}, land]";
+const WU: &str = "{altitude_above: {alt_m: 1.0}}";
+
 /// What a row reads from the run.
 enum Read {
     /// A JSON pointer into results.json (absent = null).
@@ -83,6 +91,19 @@ const ROWS: &[Row] = &[
         "defaults.catalog",
         &[(F, "  w: {id: 123542, params: [1]}")],
         (D, "defaults: {max_time_s: 20, catalog: rflysim-2022-code}"),
+        Json("/cases/0/faults/0/effects/0/kind"),
+    ),
+    row(
+        "defaults.catalog (a file path)",
+        &[(F, "  w: {id: 123542, params: [1]}")],
+        (
+            D,
+            concat!(
+                "defaults: {max_time_s: 20, catalog: \"",
+                env!("CARGO_MANIFEST_DIR"),
+                "/fault-catalog/rflysim-2022-code.yaml\"}"
+            ),
+        ),
         Json("/cases/0/faults/0/effects/0/kind"),
     ),
     row(
@@ -334,7 +355,100 @@ const ROWS: &[Row] = &[
         ),
         Json("/cases/0/end_time_s"),
     ),
+    row(
+        "sequences: goto",
+        &[(S, GOTO)],
+        ("ned_m: [0, 0, -2]", "ned_m: [3, 1, -4]"),
+        Json("/cases/0/indicator_scores"),
+    ),
+    row(
+        "sequences: velocity",
+        &[(S, VELOCITY)],
+        ("ned_mps: [0, 0, 0]", "ned_mps: [1, 0, 0]"),
+        Json("/cases/0/indicator_scores"),
+    ),
+    row(
+        "sequences: wait",
+        &[],
+        ("{wait: {s: 3}}", "{wait: {s: 4}}"),
+        Json("/cases/0/end_time_s"),
+    ),
+    row(
+        "sequences: land",
+        &[],
+        (", land]", "]"),
+        Json("/cases/0/end_time_s"),
+    ),
+    row(
+        "sequences: clear (and faults.clear: step)",
+        &[
+            (
+                F,
+                "  w: {kind: motor_efficiency, with: {efficiency: [1, 0.7, 1, 1]}, clear: step}",
+            ),
+            (
+                "inject, {wait: {s: 3}}",
+                "inject, {wait: {s: 1}}, {clear: {fault: w}}, {wait: {s: 2}}",
+            ),
+        ],
+        (
+            "{wait: {s: 1}}, {clear: {fault: w}}, {wait: {s: 2}}",
+            "{wait: {s: 2}}, {clear: {fault: w}}, {wait: {s: 1}}",
+        ),
+        Json("/cases/0/indicator_scores"),
+    ),
+    row(
+        "sequences: wait_until altitude_above",
+        &[(S, WAIT_UNTIL)],
+        (WU, "{altitude_above: {alt_m: 1.5}}"),
+        Json("/cases/0/injection_time_s"),
+    ),
+    row(
+        "sequences: wait_until altitude_below",
+        &[(S, WAIT_UNTIL)],
+        (WU, "{altitude_below: {alt_m: 0.5}}"),
+        Json("/cases/0/injection_time_s"),
+    ),
+    row(
+        "sequences: wait_until at_setpoint",
+        &[(S, WAIT_UNTIL)],
+        (WU, "{at_setpoint: {tolerance_m: 0.05}}"),
+        Json("/cases/0/injection_time_s"),
+    ),
+    row(
+        "sequences: wait_until speed_below",
+        &[(S, WAIT_UNTIL)],
+        (WU, "{speed_below: {speed_mps: 0.05}}"),
+        Json("/cases/0/injection_time_s"),
+    ),
+    row(
+        "sequences: wait_until time_at_least",
+        &[(S, WAIT_UNTIL)],
+        (WU, "{time_at_least: {t_s: 4}}"),
+        Json("/cases/0/injection_time_s"),
+    ),
+    row(
+        "sequences: wait_until landed",
+        &[(S, WAIT_UNTIL)],
+        (WU, "landed"),
+        Json("/cases/0/injection_time_s"),
+    ),
+    row(
+        "sequences: wait_until timeout_s",
+        &[(S, WAIT_UNTIL), (WU, "{altitude_above: {alt_m: 50}}")],
+        ("timeout_s: 8", "timeout_s: 6"),
+        Json("/cases/0/injection_time_s"),
+    ),
     // explicit cases
+    row(
+        "cases.sequence",
+        &[(
+            S,
+            "  s: [arm, {takeoff: {alt_m: 2}}, {wait: {s: 2}}, inject, {wait: {s: 3}}, land]\n  s2: [arm, {takeoff: {alt_m: 3}}, {wait: {s: 2}}, inject, {wait: {s: 4}}, land]",
+        )],
+        ("sequence: s}", "sequence: s2}"),
+        Json("/cases/0/end_time_s"),
+    ),
     row(
         "cases.frame",
         &[],
@@ -453,6 +567,27 @@ const ROWS: &[Row] = &[
             "gates: {no_fall: true}\npopulation: [{name: town, people_per_km2: 1000}]",
         ),
         Json("/cases/0/mtbf_required_h"),
+    ),
+    row(
+        "population (people_per_m2)",
+        &[(
+            G,
+            "gates: {no_fall: true}\npopulation: [{name: town, people_per_m2: 0.001}]",
+        )],
+        ("people_per_m2: 0.001", "people_per_m2: 0.002"),
+        Json("/cases/0/mtbf_required_h"),
+    ),
+    row(
+        "frames (the matrix's frames when it names none)",
+        &[
+            (C, "matrix:\n  faults: [w]\n  sequences: [s]"),
+            (G, "gates: {no_fall: true}\nframes: [rflysim-quadx-default]"),
+        ],
+        (
+            "frames: [rflysim-quadx-default]",
+            "frames: [rflysim-quadx-default, feisi-fs-x200]",
+        ),
+        Json("/campaign/cases_in_campaign"),
     ),
     row(
         "mitigations",
@@ -778,6 +913,33 @@ const ROWS: &[Row] = &[
         Json("/searches/0/threshold"),
     ),
     row(
+        "search.criterion (verdict_pass)",
+        &[
+            (C, SEARCH),
+            (G, "gates: {no_fall: true, min_safety_score: 0.8}"),
+        ],
+        ("criterion: no_fall", "criterion: verdict_pass"),
+        Json("/searches/0/threshold"),
+    ),
+    row(
+        "search.frames",
+        &[(C, SEARCH)],
+        (
+            "frame: rflysim-quadx-default,",
+            "frames: [rflysim-quadx-default, feisi-fs-x200],",
+        ),
+        Json("/searches/1/frame"),
+    ),
+    row(
+        "faults.clear ({after_s})",
+        &[],
+        (
+            F,
+            "  w: {kind: motor_efficiency, with: {efficiency: [1, 0.7, 1, 1]}, clear: {after_s: 1}}",
+        ),
+        Json("/cases/0/indicator_scores"),
+    ),
+    row(
         "search.max_flights",
         &[(C, SEARCH)],
         ("tolerance: 0.2", "tolerance: 0.2, max_flights: 3"),
@@ -983,5 +1145,9 @@ fn every_documented_campaign_option_changes_a_result() {
 // - credibility, cases.real_log: tests/logs/logs_credibility.rs.
 // - name, id: tests/report (report titles, file names); requirements/hazards `text`:
 //   certification.md tables (tests/report/certification_provenance.rs).
-// - search.name, search.fault, search.sequence, search.frames: structural (which search, which
-//   fault is bisected); tests/core/search_bisection.rs.
+// - search.name, search.fault, search.sequence: structural (which search, which fault is
+//   bisected); tests/core/search_bisection.rs.
+// - Values that restate a default change nothing by design: `onset: step`, `clear: never`,
+//   `mitigations: [0]`, `mode: sil`, a bare `inject` against the same named injections (the
+//   same hash), an ID in decimal or hex. `disarm` in the air is refused by the autopilot (as by
+//   PX4; a `command_rejected` event) and after `land` the vehicle is already disarmed.

@@ -98,6 +98,19 @@ fn fly_prints_verdict_score_and_level_and_exits_like_run() {
             out.contains(&format!("verdict          {verdict}")),
             "{out}"
         );
+        // Whether the steps completed as written, and why not; plain words, no JSON quoting.
+        assert!(out.contains("  mission          "), "{out}");
+        if code == 1 {
+            assert!(
+                out.contains("2 of 3 steps completed as written: the vehicle fell at"),
+                "{out}"
+            );
+            assert!(
+                out.contains("  after the fault  lost_control_crashed\n"),
+                "{out}"
+            );
+        }
+        assert!(!out.contains('"'), "{out}");
         let run = rflysat(d, &["run", "c.yaml", "--filter", case, "--out", case, "-q"]);
         assert_eq!(run.status.code(), fly.status.code(), "{case}");
         // The same score and level as the run's results.

@@ -233,3 +233,96 @@ fn shards_defer_the_family_gate_and_the_merge_decides_it_over_every_seed() {
         "the merged results are the whole run's"
     );
 }
+
+/// A shard that flew fewer of a family's seeds than `min_seeds` still records the family's
+/// gate as deferred: otherwise no shard mentions the family, every shard passes, and a merge
+/// that cannot load the campaign any more passes a family that breaks its bound (it had no
+/// deferred gate to refuse on). With `min_seeds: 4`, the 4 seeds of HOV split 1 + 3 over
+/// two shards (by their case hashes), so neither shard alone has a family of 4.
+#[test]
+fn a_shard_with_fewer_seeds_than_min_seeds_still_defers_the_family_gate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let text = format!("{CAMPAIGN}monte_carlo: {{min_seeds: 4}}\n");
+    std::fs::write(dir.join("c.yaml"), &text).unwrap();
+    let mut shards = Vec::new();
+    let mut flown = Vec::new();
+    for k in 1..=2 {
+        let out = format!("shard-{k}");
+        let o = rflysat(
+            dir,
+            &["run", "c.yaml", "--shard", &format!("{k}/2"), "--out", &out],
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        let r: serde_json::Value =
+            serde_json::from_str(&read(&dir.join(&out).join("results.json"))).unwrap();
+        let cases = r["cases"].as_array().map_or(0, Vec::len);
+        flown.push(cases);
+        if cases > 0 {
+            let f = &r["monte_carlo"][0];
+            assert_eq!(f["family"], "HOV", "shard {k} flew {cases} seeds: {r}");
+            assert_eq!(f["flights"], cases, "{f}");
+            assert_eq!(f["gate_deferred"], true, "{f}");
+            assert!(f.get("gate_passed").is_none(), "{f}");
+            assert!(err.contains("DEFERRED monte carlo HOV"), "{err}");
+        }
+        shards.push(out);
+    }
+    assert!(
+        flown.iter().all(|n| *n < 4),
+        "the seeds split over both shards: {flown:?}"
+    );
+    // The campaign file changed since: the merge cannot decide the deferred gate.
+    std::fs::write(dir.join("c.yaml"), format!("{text}# edited\n")).unwrap();
+    let merged = rflysat(dir, &["merge", &shards[0], &shards[1], "--out", "merged"]);
+    assert_eq!(merged.status.code(), Some(2), "{}", stderr(&merged));
+    assert!(stderr(&merged).contains("deferred"), "{}", stderr(&merged));
+    // With the campaign the shards ran, the merge decides it: 0 of 4 crashed, upper 0.49 > 0.3.
+    std::fs::write(dir.join("c.yaml"), &text).unwrap();
+    let merged = rflysat(dir, &["merge", &shards[0], &shards[1], "--out", "merged"]);
+    let err = stderr(&merged);
+    assert_eq!(merged.status.code(), Some(1), "{err}");
+    assert!(err.contains("merge decided monte carlo HOV"), "{err}");
+    assert!(err.contains("FAIL monte carlo HOV"), "{err}");
+}
+
+/// The Monte Carlo table names a family's faults as every other table does: the campaign's
+/// key, then what it is (`breeze (wind_gust)`), not the bare kind that results.json's
+/// family record carries.
+#[test]
+fn the_monte_carlo_table_names_faults_by_their_campaign_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let text = CAMPAIGN
+        .replace(
+            "sequences:",
+            "faults:\n  breeze: {kind: wind_gust, with: {peak_mps: 2, gusts_per_min: 10}, onset: {at_s: 1}}\nsequences:",
+        )
+        .replace("faults: [], sequence: hover", "faults: [breeze], sequence: hover");
+    std::fs::write(dir.join("c.yaml"), text).unwrap();
+    let o = rflysat(dir, &["run", "c.yaml", "--out", "out", "--quiet"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let cert = read(&dir.join("out/certification.md"));
+    let row = cert
+        .lines()
+        .find(|l| l.starts_with("| HOV |"))
+        .unwrap_or_else(|| panic!("no Monte Carlo row for HOV in {cert}"));
+    assert!(row.contains("| breeze (wind_gust) |"), "{row}");
+    // Every chart title of report.html fits its chart: 498 px of a 560 px chart at 12.5 px
+    // bold (about 8.8 px a character), so at most 56 characters; a longer one is cut off on
+    // screen (the health chart's said "…(its indicators, we").
+    let html = read(&dir.join("out/report.html"));
+    let titles: Vec<&str> = html
+        .split("class=\"ct\">")
+        .skip(1)
+        .filter_map(|s| s.split('<').next())
+        .collect();
+    assert!(
+        titles.iter().any(|t| t.starts_with("Profust")),
+        "{titles:?}"
+    );
+    for t in titles {
+        assert!(t.chars().count() <= 56, "chart title too long to show: {t}");
+    }
+}

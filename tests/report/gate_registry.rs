@@ -199,3 +199,79 @@ fn the_registry_names_every_gate_of_the_campaign_format_once() {
             .any(|g| g.name == "max_crash_rate_upper" && g.scope == Scope::Family)
     );
 }
+
+/// `max_crash_rate_upper: 1` passes every family (a Wilson upper bound is never above 1), as
+/// `max_p_crash: 1` passes every case: refused at its key.
+#[test]
+fn a_crash_rate_bound_of_one_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let body = "\
+cases:
+  - {id: W, frame: rflysim-quadx-default, faults: [weak], sequence: hover, seeds: {count: 3}}
+gates: {no_fall: true, max_crash_rate_upper: 1}
+";
+    let o = validate(tmp.path(), body, "validate");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "c.yaml:{}:24: gates.max_crash_rate_upper: max_crash_rate_upper 1 cannot fail",
+            line_of(body, "max_crash_rate_upper")
+        )),
+        "{err}"
+    );
+    let o = validate(
+        tmp.path(),
+        &body.replace("upper: 1}", "upper: 0.99}"),
+        "validate",
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+/// A link loss has no effect check (`fault_effective` stays unset: what it did shows in the
+/// mission's completion), so `require_fault_effective` over link losses alone cannot fail.
+#[test]
+fn require_fault_effective_over_link_losses_alone_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let body = "\
+cases:
+  - {id: L, frame: rflysim-quadx-default, faults: [cut], sequence: hover}
+gates: {no_fall: true, require_fault_effective: true}
+";
+    let text = HEAD.replace(
+        "weak: {kind: motor_efficiency, with: {efficiency: [0.8, 1, 1, 1]}, onset: {at_s: 1}}",
+        "cut: {kind: link_loss, onset: {at_s: 1}}",
+    );
+    std::fs::write(tmp.path().join("c.yaml"), format!("{text}{body}")).unwrap();
+    let o = Command::new(BIN)
+        .args(["validate", "c.yaml"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let line = format!("{text}{body}")
+        .lines()
+        .position(|l| l.contains("require_fault_effective"))
+        .unwrap()
+        + 1;
+    assert!(
+        err.contains(&format!(
+            "c.yaml:{line}:24: gates.require_fault_effective: require_fault_effective cannot fail: the only faults injected are link losses"
+        )),
+        "{err}"
+    );
+    // With a fault the flight checks beside it, the gate can fail: accepted.
+    let both = text.replace(
+        "  cut: {kind: link_loss, onset: {at_s: 1}}\n",
+        "  cut: {kind: link_loss, onset: {at_s: 1}}\n  weak: {kind: motor_efficiency, with: {efficiency: [0.8, 1, 1, 1]}, onset: {at_s: 1}}\n",
+    );
+    let body = body.replace("faults: [cut]", "faults: [cut, weak]");
+    std::fs::write(tmp.path().join("c.yaml"), format!("{both}{body}")).unwrap();
+    let o = Command::new(BIN)
+        .args(["validate", "c.yaml"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -128,3 +128,46 @@ fn without_the_gate_the_problems_are_still_recorded_but_do_not_fail_the_case() {
     assert_eq!(kinds(case(&r, "TIMEOUT")), ["wait_until_timeout"]);
     assert_eq!(case(&r, "TIMEOUT")["verdict"], "pass");
 }
+
+/// A fall that does not end the flight before the sequence does (here motor 1 stops at 2 s,
+/// the vehicle falls at about 2.5 s and the 3 s wait runs out on the ground) did not fly the
+/// sequence as written: recorded, counted short, and the gate fails it — not "3 of 3 steps".
+#[test]
+fn a_fall_while_the_sequence_still_runs_is_a_mission_problem() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = "\
+name: Mission completion
+id: mission-fall
+defaults: {mode: sil, catalog: rflysim-default, seed: 1}
+frames: [rflysim-quadx-default]
+faults:
+  out: {kind: motor_efficiency, with: {efficiency: [0, 1, 1, 1]}, onset: {at_s: 2}}
+sequences:
+  done: [arm, {takeoff: {alt_m: 1}}, {wait: {s: 3}}]
+cases:
+  - {id: FALL, frame: rflysim-quadx-default, faults: [out], sequence: done, max_time_s: 10}
+gates: {mission_completed: true}
+";
+    std::fs::write(tmp.path().join("c.yaml"), text).unwrap();
+    let o = Command::new(BIN)
+        .args(["run", "c.yaml", "--out", "out", "--quiet"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let r: Value = serde_json::from_str(
+        &std::fs::read_to_string(tmp.path().join("out/results.json")).unwrap(),
+    )
+    .unwrap();
+    let c = case(&r, "FALL");
+    assert_eq!(c["is_fall"], true, "{c}");
+    assert_eq!(c["end_reason"], "sequence_end", "{c}");
+    assert_eq!(kinds(c), ["fell_during_sequence"], "{}", c["mission"]);
+    assert_eq!(c["mission"]["problems"][0]["step"], 2, "{}", c["mission"]);
+    assert_eq!(c["mission"]["steps_completed"], 2, "{}", c["mission"]);
+    assert!(
+        err.contains("FAIL FALL: gate mission_completed: 2 of 3 steps completed as written: the vehicle fell at"),
+        "{err}"
+    );
+}
