@@ -244,9 +244,19 @@ pub(super) fn build_kind(
             None
         }
         Err(KindError::UnknownParameter { name: g, hint }) => {
-            let hint = hint
-                .map(|c| format!(" (did you mean `{c}`?)"))
-                .unwrap_or_default();
+            // The closest name when one is close, else every name the kind takes (`faults
+            // show ID` names an ID's floats, which are not always the kind's parameters).
+            let hint = match hint {
+                Some(c) => format!(" (did you mean `{c}`?)"),
+                None => {
+                    let names = crate::fault::params::parameter_names(&k.value);
+                    if names.is_empty() {
+                        ": the kind takes no parameters".to_string()
+                    } else {
+                        format!(": expected {}", names.join(", "))
+                    }
+                }
+            };
             cx.err_at(
                 at_line.0,
                 at_line.1,
