@@ -172,20 +172,38 @@ fn run(campaign: &Path, out: &Path, px4: &Path, extra: &[&str]) -> (i32, Value) 
     finish_run(start_run(campaign, out, px4, extra), out)
 }
 
-/// PIDs of processes whose command line mentions `needle`.
+/// PIDs of processes whose command line mentions `needle` or whose working directory is
+/// under it (PX4's start-up script and module clients name no path, but run in PX4's
+/// working directory).
 fn processes_mentioning(needle: &str) -> Vec<u32> {
     let mut out = Vec::new();
     for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
         let Some(pid) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else {
             continue;
         };
-        if let Ok(cmd) = std::fs::read(e.path().join("cmdline"))
-            && String::from_utf8_lossy(&cmd).contains(needle)
-        {
+        let in_cmdline = std::fs::read(e.path().join("cmdline"))
+            .is_ok_and(|cmd| String::from_utf8_lossy(&cmd).contains(needle));
+        let in_cwd = std::fs::read_link(e.path().join("cwd"))
+            .is_ok_and(|d| d.display().to_string().starts_with(needle));
+        if in_cmdline || in_cwd {
             out.push(pid);
         }
     }
     out
+}
+
+/// PIDs of PX4 itself (`…/bin/px4`, not its guard or module clients) whose command line
+/// mentions `needle`.
+fn px4_servers_mentioning(needle: &str) -> Vec<u32> {
+    processes_mentioning(needle)
+        .into_iter()
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|cmd| {
+                let argv0 = cmd.split(|&b| b == 0).next().unwrap_or(&[]);
+                String::from_utf8_lossy(argv0).ends_with("/bin/px4")
+            })
+        })
+        .collect()
 }
 
 fn assert_no_px4_left(out: &Path) {
@@ -278,6 +296,23 @@ fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
         .expect("PX4's ULog kept");
     let bytes = std::fs::read(out.join(ulog)).expect("ULog readable");
     assert!(bytes.starts_with(b"ULog"), "not a ULog file");
+    // Linked from the reports (relative to OUT, where they are), not only named: report.html
+    // has a link per file in the case's rig cell (its `/` written as `&#x2f;`), certification.md
+    // a row per case in its reproducibility bundle.
+    let html = std::fs::read_to_string(out.join("report.html"))
+        .unwrap()
+        .replace("&#x2f;", "/");
+    let cert = std::fs::read_to_string(out.join("certification.md")).unwrap();
+    for a in &arts {
+        assert!(
+            html.contains(&format!("<a href=\"{a}\">{a}</a>")),
+            "{a} not linked in report.html"
+        );
+        assert!(
+            cert.contains(&format!("[{a}]({a})")),
+            "{a} not linked in certification.md"
+        );
+    }
     // PX4's working directory (parameters, dataman) is gone.
     assert!(
         !out.join("artifacts/.px4-work")
@@ -307,7 +342,7 @@ fn px4_killed_mid_case_is_a_rig_error_and_the_retry_on_a_fresh_px4_passes() {
                     .is_ok_and(|t| t.contains("Takeoff detected"))
             });
         if let Some(e) = took_off {
-            let pids = processes_mentioning(&e.path().display().to_string());
+            let pids = px4_servers_mentioning(&e.path().display().to_string());
             if let Some(&pid) = pids.first() {
                 break pid;
             }
@@ -608,8 +643,8 @@ impl Seeded {
     }
 }
 
-/// PX4 working directories of the run under `out` that have a live process, as
-/// (directory, its PIDs), in name order.
+/// PX4 working directories of the run under `out` that have a live PX4, as (directory,
+/// PX4's PIDs), in name order.
 fn live_px4_workdirs(out: &Path) -> Vec<(PathBuf, Vec<u32>)> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(out.join("artifacts/.px4-work"))
         .into_iter()
@@ -620,7 +655,7 @@ fn live_px4_workdirs(out: &Path) -> Vec<(PathBuf, Vec<u32>)> {
     dirs.sort();
     dirs.into_iter()
         .filter_map(|d| {
-            let pids = processes_mentioning(&d.display().to_string());
+            let pids = px4_servers_mentioning(&d.display().to_string());
             (!pids.is_empty()).then_some((d, pids))
         })
         .collect()

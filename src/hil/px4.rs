@@ -170,20 +170,53 @@ impl Px4Tree {
         let child = cmd
             .spawn()
             .map_err(|e| format!("start {}: {e}", self.binary().display()))?;
-        Ok(Px4Process {
+        let mut p = Px4Process {
             child: Some(child),
+            guard: None,
             workdir: workdir.to_path_buf(),
             console: console_path,
             started: Instant::now(),
             exit: None,
-        })
+        };
+        // The death signal ends PX4 itself; its start-up script and the module clients it runs
+        // are ended by the guard (stopped with PX4 if it cannot start).
+        let pgid = p.pid().unwrap_or(0);
+        p.guard = Some(
+            spawn_guard(pgid, workdir).map_err(|e| format!("start PX4's guard (/bin/sh): {e}"))?,
+        );
+        Ok(p)
     }
+}
+
+/// A watcher of one PX4 that kills PX4's whole process group (PX4, its start-up script, the
+/// module clients the script runs) once rflysat is gone. It blocks reading a pipe only rflysat
+/// holds open (close-on-exec: no other child inherits it), so it wakes however rflysat ends —
+/// the kernel closes the pipe — and then kills the group. Its own process group keeps a
+/// terminal's Ctrl-C from ending it first. rflysat stops it before stopping PX4 itself, so it
+/// never signals a group after PX4 is reaped. Its command line names PX4's working directory.
+fn spawn_guard(pgid: u32, workdir: &Path) -> io::Result<Child> {
+    if pgid == 0 {
+        return Err(io::Error::other("PX4 has no process id"));
+    }
+    Command::new("/bin/sh")
+        .arg("-c")
+        .arg("read _; kill -9 -\"$1\"")
+        .arg("rflysat-px4-guard")
+        .arg(pgid.to_string())
+        .arg(workdir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .process_group(0)
+        .spawn()
 }
 
 /// A running PX4; stopped and reaped when dropped.
 #[derive(Debug)]
 pub struct Px4Process {
     child: Option<Child>,
+    /// [`spawn_guard`]'s watcher; its stdin is the pipe it waits on.
+    guard: Option<Child>,
     workdir: PathBuf,
     console: PathBuf,
     pub started: Instant,
@@ -264,6 +297,10 @@ impl Px4Process {
     /// Stop PX4: SIGTERM to its process group, SIGKILL after a grace period, reap. Returns
     /// PX4's CPU time (s) measured just before the stop, if readable.
     pub fn stop(&mut self) -> Option<f64> {
+        if let Some(mut g) = self.guard.take() {
+            let _ = g.kill();
+            let _ = g.wait();
+        }
         let cpu = self.cpu_s();
         let Some(mut child) = self.child.take() else {
             return cpu;

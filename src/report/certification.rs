@@ -164,6 +164,14 @@ pub struct Deviation {
     pub detail: String,
 }
 
+/// The autopilot's own records of one case (PX4's console and ULogs), relative to the
+/// report's folder.
+#[derive(Debug, Clone, Serialize)]
+pub struct AutopilotFiles {
+    pub case: String,
+    pub files: Vec<String>,
+}
+
 /// The whole report, ready for a template.
 #[derive(Debug, Clone, Serialize)]
 pub struct Certification {
@@ -202,6 +210,9 @@ pub struct Certification {
     pub measured: String,
     pub counts: VerdictCounts,
     pub results: Vec<ResultRow>,
+    /// Cases whose rig kept the autopilot's own records (PX4 SITL rigs rflysat started).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub autopilot_files: Vec<AutopilotFiles>,
     pub families: Vec<FamilyRow>,
     pub searches: Vec<SearchRow>,
     /// Did the gate pass ([`crate::results::outcome::Outcome`])? And every failure, one line each.
@@ -564,6 +575,17 @@ impl Certification {
             measured: meta.assessment.measured_text(),
             counts,
             results: results_rows,
+            autopilot_files: results
+                .cases
+                .iter()
+                .filter_map(|c| {
+                    let run = c.rig_run.as_ref()?;
+                    (!run.artifacts.is_empty()).then(|| AutopilotFiles {
+                        case: c.id.clone(),
+                        files: run.artifacts.clone(),
+                    })
+                })
+                .collect(),
             families,
             searches,
             passed: outcome.passed(),

@@ -256,6 +256,17 @@ struct CaseRow {
     id: String,
     verdict: String,
     cells: Vec<String>,
+    /// The autopilot's own records (PX4's console and ULogs), relative to the output folder
+    /// where report.html is: linked from the rig cell.
+    files: Vec<String>,
+}
+
+/// 1-based position of the rig cell in [`CASE_COLUMNS`] (the template's `loop.index`).
+fn rig_column() -> usize {
+    CASE_COLUMNS
+        .iter()
+        .position(|c| *c == "rig / attempts")
+        .map_or(0, |i| i + 1)
 }
 
 #[derive(Serialize)]
@@ -305,14 +316,8 @@ fn case_cells(c: &CaseResult) -> Vec<String> {
     if !c.attempts.is_empty() {
         rig.push_str(&format!(" (earlier: {})", c.attempts.join(", ")));
     }
-    if let Some(run) = &c.rig_run {
-        if let Some(v) = &run.firmware_version {
-            rig.push_str(&format!("; firmware {v}"));
-        }
-        if !run.artifacts.is_empty() {
-            // Relative to the output directory, where report.html is.
-            rig.push_str(&format!("; files: {}", run.artifacts.join(", ")));
-        }
+    if let Some(v) = c.rig_run.as_ref().and_then(|r| r.firmware_version.as_ref()) {
+        rig.push_str(&format!("; firmware {v}"));
     }
     let mut cells = vec![
         c.id.clone(),
@@ -745,6 +750,11 @@ pub fn render_compared_with(
             id: c.id.clone(),
             verdict: c.verdict.as_str().to_string(),
             cells: case_cells(c),
+            files: c
+                .rig_run
+                .as_ref()
+                .map(|r| r.artifacts.clone())
+                .unwrap_or_default(),
         })
         .collect();
     let compact_json = if large {
@@ -790,6 +800,7 @@ pub fn render_compared_with(
         counts => v(counts),
         worst => v(&worst),
         columns => v(&CASE_COLUMNS[..]),
+        rig_column => rig_column(),
         rows => v(&rows),
         plots => v(&plots),
         no_plots => v(&no_plots),
