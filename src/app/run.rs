@@ -173,6 +173,14 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         None
     };
     let campaign = campaign;
+    // Every case selected (no filter, no shard: the usual run): fly the campaign's own list
+    // rather than a copy of it (a case holds its frame, faults and steps: ~2 KB each).
+    let selected: std::borrow::Cow<'_, [Case]> = if selected.len() == campaign.cases.len() {
+        drop(selected);
+        std::borrow::Cow::Borrowed(&campaign.cases)
+    } else {
+        std::borrow::Cow::Owned(selected)
+    };
     let out = req
         .out
         .clone()

@@ -835,15 +835,24 @@ fn compact_json(results: &Results, full: &std::collections::HashSet<&str>) -> St
         t.1.insert(s, t.0.len() - 1);
         t.0.len() - 1
     }
+    fn json<T: Serialize + ?Sized>(out: &mut String, v: &T) {
+        // Serialising plain strings, numbers and lists of them cannot fail.
+        out.push_str(&serde_json::to_string(v).unwrap_or_default());
+    }
     let mut frames: Table = Default::default();
     let mut faults: Table = Default::default();
-    let cases: Vec<serde_json::Value> = results
-        .cases
-        .iter()
-        .map(|c| {
-            let a = c.assessment.as_ref();
-            serde_json::json!([
-                c.id,
+    // Each case's row is written as it is made (a JSON value per case cost ~1 KB a case);
+    // the keys in serde_json's order (sorted), as the object was written before.
+    let mut out = String::from("{\"cases\":[");
+    for (i, c) in results.cases.iter().enumerate() {
+        let a = c.assessment.as_ref();
+        if i > 0 {
+            out.push(',');
+        }
+        json(
+            &mut out,
+            &(
+                &c.id,
                 c.verdict.as_str(),
                 index(&mut frames, c.frame.clone()),
                 index(&mut faults, fault_list(c)),
@@ -853,17 +862,89 @@ fn compact_json(results: &Results, full: &std::collections::HashSet<&str>) -> St
                 a.map_or(String::new(), |a| fixed(a.safety_score, 3)),
                 a.map_or("", |a| a.safety_level.as_str()),
                 u8::from(full.contains(c.id.as_str())),
-            ])
-        })
-        .collect();
-    serde_json::json!({"frames": frames.0, "faults": faults.0, "cases": cases})
-        .to_string()
-        .replace("</", "<\\/")
+            ),
+        );
+    }
+    out.push_str("],\"faults\":");
+    json(&mut out, &faults.0);
+    out.push_str(",\"frames\":");
+    json(&mut out, &frames.0);
+    out.push('}');
+    out.replace("</", "<\\/")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The compact table written row by row equals the JSON value it was built as before.
+    #[test]
+    fn the_compact_table_is_the_json_value_written_row_by_row() {
+        use crate::results::sample;
+        let mut cases: Vec<CaseResult> = (0..7)
+            .map(|i| {
+                let v = if i % 3 == 0 {
+                    crate::results::Verdict::Fail
+                } else {
+                    crate::results::Verdict::Pass
+                };
+                let mut c = sample::case(
+                    i,
+                    &format!("C</{i}"),
+                    v,
+                    Some(sample::assessment(
+                        i % 3 == 0,
+                        0.1 * i as f64,
+                        crate::results::SafetyLevel::Slight,
+                    )),
+                );
+                c.frame = format!("f{}", i % 2);
+                c
+            })
+            .collect();
+        cases[4].assessment = None;
+        cases[4].verdict = crate::results::Verdict::Error;
+        let results = Results {
+            campaign: sample::meta("k", 7),
+            cases,
+            searches: vec![],
+            monte_carlo: vec![],
+            twin: None,
+        };
+        let full: std::collections::HashSet<&str> = ["C</1", "C</4"].into_iter().collect();
+        let mut frames: Vec<String> = vec![];
+        let mut faults: Vec<String> = vec![];
+        let rows: Vec<serde_json::Value> = results
+            .cases
+            .iter()
+            .map(|c| {
+                let a = c.assessment.as_ref();
+                let at = |t: &mut Vec<String>, s: String| {
+                    t.iter().position(|x| *x == s).unwrap_or_else(|| {
+                        t.push(s);
+                        t.len() - 1
+                    })
+                };
+                serde_json::json!([
+                    c.id,
+                    c.verdict.as_str(),
+                    at(&mut frames, c.frame.clone()),
+                    at(&mut faults, fault_list(c)),
+                    a.map_or("", |a| yes_no(Some(a.is_fall))),
+                    a.and_then(|a| a.status_after_fault.as_deref())
+                        .unwrap_or_default(),
+                    a.map_or(String::new(), |a| fixed(a.safety_score, 3)),
+                    a.map_or("", |a| a.safety_level.as_str()),
+                    u8::from(full.contains(c.id.as_str())),
+                ])
+            })
+            .collect();
+        let value = serde_json::json!({"frames": frames, "faults": faults, "cases": rows})
+            .to_string()
+            .replace("</", "<\\/");
+        assert_eq!(compact_json(&results, &full), value);
+        assert!(!value.contains("</"));
+    }
 
     #[test]
     fn the_case_table_has_one_cell_per_column() {

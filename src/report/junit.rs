@@ -45,23 +45,7 @@ pub fn build_with(results: &Results, flights: Option<&std::path::Path>) -> Repor
         report.add_test_suite(TestSuite::new(id.as_str()));
     }
     for frame in &frames {
-        let name = if frames.len() > 1 {
-            classname(id, frame)
-        } else {
-            id.clone()
-        };
-        let mut suite = TestSuite::new(name);
-        suite.add_property(Property::new("campaign", id.as_str()));
-        suite.add_property(Property::new("frame", *frame));
-        suite.add_property(Property::new(
-            "rflysat_version",
-            results.campaign.rflysat_version.as_str(),
-        ));
-        suite.add_property(Property::new(
-            "campaign_sha256",
-            results.campaign.source_sha256.as_str(),
-        ));
-        suite.add_property(Property::new("catalog", results.campaign.catalog.as_str()));
+        let mut suite = suite_head(results, frames.len(), frame);
         for case in results.cases.iter().filter(|c| c.frame == *frame) {
             suite.add_test_case(test_case(id, case, flights));
         }
@@ -159,6 +143,103 @@ fn campaign_suite(results: &Results) -> Option<TestSuite> {
     suite.add_property(Property::new("campaign", id.as_str()));
     suite.add_test_cases(cases);
     Some(suite)
+}
+
+/// Writes `junit.xml` to `w` case by case, each testcase serialised on its own as it is
+/// written, so memory does not grow with the number of cases (quick-junit's [`Report`] holds
+/// every testcase and its serialised text at once: hundreds of MB at 100,000 cases). The
+/// bytes are those of [`render_with`]: the suites' start tags and properties, the campaign
+/// suite and the closing tags come from quick-junit's serialisation of the report without its
+/// testcases (their counts set), and each testcase from quick-junit's serialisation of a
+/// one-testcase report, cut at its element.
+pub fn write_with(
+    results: &Results,
+    flights: Option<&std::path::Path>,
+    w: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    let id = &results.campaign.id;
+    let frames = frames(results);
+    let xml = |r: &Report| r.to_string().map_err(std::io::Error::other);
+    if frames.is_empty() {
+        return w.write_all(
+            render_with(results, flights)
+                .map_err(std::io::Error::other)?
+                .as_bytes(),
+        );
+    }
+    // The report without its testcases: each frame's suite with its counts and properties.
+    let mut skeleton = Report::new(id.as_str());
+    for frame in &frames {
+        let mut suite = suite_head(results, frames.len(), frame);
+        for case in results.cases.iter().filter(|c| c.frame == *frame) {
+            suite.tests += 1;
+            match case.verdict {
+                Verdict::Pass => {}
+                Verdict::Fail => suite.failures += 1,
+                Verdict::Error | Verdict::RigError => suite.errors += 1,
+            }
+        }
+        skeleton.add_test_suite(suite);
+    }
+    if let Some(suite) = campaign_suite(results) {
+        skeleton.add_test_suite(suite);
+    }
+    let text = xml(&skeleton)?;
+    // Every frame suite has properties, so each ends with its own closing tag, in order.
+    const SUITE_END: &str = "\n    </testsuite>";
+    const CASE_START: &str = "\n        <testcase";
+    let mut at = 0;
+    for frame in &frames {
+        // `at` is the previous suite's end tag (or the start): look past it.
+        let from = if at == 0 { 0 } else { at + SUITE_END.len() };
+        let end = from
+            + text[from..]
+                .find(SUITE_END)
+                .ok_or_else(|| std::io::Error::other("junit: a testsuite without its end tag"))?;
+        w.write_all(&text.as_bytes()[at..end])?;
+        for case in results.cases.iter().filter(|c| c.frame == *frame) {
+            let mut one = TestSuite::new("");
+            one.add_test_case(test_case(id, case, flights));
+            let mut r = Report::new("");
+            r.add_test_suite(one);
+            let t = xml(&r)?;
+            let (Some(from), Some(to)) = (t.find(CASE_START), t.rfind(SUITE_END)) else {
+                return Err(std::io::Error::other(
+                    "junit: a testcase not in its testsuite",
+                ));
+            };
+            w.write_all(&t.as_bytes()[from..to])?;
+        }
+        at = end;
+    }
+    w.write_all(&text.as_bytes()[at..])?;
+    if !text.ends_with('\n') {
+        w.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
+/// A frame's testsuite without its testcases: name and properties.
+fn suite_head(results: &Results, n_frames: usize, frame: &str) -> TestSuite {
+    let id = &results.campaign.id;
+    let name = if n_frames > 1 {
+        classname(id, frame)
+    } else {
+        id.clone()
+    };
+    let mut suite = TestSuite::new(name);
+    suite.add_property(Property::new("campaign", id.as_str()));
+    suite.add_property(Property::new("frame", frame));
+    suite.add_property(Property::new(
+        "rflysat_version",
+        results.campaign.rflysat_version.as_str(),
+    ));
+    suite.add_property(Property::new(
+        "campaign_sha256",
+        results.campaign.source_sha256.as_str(),
+    ));
+    suite.add_property(Property::new("catalog", results.campaign.catalog.as_str()));
+    suite
 }
 
 /// Renders `junit.xml`.

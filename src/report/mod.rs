@@ -20,7 +20,6 @@ pub mod svg;
 mod templates;
 mod text;
 
-use crate::basics::fs::write_atomic;
 use crate::results::Results;
 use crate::results::fmea::Scale;
 use sha2::{Digest, Sha256};
@@ -127,8 +126,7 @@ pub fn write_all_digested(
         flights_dir: ReportOptions::flights_of(out_dir),
         ..ReportOptions::default()
     };
-    let rendered = render_digested(results, results_digest, &opts, None)?;
-    write_rendered(&rendered, out_dir)
+    write_digested(results, results_digest, &opts, None, out_dir)
 }
 
 /// Writes every report given the exact bytes of the results file (hashed into the report id
@@ -159,20 +157,111 @@ pub fn write_all_compared(
     opts: &ReportOptions,
     baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Vec<PathBuf>> {
-    let rendered = render_all_compared(results, results_json, opts, baseline)?;
-    write_rendered(&rendered, out_dir)
+    let digest = certification::Digest::of(RESULTS_FILE, results_json);
+    write_digested(results, digest, opts, baseline, out_dir)
 }
 
-/// Writes rendered outputs into `out_dir` (created if missing); returns the paths.
-fn write_rendered(rendered: &Rendered, out_dir: &Path) -> io::Result<Vec<PathBuf>> {
+/// Renders every output straight into its file in `out_dir` (created if missing), one at a
+/// time: junit.xml case by case ([`junit::write_with`]), each other file dropped once
+/// written, so no two reports are in memory together. Returns the paths.
+fn write_digested(
+    results: &Results,
+    results_digest: certification::Digest,
+    opts: &ReportOptions,
+    baseline: Option<html::Baseline<'_>>,
+    out_dir: &Path,
+) -> io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(out_dir)?;
-    let mut paths = Vec::with_capacity(rendered.files.len());
-    for (name, bytes) in &rendered.files {
-        let path = out_dir.join(name);
-        write_atomic(&path, bytes)?;
-        paths.push(path);
+    let mut sink = DirSink {
+        dir: out_dir,
+        paths: Vec::new(),
+    };
+    render_into(results, results_digest, opts, baseline, &mut sink)?;
+    Ok(sink.paths)
+}
+
+/// Where [`render_into`] puts each output: `fill` writes its bytes; the sink returns their
+/// digest.
+trait Sink {
+    fn put(
+        &mut self,
+        name: &'static str,
+        fill: &mut dyn FnMut(&mut dyn io::Write) -> io::Result<()>,
+    ) -> io::Result<certification::Digest>;
+}
+
+/// Outputs kept in memory ([`render_all`]).
+struct MemorySink(Vec<(&'static str, Vec<u8>)>);
+
+impl Sink for MemorySink {
+    fn put(
+        &mut self,
+        name: &'static str,
+        fill: &mut dyn FnMut(&mut dyn io::Write) -> io::Result<()>,
+    ) -> io::Result<certification::Digest> {
+        let mut bytes = Vec::new();
+        fill(&mut bytes)?;
+        let d = certification::Digest::of(name, &bytes);
+        self.0.push((name, bytes));
+        Ok(d)
     }
-    Ok(paths)
+}
+
+/// Outputs written atomically into a directory, hashed as they pass.
+struct DirSink<'a> {
+    dir: &'a Path,
+    paths: Vec<PathBuf>,
+}
+
+impl Sink for DirSink<'_> {
+    fn put(
+        &mut self,
+        name: &'static str,
+        fill: &mut dyn FnMut(&mut dyn io::Write) -> io::Result<()>,
+    ) -> io::Result<certification::Digest> {
+        let path = self.dir.join(name);
+        let mut digest = None;
+        crate::basics::fs::write_atomic_with(&path, |w| {
+            let mut h = Hashing {
+                inner: w,
+                hasher: Sha256::new(),
+                bytes: 0,
+            };
+            fill(&mut h)?;
+            digest = Some(certification::Digest {
+                file: name.to_string(),
+                sha256: h
+                    .hasher
+                    .finalize()
+                    .iter()
+                    .map(|b| format!("{b:02x}"))
+                    .collect(),
+                bytes: h.bytes,
+            });
+            Ok(())
+        })?;
+        self.paths.push(path);
+        digest.ok_or_else(|| io::Error::other(format!("{name}: nothing was written")))
+    }
+}
+
+/// A writer that hashes and counts what passes through it.
+struct Hashing<'a> {
+    inner: &'a mut dyn io::Write,
+    hasher: Sha256,
+    bytes: usize,
+}
+
+impl io::Write for Hashing<'_> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        self.bytes += n;
+        Ok(n)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
 }
 
 /// [`render_all`] with an optional baseline comparison in `report.html`.
@@ -193,18 +282,30 @@ fn render_digested(
     opts: &ReportOptions,
     baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Rendered> {
+    let mut sink = MemorySink(Vec::new());
+    render_into(results, results_digest, opts, baseline, &mut sink)?;
+    Ok(Rendered { files: sink.0 })
+}
+
+/// Renders every output into `sink`, in the order they are written.
+fn render_into(
+    results: &Results,
+    results_digest: certification::Digest,
+    opts: &ReportOptions,
+    baseline: Option<html::Baseline<'_>>,
+    sink: &mut dyn Sink,
+) -> io::Result<()> {
     let flights = opts.flights_dir.as_deref();
-    let junit = junit::render_with(results, flights).map_err(io::Error::other)?;
+    let junit = sink.put(JUNIT_FILE, &mut |w| junit::write_with(results, flights, w))?;
     let table = fmea::FmeaTable::from_results(results, opts.fmea_scale);
-    let fmea_csv = table.to_csv();
-    let fmea_md = table.to_markdown();
+    let fmea_csv = sink.put(FMEA_CSV_FILE, &mut |w| {
+        w.write_all(table.to_csv().as_bytes())
+    })?;
+    let fmea_md = sink.put(FMEA_MD_FILE, &mut |w| {
+        w.write_all(table.to_markdown().as_bytes())
+    })?;
     let results_sha256 = results_digest.sha256.clone();
-    let digests = vec![
-        results_digest,
-        certification::Digest::of(JUNIT_FILE, junit.as_bytes()),
-        certification::Digest::of(FMEA_CSV_FILE, fmea_csv.as_bytes()),
-        certification::Digest::of(FMEA_MD_FILE, fmea_md.as_bytes()),
-    ];
+    let digests = vec![results_digest, junit, fmea_csv, fmea_md];
     let mut cert = certification::Certification::build(
         results,
         &results_sha256,
@@ -213,21 +314,17 @@ fn render_digested(
         &opts.provenance,
     );
     // report.html shows the certification report, so it cannot carry its own digest; the
-    // markdown report, rendered after it, does.
+    // markdown report, rendered after it, does. It is rendered first and written last (the
+    // order of the outputs).
     let html = html::render_compared_with(results, &table, &cert, baseline, flights)
         .map_err(io::Error::other)?;
     cert.digests
         .push(certification::Digest::of(HTML_FILE, html.as_bytes()));
     let cert_md = certification::render_markdown(&cert).map_err(io::Error::other)?;
-    Ok(Rendered {
-        files: vec![
-            (JUNIT_FILE, junit.into_bytes()),
-            (FMEA_CSV_FILE, fmea_csv.into_bytes()),
-            (FMEA_MD_FILE, fmea_md.into_bytes()),
-            (CERTIFICATION_FILE, cert_md.into_bytes()),
-            (HTML_FILE, html.into_bytes()),
-        ],
-    })
+    sink.put(CERTIFICATION_FILE, &mut |w| w.write_all(cert_md.as_bytes()))?;
+    drop(cert_md);
+    sink.put(HTML_FILE, &mut |w| w.write_all(html.as_bytes()))?;
+    Ok(())
 }
 
 /// The bytes `rflysat run` writes for `results` ([`Results::write_json`]).
