@@ -115,9 +115,13 @@ pub fn check_campaign(campaign: &Campaign, text: &str) -> (Vec<Diagnostic>, Vec<
         }
     }
     let mut warnings = Vec::new();
-    if crate::results::gates::enabled(&campaign.gates)
-        .next()
-        .is_none()
+    // Searches judge their own flights (a search that is not `found` fails the run), so a
+    // campaign of searches only has nothing the warning is about.
+    let plain_cases = !campaign.cases.is_empty() || campaign.searches.is_empty();
+    if plain_cases
+        && crate::results::gates::enabled(&campaign.gates)
+            .next()
+            .is_none()
     {
         let (line, col) = block(text, "gates").unwrap_or((1, 1));
         warnings.push(Diagnostic::new(

@@ -139,16 +139,23 @@ pub fn defer_gates(families: &mut [FamilyResult]) {
     }
 }
 
+/// The campaign's `monte_carlo.min_seeds` (at least 1).
+fn min_seeds(campaign: &Campaign) -> usize {
+    campaign
+        .monte_carlo
+        .as_ref()
+        .map_or_else(
+            || crate::campaign::MonteCarlo::default().min_seeds,
+            |m| m.min_seeds,
+        )
+        .max(1)
+}
+
 /// Aggregate the flown cases into families of at least `min_seeds` cases, in order of first
 /// appearance. `pairs` holds each case with its result (`None` if it was not run); a case
 /// whose hash repeats an earlier one is the same flight and is counted once.
 pub fn aggregate(campaign: &Campaign, pairs: &[(&Case, Option<&CaseResult>)]) -> Vec<FamilyResult> {
-    let min_seeds = campaign
-        .monte_carlo
-        .clone()
-        .unwrap_or_default()
-        .min_seeds
-        .max(1);
+    let min_seeds = min_seeds(campaign);
     aggregate_where(campaign, pairs, |_, members| members >= min_seeds)
 }
 
@@ -162,12 +169,7 @@ pub fn aggregate_shard(
     pairs: &[(&Case, Option<&CaseResult>)],
     all: &[Case],
 ) -> Vec<FamilyResult> {
-    let min_seeds = campaign
-        .monte_carlo
-        .clone()
-        .unwrap_or_default()
-        .min_seeds
-        .max(1);
+    let min_seeds = min_seeds(campaign);
     let mut sizes: std::collections::HashMap<String, usize> = Default::default();
     let mut seen = std::collections::HashSet::new();
     for c in all.iter().filter(|c| seen.insert(c.hash.as_str())) {

@@ -29,6 +29,16 @@ fn validate(dir: &Path, body: &str, command: &str) -> Output {
     c.output().unwrap()
 }
 
+/// `rflysat validate` on a campaign of the whole `text` (not built on HEAD).
+fn validate_text(dir: &Path, text: &str) -> Output {
+    std::fs::write(dir.join("c.yaml"), text).unwrap();
+    Command::new(BIN)
+        .args(["validate", "c.yaml"])
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -97,12 +107,7 @@ gates: {no_fall: true, mtbf_required_le_claimed: true}
         "faults:\n  weak: {kind: motor_efficiency, with: {efficiency: [0.8, 1, 1, 1]}, onset: {at_s: 1}}\n",
         "",
     );
-    std::fs::write(tmp.path().join("c.yaml"), format!("{text}{body}")).unwrap();
-    let o = Command::new(BIN)
-        .args(["validate", "c.yaml"])
-        .current_dir(tmp.path())
-        .output()
-        .unwrap();
+    let o = validate_text(tmp.path(), &format!("{text}{body}"));
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
@@ -170,6 +175,19 @@ cases:
         err.contains("warning: no gate configured: every flown case will pass"),
         "{err}"
     );
+}
+
+/// A search fails the run when it is not `found`, so a campaign of searches only (like the
+/// shipped safety-margin.yaml) is not told that every case will pass.
+#[test]
+fn a_campaign_of_searches_only_gets_no_no_gate_warning() {
+    let o = Command::new(BIN)
+        .args(["validate", "campaigns/safety-margin.yaml"])
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("no gate configured"), "{err}");
 }
 
 #[test]
@@ -242,12 +260,7 @@ gates: {no_fall: true, require_fault_effective: true}
         "weak: {kind: motor_efficiency, with: {efficiency: [0.8, 1, 1, 1]}, onset: {at_s: 1}}",
         "cut: {kind: link_loss, onset: {at_s: 1}}",
     );
-    std::fs::write(tmp.path().join("c.yaml"), format!("{text}{body}")).unwrap();
-    let o = Command::new(BIN)
-        .args(["validate", "c.yaml"])
-        .current_dir(tmp.path())
-        .output()
-        .unwrap();
+    let o = validate_text(tmp.path(), &format!("{text}{body}"));
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     let line = format!("{text}{body}")
@@ -267,11 +280,6 @@ gates: {no_fall: true, require_fault_effective: true}
         "  cut: {kind: link_loss, onset: {at_s: 1}}\n  weak: {kind: motor_efficiency, with: {efficiency: [0.8, 1, 1, 1]}, onset: {at_s: 1}}\n",
     );
     let body = body.replace("faults: [cut]", "faults: [cut, weak]");
-    std::fs::write(tmp.path().join("c.yaml"), format!("{both}{body}")).unwrap();
-    let o = Command::new(BIN)
-        .args(["validate", "c.yaml"])
-        .current_dir(tmp.path())
-        .output()
-        .unwrap();
+    let o = validate_text(tmp.path(), &format!("{both}{body}"));
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
