@@ -447,6 +447,26 @@ fn too_short_message(path: &Path) -> std::io::Result<Option<String>> {
     }
 }
 
+/// Keeps a panic raised inside the ULog parser (px4-ulog; [`read_ulog`] catches it and reports
+/// the file as unreadable) from printing a backtrace over that message. Installed once; every
+/// other panic goes to the hook that was there before. The `ulog` fuzz target found inputs on
+/// which px4-ulog's own framing indexes past a message, where the pre-check
+/// ([`too_short_message`]) cannot follow it.
+fn quiet_parser_panics() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let in_parser = info
+                .location()
+                .is_some_and(|l| l.file().contains("px4-ulog"));
+            if !in_parser {
+                previous(info);
+            }
+        }));
+    });
+}
+
 /// Reads a ULog. `Err` only when nothing usable could be read (missing file, not a ULog,
 /// broken header or definitions); a damaged data section gives `Ok` with
 /// [`UlogFlight::damage`] set.
@@ -498,6 +518,7 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     // The parser is a dependency: should it still panic on some input nobody has found yet,
     // that input is an unreadable file, not a crash of the run (nothing else is shared with
     // the closure, so no state is left half-updated for the caller).
+    quiet_parser_panics();
     let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         read_file_with_simple_callback(path_str, &mut |msg| {
             if let Message::Data(d) = msg {

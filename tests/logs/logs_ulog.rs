@@ -1,6 +1,7 @@
 //! PX4 ULog reading: every shared data-set log parses, carries the topics the assessment
 //! needs and RflySim's fault marker; damaged files give a clear error and their readable part.
 
+use crate::logs_common::rflysat;
 use rflysat::logs::dataset::ulog_in;
 use rflysat::logs::truedata::read_truedata;
 use rflysat::logs::ulog::{UlogFlight, read_ulog};
@@ -217,6 +218,17 @@ fn an_add_logged_message_too_short_for_its_ids_is_an_error_not_a_panic() {
         err.contains("short-add.ulg") && err.contains("add-logged-message at byte"),
         "{err}"
     );
+}
+
+/// Found by the `ulog` fuzz target (284 bytes): px4-ulog's own framing reaches an
+/// add-logged-message with no bytes and indexes it. `assess` reports the file as unreadable,
+/// exit 2, and prints no panic.
+#[test]
+fn a_log_the_parser_panics_on_is_reported_as_unreadable_without_a_panic_message() {
+    let (code, out, err) = rflysat(&["assess", "tests/data/ulog/px4-ulog-resync-panic.ulg"]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(err.contains("not a readable ULog"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]
