@@ -21,8 +21,9 @@ use std::time::{Duration, Instant};
 /// Parameter that enables PX4's MAV_CMD_INJECT_FAILURE handling.
 pub const FAILURE_INJECTION_PARAM: &str = "SYS_FAILURE_EN";
 
-/// Retransmit an unanswered request after this long (wall clock or simulated, whichever
-/// passes first).
+/// Retransmit an unanswered request once this long has passed on both the wall clock and
+/// simulated time: a fast lockstep compresses simulated time (10× real time would otherwise
+/// send twenty requests a wall second), and a slow one stretches it.
 const RETRY: Duration = Duration::from_millis(500);
 /// Give up on a parameter this long (simulated) after its first request …
 const GIVE_UP: Duration = Duration::from_secs(4);
@@ -183,7 +184,7 @@ impl ParamSetter {
             let due = match w.last_at {
                 None => true,
                 Some((at, at_t)) => {
-                    now.duration_since(at) >= RETRY || t_s - at_t >= RETRY.as_secs_f64()
+                    now.duration_since(at) >= RETRY && t_s - at_t >= RETRY.as_secs_f64()
                 }
             };
             if due {
@@ -348,6 +349,49 @@ mod tests {
             e.message
         );
         assert!(ParamSetter::default().unfinished().is_none());
+    }
+
+    #[test]
+    fn an_unanswered_request_is_retransmitted_only_after_both_clocks_pass_the_retry_time() {
+        let p: BTreeMap<String, f64> = [("NO_SUCH_PARAM".to_string(), 3.0)].into();
+        let mut s = ParamSetter::new(&p);
+        let t0 = Instant::now();
+        let mut sent = s.due((1, 1), t0, 0.0).unwrap().len();
+        // A fast lockstep: 10 s simulated within the first 0.1 s of wall time.
+        for k in 1..=100 {
+            let wall = t0 + Duration::from_millis(k);
+            sent += s.due((1, 1), wall, 0.1 * k as f64).unwrap().len();
+        }
+        assert_eq!(sent, 1, "simulated time alone must not retransmit");
+        // A stalled simulation: wall time alone does not retransmit either.
+        let mut s = ParamSetter::new(&p);
+        s.due((1, 1), t0, 0.0).unwrap();
+        assert!(s.due((1, 1), t0 + 4 * RETRY, 0.1).unwrap().is_empty());
+        assert_eq!(s.due((1, 1), t0 + 4 * RETRY, 0.6).unwrap().len(), 1);
+        // Until giving up, a request at most every RETRY of wall time.
+        let mut s = ParamSetter::new(&p);
+        let mut sent = 0;
+        let mut k = 0u32;
+        let failure = loop {
+            let wall = t0 + Duration::from_millis(10 * u64::from(k));
+            match s.due((1, 1), wall, 0.1 * f64::from(k)) {
+                Ok(m) => sent += m.len(),
+                Err(e) => break e,
+            }
+            k += 1;
+        };
+        let most = GIVE_UP_WALL.as_millis() / RETRY.as_millis() + 1;
+        assert!(
+            sent as u128 <= most,
+            "{sent} requests, at most {most} expected"
+        );
+        assert!(
+            failure
+                .message
+                .contains(&format!("({sent} PARAM_REQUEST_READ")),
+            "{}",
+            failure.message
+        );
     }
 
     #[test]

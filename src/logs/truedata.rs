@@ -104,9 +104,19 @@ pub fn parse_rows<const C: usize>(file: &Path, text: &str) -> Result<Vec<[f64; C
     Ok(rows)
 }
 
-fn read_csv<const C: usize>(path: &Path) -> Result<Vec<[f64; C]>, LogError> {
-    let text = super::read_text_log(path, "a TrueData CSV")?;
-    parse_rows::<C>(path, &text).map_err(LogError::from)
+/// The texts of one truth folder's CSV files, as read (or as a fuzzer makes them).
+#[derive(Debug, Clone, Default)]
+pub struct TruthTexts {
+    /// `truedata_vel.csv`.
+    pub vel: String,
+    /// `truedata_pos.csv`.
+    pub pos: String,
+    /// `truedata_ang.csv`.
+    pub ang: String,
+    /// `true_timestmp.csv` (HITL folders only).
+    pub stamps: Option<String>,
+    /// `truedata_gps.csv` (SITL folders only).
+    pub gps: Option<String>,
 }
 
 /// Reads a truth folder (a `TrueData` folder or a case folder holding one).
@@ -117,25 +127,45 @@ pub fn read_truedata(path: &Path) -> Result<TruthLog, LogError> {
             "expected a TrueData folder (truedata_vel.csv, truedata_pos.csv, truedata_ang.csv) or a case folder holding one",
         )
     })?;
-    let vel = read_csv::<3>(&dir.join("truedata_vel.csv"))?;
-    let pos = read_csv::<3>(&dir.join("truedata_pos.csv"))?;
-    let ang = read_csv::<3>(&dir.join("truedata_ang.csv"))?;
+    let read = |name: &str| super::read_text_log(&dir.join(name), "a TrueData CSV");
+    let optional = |name: &str| {
+        let p = dir.join(name);
+        if p.is_file() {
+            read(name).map(Some)
+        } else {
+            Ok(None)
+        }
+    };
+    let texts = TruthTexts {
+        vel: read("truedata_vel.csv")?,
+        pos: read("truedata_pos.csv")?,
+        ang: read("truedata_ang.csv")?,
+        stamps: optional("true_timestmp.csv")?,
+        gps: optional("truedata_gps.csv")?,
+    };
+    parse_truedata(dir, &texts)
+}
+
+/// Parses the CSV texts of the truth folder `dir` (named in messages) and checks that every
+/// file has one row per loop iteration and that time stamps do not decrease.
+pub fn parse_truedata(dir: PathBuf, texts: &TruthTexts) -> Result<TruthLog, LogError> {
+    let csv3 = |name: &str, text: &str| parse_rows::<3>(&dir.join(name), text);
+    let vel = csv3("truedata_vel.csv", &texts.vel)?;
+    let pos = csv3("truedata_pos.csv", &texts.pos)?;
+    let ang = csv3("truedata_ang.csv", &texts.ang)?;
     let stamps_path = dir.join("true_timestmp.csv");
-    let stamps = if stamps_path.is_file() {
-        Some(
-            read_csv::<1>(&stamps_path)?
+    let stamps = match &texts.stamps {
+        Some(t) => Some(
+            parse_rows::<1>(&stamps_path, t)?
                 .into_iter()
                 .map(|r| r[0])
                 .collect::<Vec<_>>(),
-        )
-    } else {
-        None
+        ),
+        None => None,
     };
-    let gps_path = dir.join("truedata_gps.csv");
-    let gps = if gps_path.is_file() {
-        Some(read_csv::<3>(&gps_path)?)
-    } else {
-        None
+    let gps = match &texts.gps {
+        Some(t) => Some(csv3("truedata_gps.csv", t)?),
+        None => None,
     };
     let n = vel.len();
     if n < 2 {
