@@ -290,6 +290,14 @@ fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
     );
     let console = std::fs::read_to_string(out.join("artifacts/HOVER/px4-console.txt")).unwrap();
     assert!(console.contains("Disarmed by landing"), "{console}");
+    // PX4 runs only the ground-station link rflysat talks to (rflysat's px4-rc.mavlink), not
+    // its offboard-API, payload and gimbal links.
+    let links: Vec<&str> = console
+        .lines()
+        .filter(|l| l.contains("[mavlink] mode:"))
+        .collect();
+    assert_eq!(links.len(), 1, "{links:?}");
+    assert!(links[0].contains("mode: Normal"), "{links:?}");
     let ulog = arts
         .iter()
         .find(|a| a.ends_with(".ulg"))

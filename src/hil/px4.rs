@@ -18,6 +18,31 @@ pub const PX4_ENV: &str = "RFLYSAT_PX4";
 /// The airframe rflysat flies PX4 as: `none_iris` (10016), a quadrotor X with no simulator
 /// of its own, which connects to the simulator on TCP 4560 + instance.
 pub const PX4_AIRFRAME: &str = "10016";
+/// PX4's MAVLink links for a rflysat flight, in place of PX4's own `px4-rc.mavlink`: only the
+/// ground-station link rflysat talks to (UDP 18570 + instance, remote 14550 as PX4 sets it,
+/// with the stream rates PX4 SITL gives it). PX4's start-up script sources `px4-rc.mavlink`
+/// through `PATH`, its own `etc/init.d-posix` last, so a file of that name in a directory put
+/// first on PX4's `PATH` replaces it. The offboard-API (UDP 14580 + i), payload (14280 + i) and
+/// gimbal (13030 + i) links are not started: nothing listens to them in a test, yet each runs
+/// two threads that the lockstep clock wakes. Measured on the 40 s `px4-sitl.yaml` hover: PX4
+/// used 4.46 CPU-s instead of 4.97 (its simulator thread signalled about 23 waiting threads per
+/// sensor message), and an instance binds two UDP ports instead of five.
+const MAVLINK_LINKS: &str = "\
+#!/bin/sh
+# Written by rflysat for this flight: PX4's ground-station link only.
+udp_gcs_port_local=$((18570+px4_instance))
+mavlink start -x -u $udp_gcs_port_local -r 4000000 -f
+mavlink stream -r 50 -s POSITION_TARGET_LOCAL_NED -u $udp_gcs_port_local
+mavlink stream -r 50 -s LOCAL_POSITION_NED -u $udp_gcs_port_local
+mavlink stream -r 50 -s GLOBAL_POSITION_INT -u $udp_gcs_port_local
+mavlink stream -r 50 -s ATTITUDE -u $udp_gcs_port_local
+mavlink stream -r 50 -s ATTITUDE_QUATERNION -u $udp_gcs_port_local
+mavlink stream -r 50 -s ATTITUDE_TARGET -u $udp_gcs_port_local
+mavlink stream -r 50 -s SERVO_OUTPUT_RAW_0 -u $udp_gcs_port_local
+mavlink stream -r 20 -s RC_CHANNELS -u $udp_gcs_port_local
+mavlink stream -r 10 -s OPTICAL_FLOW_RAD -u $udp_gcs_port_local
+";
+
 /// How long PX4 gets to exit after SIGTERM before it is killed.
 const STOP_GRACE: Duration = Duration::from_secs(3);
 
@@ -126,6 +151,15 @@ impl Px4Tree {
         std::fs::create_dir_all(workdir)
             .map_err(|e| format!("create PX4's working directory {}: {e}", workdir.display()))?;
         let bin = self.link_binaries(workdir)?;
+        let rc = workdir.join("rc");
+        std::fs::create_dir_all(&rc)
+            .and_then(|()| std::fs::write(rc.join("px4-rc.mavlink"), MAVLINK_LINKS))
+            .map_err(|e| format!("write PX4's link script into {}: {e}", rc.display()))?;
+        let mut path = std::ffi::OsString::from(&rc);
+        if let Some(p) = std::env::var_os("PATH") {
+            path.push(":");
+            path.push(p);
+        }
         let console_path = workdir.join("px4-console.txt");
         let console = File::create(&console_path)
             .map_err(|e| format!("create {}: {e}", console_path.display()))?;
@@ -143,6 +177,7 @@ impl Px4Tree {
             .env("PX4_SYS_AUTOSTART", PX4_AIRFRAME)
             .env("PX4_SIM_MODEL", "none_iris")
             .env("PX4_SIM_HOST_ADDR", "127.0.0.1")
+            .env("PATH", path)
             .stdin(Stdio::null())
             .stdout(Stdio::from(console))
             .stderr(Stdio::from(err))
