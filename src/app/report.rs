@@ -40,6 +40,9 @@ pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
             .to_string(),
         )
     })?;
+    // The reports cite the file's digest, not its bytes: those go before the reports.
+    let digest = report::certification::Digest::of(report::RESULTS_FILE, &bytes);
+    drop(bytes);
     let here = || {
         req.results
             .parent()
@@ -84,7 +87,7 @@ pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
         label: &label,
         comparison: c,
     });
-    let paths = report::write_all_compared(&results, &bytes, &out, &opts, baseline)
+    let paths = report::write_all_compared_digested(&results, digest, &out, &opts, baseline)
         .map_err(|e| Failure::infra(format!("writing reports to {}: {e}", out.display())))?;
     for p in paths {
         outln(&p.display().to_string())?;

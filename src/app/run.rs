@@ -240,14 +240,39 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         }
     }
     interrupt::on_sigint(&resume_command(req, &out));
-    let output = runner::run(&journal_key, &selected, &out, &opts, &exec, &mut progress)
-        .map_err(|e| Failure::infra(format!("run: {e}")))?;
+    // Each record goes straight into the results' list as the runner hands it on (plan
+    // order): no second list of every record, and no copy of one into the other.
+    let mut cases: Vec<CaseResult> = Vec::with_capacity(selected.len());
+    let mut flown = vec![false; selected.len()];
+    let output = runner::run_each(
+        &journal_key,
+        &selected,
+        &out,
+        &opts,
+        &exec,
+        &mut progress,
+        &mut |i, r| {
+            if let Some(r) = r {
+                flown[i] = true;
+                cases.push(r);
+            }
+        },
+    )
+    .map_err(|e| Failure::infra(format!("run: {e}")))?;
+    // Each planned case's record, if it has one.
+    let records: Vec<Option<&CaseResult>> = {
+        let mut next = cases.iter();
+        flown
+            .iter()
+            .map(|&f| if f { next.next() } else { None })
+            .collect()
+    };
 
     let twin = if req.twin {
         Some(fly_twin(
             &journal_key,
             &selected,
-            &output.records,
+            &records,
             &out,
             &opts,
             &mut exec,
@@ -266,10 +291,8 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     if req.twin {
         meta.reproduce.push_str(" --twin");
     }
-    let pairs: Vec<(&Case, Option<&CaseResult>)> = selected
-        .iter()
-        .zip(output.records.iter().map(Option::as_ref))
-        .collect();
+    let pairs: Vec<(&Case, Option<&CaseResult>)> =
+        selected.iter().zip(records.iter().copied()).collect();
     let monte_carlo = if shard.is_some() {
         // A shard holds only some seeds of a family (maybe fewer than `min_seeds`): it
         // records every family of the whole selection it flew seeds of, and the merge
@@ -290,7 +313,8 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     } else {
         vec![]
     };
-    let cases: Vec<CaseResult> = output.records.into_iter().flatten().collect();
+    drop(pairs);
+    drop(records);
     let results = Results {
         campaign: meta,
         cases,
@@ -316,6 +340,11 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         output.total_wall,
     )
     .map_err(|e| Failure::infra(format!("writing run.json: {e}")))?;
+    // The flying is over: the expanded cases (frame, faults, steps: ~1-2 KB each) and the
+    // executors go before the reports are rendered, so their memory serves the reporters.
+    drop(exec);
+    drop(selected);
+    drop(campaign);
 
     let paths = crate::report::write_all_digested(&results, &results_digest, &out)
         .map_err(|e| Failure::infra(format!("writing reports to {}: {e}", out.display())))?;
@@ -353,7 +382,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
 fn fly_twin(
     journal_key: &str,
     selected: &[Case],
-    primary: &[Option<CaseResult>],
+    primary: &[Option<&CaseResult>],
     out: &Path,
     opts: &RunOptions,
     exec: &mut CampaignExecutor<'_>,
@@ -409,8 +438,7 @@ fn fly_twin(
             k += 1;
         }
     }
-    let prim: Vec<Option<&CaseResult>> = primary.iter().map(Option::as_ref).collect();
-    Ok(super::twin::summary(selected, &prim, &other, &lead))
+    Ok(super::twin::summary(selected, primary, &other, &lead))
 }
 
 /// The command that resumes this run (what the SIGINT message prints).

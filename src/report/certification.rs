@@ -15,7 +15,10 @@ use super::text::{fixed, percent};
 use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
 use crate::results::{FallRuleKind, Mode};
+use minijinja::Value;
+use minijinja::value::{Enumerator, Object, ObjectRepr};
 use serde::Serialize;
+use std::sync::Arc;
 
 /// SHA-256 of one artifact.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -201,15 +204,20 @@ pub struct Certification {
     pub elos: Vec<String>,
     pub indicators: Vec<String>,
     pub traceability: Vec<TraceRow>,
-    pub untraced_cases: Vec<String>,
-    pub matrix: Vec<MatrixRow>,
+    /// The per-case lists (untraced cases, matrix, results, seeds) are not serialised with
+    /// the report: templates read them row by row through [`Certification::template_value`].
+    #[serde(skip)]
+    pub untraced_cases: Arc<Vec<String>>,
+    #[serde(skip)]
+    pub matrix: Arc<Vec<MatrixRow>>,
     pub excluded: Vec<Excluded>,
     pub gates: Vec<String>,
     pub fall_rule: String,
     /// What score, level and P_crash measure (indicators, weights, η, k).
     pub measured: String,
     pub counts: VerdictCounts,
-    pub results: Vec<ResultRow>,
+    #[serde(skip)]
+    pub results: Arc<Vec<ResultRow>>,
     /// Cases whose rig kept the autopilot's own records (PX4 SITL rigs rflysat started).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub autopilot_files: Vec<AutopilotFiles>,
@@ -227,7 +235,8 @@ pub struct Certification {
     pub credibility: Vec<String>,
     pub open_items: Vec<String>,
     pub reproduce: String,
-    pub seeds: Vec<(String, u64)>,
+    #[serde(skip)]
+    pub seeds: Arc<Vec<(String, u64)>>,
     pub versions: Vec<String>,
     pub digests: Vec<Digest>,
     /// Overall conclusion in one sentence.
@@ -343,14 +352,14 @@ impl Certification {
         }
 
         let traceability = trace_rows(results);
-        let untraced_cases = results
+        let untraced_cases: Vec<String> = results
             .cases
             .iter()
             .filter(|c| c.traces.is_empty())
             .map(|c| c.id.clone())
             .collect();
 
-        let matrix = results
+        let matrix: Vec<MatrixRow> = results
             .cases
             .iter()
             .map(|c| MatrixRow {
@@ -401,7 +410,7 @@ impl Certification {
             }
         );
 
-        let results_rows = results
+        let results_rows: Vec<ResultRow> = results
             .cases
             .iter()
             .map(|c| {
@@ -462,7 +471,7 @@ impl Certification {
         let credibility = credibility(results);
         let open_items = open_items(results, &outcome, fmea, &traceability);
 
-        let seeds = results
+        let seeds: Vec<(String, u64)> = results
             .cases
             .iter()
             .map(|c| (c.id.clone(), c.seed))
@@ -567,14 +576,14 @@ impl Certification {
                 })
                 .collect(),
             traceability,
-            untraced_cases,
-            matrix,
+            untraced_cases: Arc::new(untraced_cases),
+            matrix: Arc::new(matrix),
             excluded,
             gates,
             fall_rule,
             measured: meta.assessment.measured_text(),
             counts,
-            results: results_rows,
+            results: Arc::new(results_rows),
             autopilot_files: results
                 .cases
                 .iter()
@@ -598,7 +607,7 @@ impl Certification {
             credibility,
             open_items,
             reproduce: meta.reproduce.clone(),
-            seeds,
+            seeds: Arc::new(seeds),
             versions,
             digests,
             conclusion,
@@ -1085,5 +1094,78 @@ fn open_items(
 pub fn render_markdown(cert: &Certification) -> Result<String, minijinja::Error> {
     super::templates::environment()?
         .get_template("certification.md")?
-        .render(minijinja::context! { c => minijinja::Value::from(minijinja::value::Serde(cert)) })
+        .render(minijinja::context! { c => cert.template_value() })
+}
+
+impl Certification {
+    /// The report as the templates see it: every field, the per-case lists served a row at
+    /// a time (each row made a template value when the template reaches it, then dropped);
+    /// a template value of the whole report held a copy of every row (~1.2 KB a case).
+    pub fn template_value(&self) -> Value {
+        Value::from_object(TemplateView {
+            rest: Value::from(minijinja::value::Serde(self)),
+            untraced_cases: self.untraced_cases.clone(),
+            matrix: self.matrix.clone(),
+            results: self.results.clone(),
+            seeds: self.seeds.clone(),
+        })
+    }
+}
+
+/// [`Certification::template_value`]: the report's other fields as one template value, its
+/// per-case lists shared.
+#[derive(Debug)]
+struct TemplateView {
+    rest: Value,
+    untraced_cases: Arc<Vec<String>>,
+    matrix: Arc<Vec<MatrixRow>>,
+    results: Arc<Vec<ResultRow>>,
+    seeds: Arc<Vec<(String, u64)>>,
+}
+
+impl Object for TemplateView {
+    fn get_value(self: &Arc<Self>, key: &Value) -> Option<Value> {
+        Some(match key.as_str()? {
+            "untraced_cases" => Rows::value(&self.untraced_cases),
+            "matrix" => Rows::value(&self.matrix),
+            "results" => Rows::value(&self.results),
+            "seeds" => Rows::value(&self.seeds),
+            k => return self.rest.get_attr(k).ok().filter(|v| !v.is_undefined()),
+        })
+    }
+}
+
+/// A list shown to templates as a sequence whose rows become template values one at a time.
+#[derive(Debug)]
+struct Rows<T>(Arc<Vec<T>>);
+
+impl<T: Serialize + std::fmt::Debug + Send + Sync + 'static> Rows<T> {
+    fn value(rows: &Arc<Vec<T>>) -> Value {
+        Value::from_object(Rows(rows.clone()))
+    }
+}
+
+impl<T: Serialize + std::fmt::Debug + Send + Sync + 'static> Object for Rows<T> {
+    fn repr(self: &Arc<Self>) -> ObjectRepr {
+        ObjectRepr::Seq
+    }
+    fn get_value(self: &Arc<Self>, key: &Value) -> Option<Value> {
+        let row = self.0.get(key.as_usize()?)?;
+        Some(Value::from(minijinja::value::Serde(row)))
+    }
+    fn enumerate(self: &Arc<Self>) -> Enumerator {
+        Enumerator::Seq(self.0.len())
+    }
+}
+
+/// [`render_markdown`] written straight to `w` as it is rendered (no copy of the report in
+/// memory).
+pub fn write_markdown(
+    cert: &Certification,
+    w: &mut dyn std::io::Write,
+) -> Result<(), minijinja::Error> {
+    super::templates::environment()?
+        .get_template("certification.md")?
+        .render_captured_to(minijinja::context! { c => cert.template_value() }, w)
+        .map(|_| ())
 }

@@ -157,7 +157,7 @@ fn cert_large(
     let mut groups: Vec<(MatrixGroup, Vec<u64>, [usize; 4])> = Vec::new();
     let mut at: std::collections::HashMap<(String, String, String, String), usize> =
         std::collections::HashMap::new();
-    for (c, m) in results.cases.iter().zip(&cert.matrix) {
+    for (c, m) in results.cases.iter().zip(cert.matrix.iter()) {
         let key = (
             m.frame.clone(),
             m.mode.to_string(),
@@ -243,7 +243,7 @@ fn cert_large(
         results: results_rows,
         traceability,
         untraced: if cert.untraced_cases.len() <= UNTRACED_LISTED {
-            cert.untraced_cases.clone()
+            cert.untraced_cases.to_vec()
         } else {
             Vec::new()
         },
@@ -717,6 +717,22 @@ pub fn render_compared_with(
     baseline: Option<Baseline<'_>>,
     flights: Option<&std::path::Path>,
 ) -> Result<String, minijinja::Error> {
+    let mut out = Vec::new();
+    write_compared_with(results, fmea, cert, baseline, flights, &mut out)?;
+    String::from_utf8(out)
+        .map_err(|e| minijinja::Error::new(minijinja::ErrorKind::InvalidOperation, e.to_string()))
+}
+
+/// [`render_compared_with`] written straight to `w` as it is rendered (the page is never
+/// one string in memory: 20+ MB at 100,000 cases).
+pub fn write_compared_with(
+    results: &Results,
+    fmea: &FmeaTable,
+    cert: &Certification,
+    baseline: Option<Baseline<'_>>,
+    flights: Option<&std::path::Path>,
+    w: &mut dyn std::io::Write,
+) -> Result<(), minijinja::Error> {
     let ordered = worst_first(results);
     let large = results.cases.len() > FULL_REPORT_CASES;
     let shown = if large { WORST_ROWS } else { usize::MAX };
@@ -812,13 +828,14 @@ pub fn render_compared_with(
         compact_shown => COMPACT_SHOWN,
         cert_large => large.then(|| v(cert_large(results, cert, &ordered, shown))),
         fmea => v(fmea),
-        cert => v(cert),
+        cert => cert.template_value(),
         cred => v(credibility_table(results)),
         twin => v(twin_table(results)),
     };
     super::templates::environment()?
         .get_template("report.html")?
-        .render(ctx)
+        .render_captured_to(ctx, w)
+        .map(|_| ())
 }
 
 /// The searchable table's data, JSON for a `<script type="application/json">` element:

@@ -18,10 +18,17 @@
 //!
 //! No timestamps or durations: the results carry no wall clock, and simulated time is not a
 //! test's run time.
+//!
+//! The file is written by our own small writer, case by case, straight to its output (memory
+//! does not grow with the number of cases): the elements, attributes, their order and the
+//! four-space indentation are those quick-junit 0.8 wrote (the file's bytes did not change
+//! when the writer replaced it), and every attribute value and text is escaped for XML
+//! ([`escape`]).
 
 use crate::results::Verdict;
 use crate::results::{CaseResult, Results};
-use quick_junit::{NonSuccessKind, Property, Report, TestCase, TestCaseStatus, TestSuite};
+use std::borrow::Cow;
+use std::io::{self, Write};
 
 use super::summary::frames;
 
@@ -30,45 +37,314 @@ pub fn classname(campaign_id: &str, frame: &str) -> String {
     format!("{campaign_id}.{frame}")
 }
 
-/// Builds the JUnit report.
-pub fn build(results: &Results) -> Report {
-    build_with(results, None)
-}
-
-/// [`build`], reading the event logs of failing cases from their per-case files in
-/// `flights` (see [`crate::results::detail`]) when the records do not carry them.
-pub fn build_with(results: &Results, flights: Option<&std::path::Path>) -> Report {
-    let id = &results.campaign.id;
-    let mut report = Report::new(id.as_str());
-    let frames = frames(results);
-    if frames.is_empty() {
-        report.add_test_suite(TestSuite::new(id.as_str()));
+/// `s` escaped for an XML attribute value (`attr`) or element text: `< > & ' "` as entities;
+/// in attributes also tab, line feed and carriage return as character references (a parser
+/// would otherwise normalise them to spaces), in text the carriage return (else read back as
+/// a line feed); characters XML 1.0 does not allow (C0 controls but tab, line feed and
+/// carriage return; U+FFFE, U+FFFF) are left out.
+pub fn escape(s: &str, attr: bool) -> Cow<'_, str> {
+    let special = |c: char| {
+        matches!(
+            c,
+            '<' | '>' | '&' | '\'' | '"' | '\r' | '\u{FFFE}' | '\u{FFFF}'
+        ) || (c < ' ' && (attr || c != '\n') && (attr || c != '\t'))
+    };
+    if !s.contains(special) {
+        return Cow::Borrowed(s);
     }
-    for frame in &frames {
-        let mut suite = suite_head(results, frames.len(), frame);
-        for case in results.cases.iter().filter(|c| c.frame == *frame) {
-            suite.add_test_case(test_case(id, case, flights));
+    let mut out = String::with_capacity(s.len() + 16);
+    for c in s.chars() {
+        match c {
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            '\'' => out.push_str("&apos;"),
+            '"' => out.push_str("&quot;"),
+            '\r' => out.push_str("&#13;"),
+            '\n' if attr => out.push_str("&#10;"),
+            '\t' if attr => out.push_str("&#9;"),
+            '\n' | '\t' => out.push(c),
+            '\u{FFFE}' | '\u{FFFF}' => {}
+            c if c < ' ' => {}
+            c => out.push(c),
         }
-        report.add_test_suite(suite);
     }
-    if let Some(suite) = campaign_suite(results) {
-        report.add_test_suite(suite);
-    }
-    report
+    Cow::Owned(out)
 }
 
-/// The testsuite of what is not one case: families, searches, run-level failures.
-fn campaign_suite(results: &Results) -> Option<TestSuite> {
+/// How a testcase ended.
+enum Status {
+    Success,
+    /// `<failure>`, `<error>` or `<skipped>` with its optional attributes and text.
+    NonSuccess {
+        tag: &'static str,
+        message: Option<String>,
+        ty: Option<String>,
+        text: Option<String>,
+    },
+}
+
+impl Status {
+    fn failure(message: Option<String>, ty: Option<String>, text: String) -> Status {
+        Status::NonSuccess {
+            tag: "failure",
+            message,
+            ty,
+            text: Some(text),
+        }
+    }
+}
+
+/// One testcase as written.
+struct TestCase {
+    name: String,
+    classname: String,
+    properties: Vec<(String, String)>,
+    status: Status,
+    system_out: Option<String>,
+}
+
+/// Suite counts, as the `testsuite` and `testsuites` attributes give them.
+#[derive(Default, Clone, Copy)]
+struct Counts {
+    tests: usize,
+    skipped: usize,
+    failures: usize,
+    errors: usize,
+}
+
+impl Counts {
+    fn add(&mut self, o: Counts) {
+        self.tests += o.tests;
+        self.skipped += o.skipped;
+        self.failures += o.failures;
+        self.errors += o.errors;
+    }
+    fn of(tc: &TestCase) -> Counts {
+        let mut c = Counts {
+            tests: 1,
+            ..Counts::default()
+        };
+        match &tc.status {
+            Status::Success => {}
+            Status::NonSuccess { tag: "failure", .. } => c.failures = 1,
+            Status::NonSuccess { tag: "error", .. } => c.errors = 1,
+            Status::NonSuccess { .. } => c.skipped = 1,
+        }
+        c
+    }
+}
+
+/// Writes `<name a="v" ...` (no closing `>`), at `indent` spaces.
+fn open(w: &mut dyn Write, indent: usize, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
+    write!(w, "{:indent$}<{name}", "")?;
+    for (k, v) in attrs {
+        write!(w, " {k}=\"{}\"", escape(v, true))?;
+    }
+    Ok(())
+}
+
+fn properties_element(
+    w: &mut dyn Write,
+    indent: usize,
+    props: &[(impl AsRef<str>, impl AsRef<str>)],
+) -> io::Result<()> {
+    if props.is_empty() {
+        return Ok(());
+    }
+    writeln!(w, "{:indent$}<properties>", "")?;
+    for (k, v) in props {
+        open(
+            w,
+            indent + 4,
+            "property",
+            &[("name", k.as_ref()), ("value", v.as_ref())],
+        )?;
+        w.write_all(b"/>\n")?;
+    }
+    writeln!(w, "{:indent$}</properties>", "")
+}
+
+/// Writes one testcase (at the indentation of a suite's children).
+fn write_test_case(w: &mut dyn Write, tc: &TestCase) -> io::Result<()> {
+    const IN: usize = 8;
+    open(
+        w,
+        IN,
+        "testcase",
+        &[("name", &tc.name), ("classname", &tc.classname)],
+    )?;
+    if tc.properties.is_empty() && tc.system_out.is_none() && matches!(tc.status, Status::Success) {
+        return w.write_all(b"/>\n");
+    }
+    w.write_all(b">\n")?;
+    properties_element(w, IN + 4, &tc.properties)?;
+    if let Status::NonSuccess {
+        tag,
+        message,
+        ty,
+        text,
+    } = &tc.status
+    {
+        let mut attrs: Vec<(&str, &str)> = Vec::new();
+        if let Some(m) = message {
+            attrs.push(("message", m));
+        }
+        if let Some(t) = ty {
+            attrs.push(("type", t));
+        }
+        open(w, IN + 4, tag, &attrs)?;
+        match text {
+            Some(t) => writeln!(w, ">{}</{tag}>", escape(t, false))?,
+            None => w.write_all(b"/>\n")?,
+        }
+    }
+    if let Some(out) = &tc.system_out {
+        writeln!(
+            w,
+            "{:i$}<system-out>{}</system-out>",
+            "",
+            escape(out, false),
+            i = IN + 4
+        )?;
+    }
+    writeln!(w, "{:IN$}</testcase>", "")
+}
+
+/// Writes a testsuite's start tag and properties (`children`: it has any).
+fn write_suite_head(
+    w: &mut dyn Write,
+    name: &str,
+    c: Counts,
+    props: &[(&str, &str)],
+    children: bool,
+) -> io::Result<()> {
+    let (t, s, e, f) = (
+        c.tests.to_string(),
+        c.skipped.to_string(),
+        c.errors.to_string(),
+        c.failures.to_string(),
+    );
+    open(
+        w,
+        4,
+        "testsuite",
+        &[
+            ("name", name),
+            ("tests", &t),
+            ("skipped", &s),
+            ("errors", &e),
+            ("failures", &f),
+        ],
+    )?;
+    if !children && props.is_empty() {
+        return w.write_all(b"/>\n");
+    }
+    w.write_all(b">\n")?;
+    properties_element(w, 8, props)
+}
+
+/// Writes `junit.xml` to `w`, case by case: a first pass over the cases counts each frame's
+/// suite, a pass per frame writes its testcases, each built, written and dropped in turn, so
+/// memory does not grow with the number of cases.
+pub fn write_with(
+    results: &Results,
+    flights: Option<&std::path::Path>,
+    w: &mut dyn Write,
+) -> io::Result<()> {
+    let id = &results.campaign.id;
+    let frames = frames(results);
+    let mut suites: Vec<Counts> = vec![Counts::default(); frames.len()];
+    for case in &results.cases {
+        if let Some(k) = frames.iter().position(|f| *f == case.frame) {
+            let c = &mut suites[k];
+            c.tests += 1;
+            match case.verdict {
+                Verdict::Pass => {}
+                Verdict::Fail => c.failures += 1,
+                Verdict::Error | Verdict::RigError => c.errors += 1,
+            }
+        }
+    }
+    let campaign = campaign_cases(results);
+    let mut campaign_counts = Counts::default();
+    for tc in &campaign {
+        campaign_counts.add(Counts::of(tc));
+    }
+    let mut total = Counts::default();
+    for c in &suites {
+        total.add(*c);
+    }
+    total.add(campaign_counts);
+
+    w.write_all(b"<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n")?;
+    let (t, s, f, e) = (
+        total.tests.to_string(),
+        total.skipped.to_string(),
+        total.failures.to_string(),
+        total.errors.to_string(),
+    );
+    open(
+        w,
+        0,
+        "testsuites",
+        &[
+            ("name", id),
+            ("tests", &t),
+            ("skipped", &s),
+            ("failures", &f),
+            ("errors", &e),
+        ],
+    )?;
+    w.write_all(b">\n")?;
+    if frames.is_empty() {
+        // No case: one empty suite named after the campaign.
+        write_suite_head(w, id, Counts::default(), &[], false)?;
+    }
+    for (frame, counts) in frames.iter().zip(&suites) {
+        let name = if frames.len() > 1 {
+            classname(id, frame)
+        } else {
+            id.clone()
+        };
+        let meta = &results.campaign;
+        let props = [
+            ("campaign", id.as_str()),
+            ("frame", frame),
+            ("rflysat_version", meta.rflysat_version.as_str()),
+            ("campaign_sha256", meta.source_sha256.as_str()),
+            ("catalog", meta.catalog.as_str()),
+        ];
+        write_suite_head(w, &name, *counts, &props, true)?;
+        for case in results.cases.iter().filter(|c| c.frame == *frame) {
+            write_test_case(w, &test_case(id, case, flights))?;
+        }
+        w.write_all(b"    </testsuite>\n")?;
+    }
+    if !campaign.is_empty() {
+        let name = format!("{id}.campaign");
+        write_suite_head(w, &name, campaign_counts, &[("campaign", id)], true)?;
+        for tc in &campaign {
+            write_test_case(w, tc)?;
+        }
+        w.write_all(b"    </testsuite>\n")?;
+    }
+    w.write_all(b"</testsuites>\n")
+}
+
+/// The testcases of what is not one case (the `<campaign id>.campaign` suite): gated Monte
+/// Carlo families, searches, run-level failures.
+fn campaign_cases(results: &Results) -> Vec<TestCase> {
     let id = &results.campaign.id;
     let outcome = crate::results::outcome::Outcome::of(results);
     let classname = format!("{id}.campaign");
     let mut cases = Vec::new();
     let failing = |message: &str, kind: &str, text: &str| {
-        let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
-        st.set_message(message);
-        st.set_type(kind);
-        st.set_description(text);
-        st
+        Status::failure(
+            Some(message.to_string()),
+            Some(kind.to_string()),
+            text.into(),
+        )
     };
     for f in results
         .monte_carlo
@@ -83,17 +359,17 @@ fn campaign_suite(results: &Results) -> Option<TestSuite> {
         });
         let status = match failure {
             Some(x) => failing(&format!("{}: {}", x.gate, x.message), &x.gate, &text),
-            None if f.gate_deferred => {
-                let mut st = TestCaseStatus::skipped();
-                st.set_message("max_crash_rate_upper deferred to merge (a shard holds some seeds)");
-                st.set_description(text);
-                st
-            }
-            None => TestCaseStatus::success(),
+            None if f.gate_deferred => Status::NonSuccess {
+                tag: "skipped",
+                message: Some(
+                    "max_crash_rate_upper deferred to merge (a shard holds some seeds)".into(),
+                ),
+                ty: None,
+                text: Some(text),
+            },
+            None => Status::Success,
         };
-        let mut tc = TestCase::new(format!("monte_carlo:{}", f.family), status);
-        tc.set_classname(classname.as_str());
-        for (k, v) in [
+        let properties = [
             ("frame", f.frame.clone()),
             ("faults", f.faults.join(",")),
             ("flights", f.flights.to_string()),
@@ -104,14 +380,21 @@ fn campaign_suite(results: &Results) -> Option<TestSuite> {
             ("crash_rate_hi", f.crash_rate_interval.hi.to_string()),
             ("confidence", f.confidence.to_string()),
             ("max_crash_rate_upper", bound.to_string()),
-        ] {
-            tc.add_property(Property::new(k, v));
-        }
-        cases.push(tc);
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+        cases.push(TestCase {
+            name: format!("monte_carlo:{}", f.family),
+            classname: classname.clone(),
+            properties,
+            status,
+            system_out: None,
+        });
     }
     for s in &results.searches {
         let status = if s.status == "found" {
-            TestCaseStatus::success()
+            Status::Success
         } else {
             failing(
                 &format!("search: {}: {}", s.status, s.message),
@@ -119,174 +402,58 @@ fn campaign_suite(results: &Results) -> Option<TestSuite> {
                 &s.message,
             )
         };
-        let mut tc = TestCase::new(format!("search:{}[{}]", s.name, s.frame), status);
-        tc.set_classname(classname.as_str());
-        tc.add_property(Property::new("status", s.status.as_str()));
-        cases.push(tc);
+        cases.push(TestCase {
+            name: format!("search:{}[{}]", s.name, s.frame),
+            classname: classname.clone(),
+            properties: vec![("status".into(), s.status.clone())],
+            status,
+            system_out: None,
+        });
     }
     for f in outcome
         .failures
         .iter()
         .filter(|f| f.subject == crate::results::outcome::Subject::Run)
     {
-        let mut tc = TestCase::new(
-            format!("run:{}", f.gate),
-            failing(&f.message, &f.gate, &f.message),
-        );
-        tc.set_classname(classname.as_str());
-        cases.push(tc);
+        cases.push(TestCase {
+            name: format!("run:{}", f.gate),
+            classname: classname.clone(),
+            properties: vec![],
+            status: failing(&f.message, &f.gate, &f.message),
+            system_out: None,
+        });
     }
-    if cases.is_empty() {
-        return None;
-    }
-    let mut suite = TestSuite::new(classname.as_str());
-    suite.add_property(Property::new("campaign", id.as_str()));
-    suite.add_test_cases(cases);
-    Some(suite)
+    cases
 }
 
-/// Writes `junit.xml` to `w` case by case, each testcase serialised on its own as it is
-/// written, so memory does not grow with the number of cases (quick-junit's [`Report`] holds
-/// every testcase and its serialised text at once: hundreds of MB at 100,000 cases). The
-/// bytes are those of [`render_with`]: the suites' start tags and properties, the campaign
-/// suite and the closing tags come from quick-junit's serialisation of the report without its
-/// testcases (their counts set), and each testcase from quick-junit's serialisation of a
-/// one-testcase report, cut at its element.
-pub fn write_with(
-    results: &Results,
-    flights: Option<&std::path::Path>,
-    w: &mut dyn std::io::Write,
-) -> std::io::Result<()> {
-    let id = &results.campaign.id;
-    let frames = frames(results);
-    let xml = |r: &Report| r.to_string().map_err(std::io::Error::other);
-    if frames.is_empty() {
-        return w.write_all(
-            render_with(results, flights)
-                .map_err(std::io::Error::other)?
-                .as_bytes(),
-        );
-    }
-    // The report without its testcases: each frame's suite with its counts and properties.
-    let mut skeleton = Report::new(id.as_str());
-    for frame in &frames {
-        let mut suite = suite_head(results, frames.len(), frame);
-        for case in results.cases.iter().filter(|c| c.frame == *frame) {
-            suite.tests += 1;
-            match case.verdict {
-                Verdict::Pass => {}
-                Verdict::Fail => suite.failures += 1,
-                Verdict::Error | Verdict::RigError => suite.errors += 1,
-            }
-        }
-        skeleton.add_test_suite(suite);
-    }
-    if let Some(suite) = campaign_suite(results) {
-        skeleton.add_test_suite(suite);
-    }
-    let text = xml(&skeleton)?;
-    // Every frame suite has properties, so each ends with its own closing tag, in order.
-    const SUITE_END: &str = "\n    </testsuite>";
-    const CASE_START: &str = "\n        <testcase";
-    let mut at = 0;
-    for frame in &frames {
-        // `at` is the previous suite's end tag (or the start): look past it.
-        let from = if at == 0 { 0 } else { at + SUITE_END.len() };
-        let end = from
-            + text[from..]
-                .find(SUITE_END)
-                .ok_or_else(|| std::io::Error::other("junit: a testsuite without its end tag"))?;
-        w.write_all(&text.as_bytes()[at..end])?;
-        for case in results.cases.iter().filter(|c| c.frame == *frame) {
-            let mut one = TestSuite::new("");
-            one.add_test_case(test_case(id, case, flights));
-            let mut r = Report::new("");
-            r.add_test_suite(one);
-            let t = xml(&r)?;
-            let (Some(from), Some(to)) = (t.find(CASE_START), t.rfind(SUITE_END)) else {
-                return Err(std::io::Error::other(
-                    "junit: a testcase not in its testsuite",
-                ));
-            };
-            w.write_all(&t.as_bytes()[from..to])?;
-        }
-        at = end;
-    }
-    w.write_all(&text.as_bytes()[at..])?;
-    if !text.ends_with('\n') {
-        w.write_all(b"\n")?;
-    }
-    Ok(())
-}
-
-/// A frame's testsuite without its testcases: name and properties.
-fn suite_head(results: &Results, n_frames: usize, frame: &str) -> TestSuite {
-    let id = &results.campaign.id;
-    let name = if n_frames > 1 {
-        classname(id, frame)
-    } else {
-        id.clone()
-    };
-    let mut suite = TestSuite::new(name);
-    suite.add_property(Property::new("campaign", id.as_str()));
-    suite.add_property(Property::new("frame", frame));
-    suite.add_property(Property::new(
-        "rflysat_version",
-        results.campaign.rflysat_version.as_str(),
-    ));
-    suite.add_property(Property::new(
-        "campaign_sha256",
-        results.campaign.source_sha256.as_str(),
-    ));
-    suite.add_property(Property::new("catalog", results.campaign.catalog.as_str()));
-    suite
-}
-
-/// Renders `junit.xml`.
-pub fn render(results: &Results) -> Result<String, quick_junit::SerializeError> {
-    render_with(results, None)
-}
-
-/// [`render`] with the failing cases' event logs read from `flights` where needed.
-pub fn render_with(
-    results: &Results,
-    flights: Option<&std::path::Path>,
-) -> Result<String, quick_junit::SerializeError> {
-    let mut s = build_with(results, flights).to_string()?;
-    if !s.ends_with('\n') {
-        s.push('\n');
-    }
-    Ok(s)
-}
-
-fn status(case: &CaseResult) -> TestCaseStatus {
+fn status(case: &CaseResult) -> Status {
     match case.verdict {
-        Verdict::Pass => TestCaseStatus::success(),
+        Verdict::Pass => Status::Success,
         Verdict::Fail => {
-            let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
-            if let Some(first) = case.gate_failures.first() {
-                st.set_message(format!("{}: {}", first.gate, first.message));
-                st.set_type(first.gate.as_str());
-            }
+            let first = case.gate_failures.first();
             let text: Vec<String> = case
                 .gate_failures
                 .iter()
                 .map(|g| format!("{}: {}", g.gate, g.message))
                 .collect();
-            st.set_description(text.join("\n"));
-            st
+            Status::failure(
+                first.map(|g| format!("{}: {}", g.gate, g.message)),
+                first.map(|g| g.gate.clone()),
+                text.join("\n"),
+            )
         }
         Verdict::Error | Verdict::RigError => {
-            let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
             let why = case.error.as_deref().unwrap_or("(no message recorded)");
-            st.set_message(why);
-            st.set_type(case.verdict.as_str());
             let mut text = why.to_string();
             for a in &case.attempts {
                 text.push_str(&format!("\nearlier attempt: {a}"));
             }
-            st.set_description(text);
-            st
+            Status::NonSuccess {
+                tag: "error",
+                message: Some(why.to_string()),
+                ty: Some(case.verdict.as_str().to_string()),
+                text: Some(text),
+            }
         }
     }
 }
@@ -295,11 +462,7 @@ fn status(case: &CaseResult) -> TestCaseStatus {
 /// a passing case's log is in its `flights/CASE.json`, and repeating it for every case made
 /// junit.xml grow with the campaign.
 fn test_case(campaign_id: &str, case: &CaseResult, flights: Option<&std::path::Path>) -> TestCase {
-    let mut tc = TestCase::new(case.id.as_str(), status(case));
-    tc.set_classname(classname(campaign_id, &case.frame));
-    for (k, v) in properties(case) {
-        tc.add_property(Property::new(k, v));
-    }
+    let mut system_out = None;
     if case.verdict != Verdict::Pass
         && let Some(d) = super::case_detail(flights, case)
         && !d.events.is_empty()
@@ -312,9 +475,15 @@ fn test_case(campaign_id: &str, case: &CaseResult, flights: Option<&std::path::P
                 line.trim_end().to_string()
             })
             .collect();
-        tc.set_system_out(log.join("\n") + "\n");
+        system_out = Some(log.join("\n") + "\n");
     }
-    tc
+    TestCase {
+        name: case.id.clone(),
+        classname: classname(campaign_id, &case.frame),
+        properties: properties(case),
+        status: status(case),
+        system_out,
+    }
 }
 
 /// The properties of a case, in a fixed order.
@@ -387,4 +556,201 @@ pub fn properties(case: &CaseResult) -> Vec<(String, String)> {
         p.push(("fmea_ap".into(), a.fmea.action_priority.clone()));
     }
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::results::sample;
+    use crate::results::{GateFailure, SafetyLevel};
+
+    #[test]
+    fn escape_quotes_markup_and_drops_what_xml_does_not_allow() {
+        assert_eq!(escape("plain text", true), "plain text");
+        assert_eq!(
+            escape("a<b & c>d 'e' \"f\"", false),
+            "a&lt;b &amp; c&gt;d &apos;e&apos; &quot;f&quot;"
+        );
+        // Attributes keep line breaks and tabs as character references; text keeps them
+        // as they are, but a carriage return (which a parser turns into a line feed).
+        assert_eq!(escape("l1\nl2\tx\r", true), "l1&#10;l2&#9;x&#13;");
+        assert_eq!(escape("l1\nl2\tx\r", false), "l1\nl2\tx&#13;");
+        assert_eq!(
+            escape("bell\u{7}nul\u{0}esc\u{1b}\u{FFFF}", true),
+            "bellnulesc"
+        );
+        assert_eq!(escape("bell\u{7}", false), "bell");
+    }
+
+    /// Results with one passing case, one failing case and one errored case whose message has
+    /// markup, quotes, a line break and a control character.
+    fn results() -> Results {
+        let mut fail = sample::case(
+            1,
+            "C<2>",
+            Verdict::Fail,
+            Some(sample::assessment(true, 0.1, SafetyLevel::Disaster)),
+        );
+        fail.gate_failures = vec![
+            GateFailure {
+                gate: "no_fall".into(),
+                message: "fell at 12 s & \"hard\"".into(),
+            },
+            GateFailure {
+                gate: "min_safety_score".into(),
+                message: "0.1 < 0.5".into(),
+            },
+        ];
+        let mut err = sample::case(2, "C3", Verdict::Error, None);
+        err.error = Some("flight: bad <frame>\nsecond line\u{7}".into());
+        Results {
+            campaign: sample::meta("K&'1", 3),
+            cases: vec![
+                sample::case(
+                    0,
+                    "C1",
+                    Verdict::Pass,
+                    Some(sample::assessment(false, 0.9, SafetyLevel::Slight)),
+                ),
+                fail,
+                err,
+            ],
+            searches: vec![],
+            monte_carlo: vec![],
+            twin: None,
+        }
+    }
+
+    fn written(r: &Results) -> String {
+        let mut out = Vec::new();
+        write_with(r, None, &mut out).unwrap();
+        String::from_utf8(out).unwrap()
+    }
+
+    /// quick-junit, an independent reader, gets every name, status, message and text back
+    /// as written (the control character left out).
+    #[test]
+    fn quick_junit_reads_back_the_statuses_messages_and_texts() {
+        let xml = written(&results());
+        let report = quick_junit::Report::deserialize_from_str(&xml).unwrap();
+        assert_eq!(report.name.as_ref().unwrap().as_str(), "K&'1");
+        assert_eq!((report.tests, report.failures, report.errors), (3, 1, 1));
+        let cases: Vec<&quick_junit::TestCase> = report
+            .test_suites
+            .iter()
+            .flat_map(|s| &s.test_cases)
+            .collect();
+        assert_eq!(cases[1].name.as_str(), "C<2>");
+        match &cases[1].status {
+            quick_junit::TestCaseStatus::NonSuccess {
+                kind: quick_junit::NonSuccessKind::Failure,
+                message,
+                ty,
+                description,
+                ..
+            } => {
+                assert_eq!(
+                    message.as_ref().unwrap().as_str(),
+                    "no_fall: fell at 12 s & \"hard\""
+                );
+                assert_eq!(ty.as_ref().unwrap().as_str(), "no_fall");
+                assert_eq!(
+                    description.as_ref().unwrap().as_str(),
+                    "no_fall: fell at 12 s & \"hard\"\nmin_safety_score: 0.1 < 0.5"
+                );
+            }
+            other => panic!("C<2> should fail: {other:?}"),
+        }
+        match &cases[2].status {
+            quick_junit::TestCaseStatus::NonSuccess {
+                kind: quick_junit::NonSuccessKind::Error,
+                message,
+                ty,
+                ..
+            } => {
+                assert_eq!(
+                    message.as_ref().unwrap().as_str(),
+                    "flight: bad <frame>\nsecond line"
+                );
+                assert_eq!(ty.as_ref().unwrap().as_str(), "error");
+            }
+            other => panic!("C3 should be an error: {other:?}"),
+        }
+        assert!(matches!(
+            cases[0].status,
+            quick_junit::TestCaseStatus::Success { .. }
+        ));
+    }
+
+    /// junitparser (PyPI) reads the same file: the suite counts and the error's message with
+    /// its line break. Skips with a notice when python3 or junitparser is missing.
+    #[test]
+    fn junitparser_reads_back_the_messages() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("junit.xml");
+        std::fs::write(&path, written(&results())).unwrap();
+        let script = r#"
+import sys, json
+try:
+    from junitparser import JUnitXml, Failure, Error
+except ImportError:
+    print("junitparser is not installed"); sys.exit(77)
+xml = JUnitXml.fromfile(sys.argv[1])
+out = []
+for suite in xml:
+    for case in suite:
+        out.append([case.name, [[type(r).__name__, r.message, r.type] for r in case.result]])
+print(json.dumps(out))
+"#;
+        let out = match std::process::Command::new("python3")
+            .arg("-c")
+            .arg(script)
+            .arg(&path)
+            .output()
+        {
+            Ok(o) => o,
+            Err(e) => {
+                println!("skipping: python3 not available ({e})");
+                return;
+            }
+        };
+        if out.status.code() == Some(77) {
+            println!("skipping: junitparser is not installed");
+            return;
+        }
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(
+            v,
+            serde_json::json!([
+                ["C1", []],
+                [
+                    "C<2>",
+                    [["Failure", "no_fall: fell at 12 s & \"hard\"", "no_fall"]]
+                ],
+                [
+                    "C3",
+                    [["Error", "flight: bad <frame>\nsecond line", "error"]]
+                ]
+            ])
+        );
+    }
+
+    /// A campaign without cases still gives a well-formed file: one empty suite.
+    #[test]
+    fn no_case_gives_one_empty_suite() {
+        let mut r = results();
+        r.cases.clear();
+        r.campaign.cases_selected = 0;
+        r.campaign.cases_in_campaign = 0;
+        let xml = written(&r);
+        let report = quick_junit::Report::deserialize_from_str(&xml).unwrap();
+        assert_eq!(report.test_suites.len(), 1);
+        assert_eq!(report.tests, 0);
+        assert!(xml.contains("<testsuite name=\"K&amp;&apos;1\" tests=\"0\" skipped=\"0\" errors=\"0\" failures=\"0\"/>"), "{xml}");
+    }
 }

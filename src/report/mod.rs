@@ -161,6 +161,18 @@ pub fn write_all_compared(
     write_digested(results, digest, opts, baseline, out_dir)
 }
 
+/// [`write_all_compared`] given the results file's digest instead of its bytes (which the
+/// caller need not keep while the reports are written).
+pub fn write_all_compared_digested(
+    results: &Results,
+    results_digest: certification::Digest,
+    out_dir: &Path,
+    opts: &ReportOptions,
+    baseline: Option<html::Baseline<'_>>,
+) -> io::Result<Vec<PathBuf>> {
+    write_digested(results, results_digest, opts, baseline, out_dir)
+}
+
 /// Renders every output straight into its file in `out_dir` (created if missing), one at a
 /// time: junit.xml case by case ([`junit::write_with`]), each other file dropped once
 /// written, so no two reports are in memory together. Returns the paths.
@@ -188,6 +200,10 @@ trait Sink {
         name: &'static str,
         fill: &mut dyn FnMut(&mut dyn io::Write) -> io::Result<()>,
     ) -> io::Result<certification::Digest>;
+
+    /// Exchange the places of the last two outputs put (written in one order, listed in the
+    /// other).
+    fn swap_last_two(&mut self);
 }
 
 /// Outputs kept in memory ([`render_all`]).
@@ -204,6 +220,13 @@ impl Sink for MemorySink {
         let d = certification::Digest::of(name, &bytes);
         self.0.push((name, bytes));
         Ok(d)
+    }
+
+    fn swap_last_two(&mut self) {
+        let n = self.0.len();
+        if n >= 2 {
+            self.0.swap(n - 2, n - 1);
+        }
     }
 }
 
@@ -242,6 +265,13 @@ impl Sink for DirSink<'_> {
         })?;
         self.paths.push(path);
         digest.ok_or_else(|| io::Error::other(format!("{name}: nothing was written")))
+    }
+
+    fn swap_last_two(&mut self) {
+        let n = self.paths.len();
+        if n >= 2 {
+            self.paths.swap(n - 2, n - 1);
+        }
     }
 }
 
@@ -314,16 +344,19 @@ fn render_into(
         &opts.provenance,
     );
     // report.html shows the certification report, so it cannot carry its own digest; the
-    // markdown report, rendered after it, does. It is rendered first and written last (the
-    // order of the outputs).
-    let html = html::render_compared_with(results, &table, &cert, baseline, flights)
-        .map_err(io::Error::other)?;
-    cert.digests
-        .push(certification::Digest::of(HTML_FILE, html.as_bytes()));
-    let cert_md = certification::render_markdown(&cert).map_err(io::Error::other)?;
-    sink.put(CERTIFICATION_FILE, &mut |w| w.write_all(cert_md.as_bytes()))?;
-    drop(cert_md);
-    sink.put(HTML_FILE, &mut |w| w.write_all(html.as_bytes()))?;
+    // markdown report, rendered after it, does. Each is rendered straight into its file (no
+    // copy of either in memory); report.html is written first, and listed last (the order of
+    // the outputs).
+    let mut baseline = baseline;
+    let html = sink.put(HTML_FILE, &mut |w| {
+        html::write_compared_with(results, &table, &cert, baseline.take(), flights, w)
+            .map_err(io::Error::other)
+    })?;
+    cert.digests.push(html);
+    sink.put(CERTIFICATION_FILE, &mut |w| {
+        certification::write_markdown(&cert, w).map_err(io::Error::other)
+    })?;
+    sink.swap_last_two();
     Ok(())
 }
 

@@ -2,8 +2,10 @@
 //! case durably, and emits [`RunEvent`]s for its consumers.
 //!
 //! The runner knows nothing about flying or assessing: a [`CaseExecutor`] turns a case into a
-//! record (SIL flight + assessment, or a HIL rig run). Records are kept in plan order, so the
-//! results do not depend on the number of jobs or the order in which workers finish.
+//! record (SIL flight + assessment, or a HIL rig run). Records are handed on in plan order
+//! ([`run_each`]: a reorder buffer holds the few that finish before an earlier case), so the
+//! results do not depend on the number of jobs or the order in which workers finish, and the
+//! runner itself keeps no record once it is handed on.
 
 pub mod event;
 pub mod filter;
@@ -64,13 +66,23 @@ pub struct RunOutput<R> {
     pub total_wall: Duration,
 }
 
+/// What [`run_each`] returns beside the records it handed on: per case (plan order) its wall
+/// time and whether it came from the journal, the counts and the run's wall time.
+pub struct RunStats {
+    pub wall: Vec<Option<Duration>>,
+    pub reused: Vec<bool>,
+    pub counts: Counts,
+    pub total_wall: Duration,
+}
+
 enum Msg<R> {
     Started(usize),
     Finished(usize, R, Duration),
-    Skipped,
+    Skipped(usize),
 }
 
-/// Run `cases` (already filtered) with `exec`, journalling into `out_dir` (which must exist).
+/// Run `cases` (already filtered) with `exec`, journalling into `out_dir` (which must exist),
+/// and return every record in plan order.
 pub fn run<E: CaseExecutor>(
     campaign_id: &str,
     cases: &[Case],
@@ -79,9 +91,59 @@ pub fn run<E: CaseExecutor>(
     exec: &E,
     sink: &mut dyn EventSink,
 ) -> std::io::Result<RunOutput<E::Record>> {
+    let mut records = Vec::with_capacity(cases.len());
+    let stats = run_each(
+        campaign_id,
+        cases,
+        out_dir,
+        opts,
+        exec,
+        sink,
+        &mut |_, r| records.push(r),
+    )?;
+    Ok(RunOutput {
+        records,
+        wall: stats.wall,
+        reused: stats.reused,
+        counts: stats.counts,
+        total_wall: stats.total_wall,
+    })
+}
+
+/// Cases finished (or known not to run) out of plan order, until every case before them is.
+struct Reorder<R> {
+    next: usize,
+    held: std::collections::BTreeMap<usize, Option<R>>,
+}
+
+impl<R> Reorder<R> {
+    /// Case `i` is done (`None`: not run); hands on every case now due, in plan order.
+    fn done(&mut self, i: usize, r: Option<R>, consume: &mut dyn FnMut(usize, Option<R>)) {
+        self.held.insert(i, r);
+        while let Some(r) = self.held.remove(&self.next) {
+            consume(self.next, r);
+            self.next += 1;
+        }
+    }
+}
+
+/// [`run`], handing each case's record to `consume` in plan order (its index, `None` for a
+/// case not run) as soon as it and every case before it are done; only the records that
+/// finished ahead of an earlier case are held meanwhile (with `jobs` workers, fewer than
+/// `jobs` at a time, plus the journal's records on `--resume`).
+pub fn run_each<E: CaseExecutor>(
+    campaign_id: &str,
+    cases: &[Case],
+    out_dir: &Path,
+    opts: &RunOptions,
+    exec: &E,
+    sink: &mut dyn EventSink,
+    consume: &mut dyn FnMut(usize, Option<E::Record>),
+) -> std::io::Result<RunStats> {
     let t0 = Instant::now();
     let n = cases.len();
-    let mut records: Vec<Option<E::Record>> = (0..n).map(|_| None).collect();
+    // The journal's records to reuse, by plan index.
+    let mut records: std::collections::BTreeMap<usize, E::Record> = Default::default();
     let mut wall = vec![None; n];
     let mut reused = vec![false; n];
 
@@ -94,7 +156,7 @@ pub fn run<E: CaseExecutor>(
             if let Some(r) = rec.entries.remove(&(c.id.clone(), c.hash.clone()))
                 && exec.verdict(&r) != Verdict::RigError
             {
-                records[i] = Some(r);
+                records.insert(i, r);
                 reused[i] = true;
             }
         }
@@ -114,19 +176,24 @@ pub fn run<E: CaseExecutor>(
         jobs,
     });
     let mut counts = Counts::default();
-    for i in 0..n {
-        if let Some(r) = &records[i] {
-            let v = exec.verdict(r);
-            counts.add(v);
-            sink.event(&RunEvent::CaseReused {
-                index: i,
-                id: &cases[i].id,
-                verdict: v,
-            });
-        }
+    for (&i, r) in &records {
+        let v = exec.verdict(r);
+        counts.add(v);
+        sink.event(&RunEvent::CaseReused {
+            index: i,
+            id: &cases[i].id,
+            verdict: v,
+        });
     }
 
-    let pending: Vec<usize> = (0..n).filter(|i| records[*i].is_none()).collect();
+    let pending: Vec<usize> = (0..n).filter(|i| !reused[*i]).collect();
+    let mut order = Reorder {
+        next: 0,
+        held: Default::default(),
+    };
+    for (i, r) in records {
+        order.done(i, Some(r), consume);
+    }
     let cancel = AtomicBool::new(opts.fail_fast && counts.done() > counts.pass);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
@@ -145,7 +212,7 @@ pub fn run<E: CaseExecutor>(
                 use rayon::prelude::*;
                 pending.par_iter().for_each_with(tx, |tx, &i| {
                     if cancel.load(Ordering::SeqCst) {
-                        let _ = tx.send(Msg::Skipped);
+                        let _ = tx.send(Msg::Skipped(i));
                         return;
                     }
                     let _ = tx.send(Msg::Started(i));
@@ -166,7 +233,10 @@ pub fn run<E: CaseExecutor>(
                     index: i,
                     id: &cases[i].id,
                 }),
-                Msg::Skipped => not_run += 1,
+                Msg::Skipped(i) => {
+                    not_run += 1;
+                    order.done(i, None, consume);
+                }
                 Msg::Finished(i, r, dt) => {
                     let v = exec.verdict(&r);
                     if io_error.is_none()
@@ -184,13 +254,20 @@ pub fn run<E: CaseExecutor>(
                         summary: &summary,
                         wall: dt,
                     });
-                    records[i] = Some(r);
                     wall[i] = Some(dt);
+                    order.done(i, Some(r), consume);
                 }
             }
         }
     });
 
+    // Every case finished or was skipped, so nothing is held; hand on any gap all the same.
+    while order.next < n {
+        let i = order.next;
+        let r = order.held.remove(&i).flatten();
+        consume(i, r);
+        order.next += 1;
+    }
     if let Some(e) = io_error {
         return Err(std::io::Error::new(
             e.kind(),
@@ -206,8 +283,7 @@ pub fn run<E: CaseExecutor>(
         counts,
         wall: total_wall,
     });
-    Ok(RunOutput {
-        records,
+    Ok(RunStats {
         wall,
         reused,
         counts,
@@ -338,6 +414,47 @@ mod tests {
         assert_eq!(ra[3], ("C003".to_string(), 21));
         assert_eq!(a.counts.fail, 8);
         assert_eq!(a.counts.pass, 32);
+    }
+
+    /// The consumer gets every case once, in plan order, with several workers finishing out
+    /// of order, and the not-run cases of `--fail-fast` as `None` in their places.
+    #[test]
+    fn run_each_hands_records_on_in_plan_order() {
+        let cs = cases(40);
+        let dir = tempfile::tempdir().unwrap();
+        let exec = Fake {
+            runs: AtomicUsize::new(0),
+        };
+        let mut seen = Vec::new();
+        run_each(
+            "K",
+            &cs,
+            dir.path(),
+            &opts(4, false, false),
+            &exec,
+            &mut Collect(vec![]),
+            &mut |i, r| seen.push((i, r)),
+        )
+        .unwrap();
+        assert_eq!(seen.len(), 40);
+        for (k, (i, r)) in seen.iter().enumerate() {
+            assert_eq!(*i, k);
+            assert_eq!(r.as_ref().unwrap().0, format!("C{k:03}"));
+        }
+        let mut seen = Vec::new();
+        let stats = run_each(
+            "K",
+            &cs,
+            dir.path(),
+            &opts(1, false, true),
+            &exec,
+            &mut Collect(vec![]),
+            &mut |i, r| seen.push((i, r.is_some())),
+        )
+        .unwrap();
+        assert_eq!(stats.counts.not_run, 39);
+        let expected: Vec<(usize, bool)> = (0..40).map(|i| (i, i == 0)).collect();
+        assert_eq!(seen, expected);
     }
 
     #[test]
