@@ -3,7 +3,9 @@
 //! flight with a real one (credibility, Eq. 7).
 //!
 //! * [`ulog`]: PX4 ULog → position/velocity, attitude, rates, IMU and magnetometer samples,
-//!   motor outputs, battery, `vehicle_command` markers, `vehicle_status`.
+//!   motor outputs, battery, `vehicle_command` markers, `vehicle_status`, read through
+//!   [`ulog_read`], our own streaming ULog reader (every malformed input an error at its byte
+//!   offset).
 //! * [`truedata`]: `TrueData/*.csv` truth folders with the data set's conventions.
 //! * [`dataset`]: the data-set replay of `shared/spec/profust.md` §7.
 //! * [`track`]: one time series of position, velocity and setpoint from any of the log kinds,
@@ -25,6 +27,7 @@ pub mod stats;
 pub mod track;
 pub mod truedata;
 pub mod ulog;
+pub mod ulog_read;
 pub mod ulog_write;
 
 pub use compare::{OutcomeComparison, compare_outcome};

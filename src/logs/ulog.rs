@@ -1,15 +1,16 @@
 //! PX4 ULog reader: the handful of topics the offline assessment needs, as time series on the
 //! log's own time axis (PX4 boot clock, seconds).
 //!
-//! Reading streams the file once through `px4-ulog` and decodes only the fields named here,
-//! whatever their stored type (PX4 changed several field types between releases). A damaged
-//! or truncated file keeps everything read before the damage; [`UlogFlight::damage`] says
-//! what broke, so callers can refuse it with a clear message or use the readable prefix.
+//! Reading streams the file once through our own reader ([`super::ulog_read`]) and decodes
+//! only the fields named here, whatever their stored type (PX4 changed several field types
+//! between releases). A damaged or truncated file keeps everything read before the damage;
+//! [`UlogFlight::damage`] says what broke (with its byte offset), so callers can refuse it
+//! with a clear message or use the readable prefix.
 
 use super::LogError;
-use px4_ulog::stream_parser::model::{Completeness, FlattenedFieldType, FlattenedFormat};
-use px4_ulog::stream_parser::{Message, SimpleCallbackResult, read_file_with_simple_callback};
+use super::ulog_read::{ErrorKind, Message, Scalar, UlogReader};
 use std::collections::{BTreeSet, HashMap};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// MAVLink command id of the fault-injection marker (`MAV_CMD_DO_SET_PARAMETER`, sent with
@@ -287,53 +288,33 @@ const OUTPUT_FIELDS: [&str; 16] = [
     "output[15]",
 ];
 
-/// A decoding plan for one subscription (msg_id): where each wanted field sits.
+/// A decoding plan for one subscription (msg_id): where each wanted field sits in a data
+/// record.
 struct Plan {
     sink: Sink,
     multi_id: u8,
     ts_offset: Option<usize>,
-    fields: Vec<Option<(usize, FlattenedFieldType)>>,
+    fields: Vec<Option<(usize, Scalar)>>,
 }
 
-fn plan_for(format: &FlattenedFormat, multi_id: u8) -> Option<Plan> {
-    let (sink, names) = topic_fields(format.message_name())?;
-    let lookup = |name: &str| {
-        name.split('|').find_map(|n| {
-            format
-                .fields
-                .iter()
-                .find(|f| f.flattened_field_name == n)
-                .map(|f| (f.offset as usize, f.field_type.clone()))
-        })
-    };
+fn plan_for<R: Read>(reader: &UlogReader<R>, format: usize, multi_id: u8) -> Option<Plan> {
+    let (sink, names) = topic_fields(reader.format_name(format)?)?;
+    let lookup = |name: &str| name.split('|').find_map(|n| reader.field(format, n));
     Some(Plan {
         sink,
         multi_id,
-        ts_offset: format.timestamp_field.as_ref().map(|t| t.offset as usize),
+        // PX4's timestamp: the top-level `timestamp` field, µs, as `uint64_t`.
+        ts_offset: reader
+            .field(format, "timestamp")
+            .filter(|&(_, ty)| ty == Scalar::U64)
+            .map(|(o, _)| o),
         fields: names.iter().map(|n| lookup(n)).collect(),
     })
 }
 
 /// Decodes one little-endian scalar as f64; NaN when the bytes are missing.
-fn decode(data: &[u8], offset: usize, ty: &FlattenedFieldType) -> f64 {
-    fn take<const N: usize>(data: &[u8], offset: usize) -> Option<[u8; N]> {
-        data.get(offset..offset + N)?.try_into().ok()
-    }
-    use FlattenedFieldType as T;
-    let v = match ty {
-        T::Int8 => take::<1>(data, offset).map(|b| i8::from_le_bytes(b) as f64),
-        T::UInt8 | T::Char => take::<1>(data, offset).map(|b| b[0] as f64),
-        T::Bool => take::<1>(data, offset).map(|b| (b[0] != 0) as u8 as f64),
-        T::Int16 => take::<2>(data, offset).map(|b| i16::from_le_bytes(b) as f64),
-        T::UInt16 => take::<2>(data, offset).map(|b| u16::from_le_bytes(b) as f64),
-        T::Int32 => take::<4>(data, offset).map(|b| i32::from_le_bytes(b) as f64),
-        T::UInt32 => take::<4>(data, offset).map(|b| u32::from_le_bytes(b) as f64),
-        T::Int64 => take::<8>(data, offset).map(|b| i64::from_le_bytes(b) as f64),
-        T::UInt64 => take::<8>(data, offset).map(|b| u64::from_le_bytes(b) as f64),
-        T::Float => take::<4>(data, offset).map(|b| f32::from_le_bytes(b) as f64),
-        T::Double => take::<8>(data, offset).map(f64::from_le_bytes),
-    };
-    v.unwrap_or(f64::NAN)
+fn decode(data: &[u8], offset: usize, ty: Scalar) -> f64 {
+    ty.decode(data, offset).unwrap_or(f64::NAN)
 }
 
 fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
@@ -402,83 +383,13 @@ fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
     }
 }
 
-/// A message the ULog parser would index past its end (px4-ulog 0.6.1 reads an
-/// add-logged-message's multi id and msg id, and a parameter's key, without checking that
-/// their bytes are there; found by the `ulog` fuzz target): its offset and what was expected,
-/// or `None`. Walks
-/// the 3-byte message headers after the 16-byte file header, skipping each body.
-fn too_short_message(path: &Path) -> std::io::Result<Option<String>> {
-    use std::io::{BufReader, Read, Seek, SeekFrom};
-    let mut r = BufReader::new(std::fs::File::open(path)?);
-    r.seek(SeekFrom::Start(16))?;
-    let mut offset: u64 = 16;
-    let mut head = [0u8; 3];
-    loop {
-        match r.read_exact(&mut head) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(None),
-            Err(e) => return Err(e),
-        }
-        let size = u16::from_le_bytes([head[0], head[1]]);
-        if head[2] == b'A' && size < 3 {
-            return Ok(Some(format!(
-                "the add-logged-message at byte {offset} holds {size} byte(s), at least 3 expected (multi id, msg id)"
-            )));
-        }
-        let mut skip = i64::from(size);
-        if head[2] == b'P' {
-            // A parameter: key length, key, 4-byte value (found by the ulog fuzz target).
-            let mut key_len = [0u8; 1];
-            if size == 0 || r.read_exact(&mut key_len).is_err() {
-                return Ok(Some(format!(
-                    "the parameter message at byte {offset} holds no key length"
-                )));
-            }
-            if 1 + usize::from(key_len[0]) > usize::from(size) {
-                return Ok(Some(format!(
-                    "the parameter message at byte {offset} holds {size} byte(s), but its key alone is {} byte(s) long",
-                    key_len[0]
-                )));
-            }
-            skip -= 1;
-        }
-        r.seek_relative(skip)?;
-        offset += 3 + u64::from(size);
-    }
-}
-
-/// Keeps a panic raised inside the ULog parser (px4-ulog; [`read_ulog`] catches it and reports
-/// the file as unreadable) from printing a backtrace over that message. Installed once; every
-/// other panic goes to the hook that was there before. The `ulog` fuzz target found inputs on
-/// which px4-ulog's own framing indexes past a message, where the pre-check
-/// ([`too_short_message`]) cannot follow it.
-fn quiet_parser_panics() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            let in_parser = info
-                .location()
-                .is_some_and(|l| l.file().contains("px4-ulog"));
-            if !in_parser {
-                previous(info);
-            }
-        }));
-    });
-}
-
-/// Reads a ULog. `Err` only when nothing usable could be read (missing file, not a ULog,
-/// broken header or definitions); a damaged data section gives `Ok` with
-/// [`UlogFlight::damage`] set.
+/// Reads a ULog. `Err` when nothing usable could be read (missing file, not a ULog, broken
+/// header or definitions, damage before the first data record); a data section damaged
+/// later gives `Ok` with [`UlogFlight::damage`] set and the records that preceded it.
 pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     let mut flight = UlogFlight {
         path: path.to_path_buf(),
         ..Default::default()
-    };
-    /// The first bytes of every ULog: `ULog`, then 0x01 0x12 0x35.
-    const ULOG_MAGIC: [u8; 7] = [0x55, 0x4c, 0x6f, 0x67, 0x01, 0x12, 0x35];
-    let Some(path_str) = path.to_str() else {
-        return Err(LogError::new(path, "the path is not valid UTF-8"));
     };
     let meta =
         std::fs::metadata(path).map_err(|e| LogError::new(path, format!("cannot read: {e}")))?;
@@ -489,24 +400,29 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
         ));
     }
     super::check_size(path, super::MAX_ULOG_BYTES, "a ULog")?;
-    let mut magic = [0u8; 7];
-    let starts_as_ulog = std::fs::File::open(path)
-        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
-        .is_ok_and(|()| magic == ULOG_MAGIC);
-    if !starts_as_ulog {
-        return Err(LogError::new(
-            path,
-            "not a ULog: the file does not start with the ULog header (`ULog` magic bytes); \
-             expected a PX4 .ulg file, a TrueData folder or a data-set case folder",
-        ));
+    let file =
+        std::fs::File::open(path).map_err(|e| LogError::new(path, format!("cannot read: {e}")))?;
+    let mut reader = UlogReader::new(std::io::BufReader::with_capacity(1 << 16, file)).map_err(
+        |e| match e.kind {
+            ErrorKind::NotUlog => LogError::new(
+                path,
+                "not a ULog: the file does not start with the ULog header (`ULog` magic bytes); \
+                 expected a PX4 .ulg file, a TrueData folder or a data-set case folder",
+            ),
+            ErrorKind::Io => LogError::new(path, e.message),
+            _ => LogError::new(path, format!("not a readable ULog: {e}")),
+        },
+    )?;
+    /// What read_ulog keeps of one subscription: its format and, for a topic read here,
+    /// where its fields sit.
+    struct Sub {
+        format: usize,
+        plan: Option<Plan>,
     }
-    match too_short_message(path) {
-        Ok(None) => {}
-        Ok(Some(why)) => return Err(LogError::new(path, format!("not a readable ULog: {why}"))),
-        Err(e) => return Err(LogError::new(path, format!("cannot read: {e}"))),
-    }
-    let mut plans: HashMap<u16, Option<Plan>> = HashMap::new();
-    let mut topics = BTreeSet::new();
+    let mut subs: HashMap<u16, Sub> = HashMap::new();
+    // Formats (by index) that had at least one data record.
+    let mut topic_formats = BTreeSet::new();
+    let mut any_data = false;
     // Angular velocity wins over sensor_combined when both are logged.
     let mut gyro_rates: Vec<Sample3> = Vec::new();
     let mut angvel_rates: Vec<Sample3> = Vec::new();
@@ -515,100 +431,104 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     let mut gt_attitude: Vec<(f64, [f64; 4])> = Vec::new();
     let mut gt_rates: Vec<Sample3> = Vec::new();
     let mut values = Vec::with_capacity(17);
-    // The parser is a dependency: should it still panic on some input nobody has found yet,
-    // that input is an unreadable file, not a crash of the run (nothing else is shared with
-    // the closure, so no state is left half-updated for the caller).
-    quiet_parser_panics();
-    let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        read_file_with_simple_callback(path_str, &mut |msg| {
-            if let Message::Data(d) = msg {
-                let format = d.flattened_format;
-                if !topics.contains(format.message_name()) {
-                    topics.insert(format.message_name().to_string());
-                }
-                let plan = plans
-                    .entry(d.msg_id)
-                    .or_insert_with(|| plan_for(format, d.multi_id.value()));
-                if let Some(plan) = plan {
-                    let t_s = plan
-                        .ts_offset
-                        .map(|o| decode(d.data, o, &FlattenedFieldType::UInt64) / 1e6)
-                        .unwrap_or(f64::NAN);
-                    values.clear();
-                    values.extend(plan.fields.iter().map(|f| {
-                        f.as_ref()
-                            .map_or(f64::NAN, |(o, ty)| decode(d.data, *o, ty))
-                    }));
-                    match plan.sink {
-                        Sink::AngularVelocity if plan.multi_id == 0 => angvel_rates.push(Sample3 {
-                            t_s,
-                            v: [values[0], values[1], values[2]],
-                        }),
-                        Sink::SensorCombined if plan.multi_id == 0 => {
-                            gyro_rates.push(Sample3 {
-                                t_s,
-                                v: [values[0], values[1], values[2]],
-                            });
-                            flight.imu.push(ImuRecord {
-                                t_s,
-                                accel_mps2: [values[3], values[4], values[5]],
-                                gyro_radps: [values[0], values[1], values[2]],
-                            });
-                        }
-                        Sink::TrajectorySetpoint => trajectory_sp.push(Sample3 {
-                            t_s,
-                            v: [values[0], values[1], values[2]],
-                        }),
-                        Sink::AngularVelocity | Sink::SensorCombined => {}
-                        Sink::LocalPositionGt if plan.multi_id == 0 => {
-                            gt_position.push(LocalPosition {
-                                t_s,
-                                pos_ned_m: [values[0], values[1], values[2]],
-                                vel_ned_mps: [values[3], values[4], values[5]],
-                            })
-                        }
-                        Sink::AttitudeGt if plan.multi_id == 0 => {
-                            gt_attitude.push((t_s, [values[0], values[1], values[2], values[3]]))
-                        }
-                        Sink::AngularVelocityGt if plan.multi_id == 0 => gt_rates.push(Sample3 {
-                            t_s,
-                            v: [values[0], values[1], values[2]],
-                        }),
-                        Sink::LocalPositionGt | Sink::AttitudeGt | Sink::AngularVelocityGt => {}
-                        _ => push(&mut flight, plan, t_s, &values),
-                    }
-                }
+    loop {
+        let (msg_id, bytes) = match reader.next_message() {
+            Ok(None) => break,
+            Ok(Some(Message::Subscribe {
+                msg_id,
+                subscription,
+            })) => {
+                let plan = plan_for(&reader, subscription.format, subscription.multi_id);
+                subs.insert(
+                    msg_id,
+                    Sub {
+                        format: subscription.format,
+                        plan,
+                    },
+                );
+                continue;
             }
-            SimpleCallbackResult::KeepReading
-        })
-    }));
-    let Ok(result) = parsed else {
-        return Err(LogError::new(
-            path,
-            "not a readable ULog: the ULog parser (px4-ulog) failed on its messages",
-        ));
-    };
-    match result {
-        Ok(Completeness::Complete) => {}
-        Ok(Completeness::Truncated) => {
-            flight.damage = Some(format!(
-                "truncated: the file ({} bytes) ends inside a record",
-                meta.len()
-            ))
-        }
-        Ok(Completeness::MalformedRecord(why)) => {
-            flight.damage = Some(format!("malformed record: {why}"))
-        }
-        Err(e) => {
-            return Err(LogError::new(
-                path,
-                format!(
-                    "not a readable ULog (header or message definitions broken): {}",
-                    parse_error_text(&e)
-                ),
-            ));
+            Ok(Some(Message::Unsubscribe { msg_id })) => {
+                subs.remove(&msg_id);
+                continue;
+            }
+            Ok(Some(Message::Data { msg_id, bytes, .. })) => (msg_id, bytes),
+            Ok(Some(_)) => continue,
+            Err(e) if e.kind == ErrorKind::Io => return Err(LogError::new(path, e.message)),
+            Err(e) if !any_data => {
+                return Err(LogError::new(path, format!("not a readable ULog: {e}")));
+            }
+            Err(e) => {
+                flight.damage = Some(match e.kind {
+                    ErrorKind::Truncated => format!(
+                        "truncated: the file ({} bytes) ends inside a record: {e}",
+                        meta.len()
+                    ),
+                    _ => format!("malformed record: {e}"),
+                });
+                break;
+            }
+        };
+        any_data = true;
+        // The reader yields data only for a msg id it holds a subscription of; so do we.
+        let Some(sub) = subs.get(&msg_id) else {
+            continue;
+        };
+        topic_formats.insert(sub.format);
+        let Some(plan) = &sub.plan else {
+            continue;
+        };
+        let t_s = plan
+            .ts_offset
+            .map(|o| decode(bytes, o, Scalar::U64) / 1e6)
+            .unwrap_or(f64::NAN);
+        values.clear();
+        values.extend(
+            plan.fields
+                .iter()
+                .map(|f| f.as_ref().map_or(f64::NAN, |&(o, ty)| decode(bytes, o, ty))),
+        );
+        match plan.sink {
+            Sink::AngularVelocity if plan.multi_id == 0 => angvel_rates.push(Sample3 {
+                t_s,
+                v: [values[0], values[1], values[2]],
+            }),
+            Sink::SensorCombined if plan.multi_id == 0 => {
+                gyro_rates.push(Sample3 {
+                    t_s,
+                    v: [values[0], values[1], values[2]],
+                });
+                flight.imu.push(ImuRecord {
+                    t_s,
+                    accel_mps2: [values[3], values[4], values[5]],
+                    gyro_radps: [values[0], values[1], values[2]],
+                });
+            }
+            Sink::TrajectorySetpoint => trajectory_sp.push(Sample3 {
+                t_s,
+                v: [values[0], values[1], values[2]],
+            }),
+            Sink::AngularVelocity | Sink::SensorCombined => {}
+            Sink::LocalPositionGt if plan.multi_id == 0 => gt_position.push(LocalPosition {
+                t_s,
+                pos_ned_m: [values[0], values[1], values[2]],
+                vel_ned_mps: [values[3], values[4], values[5]],
+            }),
+            Sink::AttitudeGt if plan.multi_id == 0 => {
+                gt_attitude.push((t_s, [values[0], values[1], values[2], values[3]]))
+            }
+            Sink::AngularVelocityGt if plan.multi_id == 0 => gt_rates.push(Sample3 {
+                t_s,
+                v: [values[0], values[1], values[2]],
+            }),
+            Sink::LocalPositionGt | Sink::AttitudeGt | Sink::AngularVelocityGt => {}
+            _ => push(&mut flight, plan, t_s, &values),
         }
     }
+    let topics: BTreeSet<String> = topic_formats
+        .into_iter()
+        .filter_map(|i| reader.format_name(i).map(str::to_string))
+        .collect();
     if topics.is_empty() && flight.damage.is_none() {
         return Err(LogError::new(path, "the ULog holds no data messages"));
     }
@@ -637,16 +557,4 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     }
     flight.topics = topics.into_iter().collect();
     Ok(flight)
-}
-
-/// The parser's error as a sentence: px4-ulog wraps its `UlogParseError` into an I/O error
-/// by its debug form (`err: UlogParseError { error_type: …, description: "…" }`); keep the
-/// description alone.
-fn parse_error_text(e: &std::io::Error) -> String {
-    let text = e.to_string();
-    let described = text
-        .split_once("description: \"")
-        .and_then(|(_, rest)| rest.rsplit_once('"'))
-        .map(|(d, _)| d.replace("\\\"", "\""));
-    described.unwrap_or(text)
 }

@@ -199,8 +199,8 @@ fn ulog_message(kind: u8, body: &[u8]) -> Vec<u8> {
 
 #[test]
 fn an_add_logged_message_too_short_for_its_ids_is_an_error_not_a_panic() {
-    // Found by the `ulog` fuzz target: px4-ulog indexes the multi id and msg id of an 'A'
-    // message without checking that its 3 bytes are there.
+    // Found by the `ulog` fuzz target when px4-ulog read ULogs: it indexed the multi id and
+    // msg id of an 'A' message without checking that its 3 bytes are there.
     let mut bytes = b"ULog\x01\x12\x35\x01".to_vec();
     bytes.extend_from_slice(&1000u64.to_le_bytes());
     bytes.extend(ulog_message(b'B', &[0; 40]));
@@ -220,21 +220,25 @@ fn an_add_logged_message_too_short_for_its_ids_is_an_error_not_a_panic() {
     );
 }
 
-/// Found by the `ulog` fuzz target (284 bytes): px4-ulog's own framing reaches an
-/// add-logged-message with no bytes and indexes it. `assess` reports the file as unreadable,
-/// exit 2, and prints no panic.
+/// Found by the `ulog` fuzz target (284 bytes) when px4-ulog read ULogs: its framing reached
+/// an add-logged-message with no bytes and indexed it (a panic). `assess` now reports the
+/// file as unreadable with the offset our reader stops at, exit 2, and prints no panic.
 #[test]
-fn a_log_the_parser_panics_on_is_reported_as_unreadable_without_a_panic_message() {
+fn the_fuzz_find_that_made_px4_ulog_panic_is_a_clear_error_through_assess() {
     let (code, out, err) = rflysat(&["assess", "tests/data/ulog/px4-ulog-resync-panic.ulg"]);
     assert_eq!(code, 2, "{out}{err}");
-    assert!(err.contains("not a readable ULog"), "{err}");
+    assert!(
+        err.contains("px4-ulog-resync-panic.ulg: not a readable ULog: the "),
+        "{err}"
+    );
+    assert!(err.contains(" at byte "), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]
 fn a_parameter_whose_key_runs_past_its_message_is_an_error_not_a_panic() {
-    // Found by the `ulog` fuzz target: px4-ulog slices a parameter's value at 1 + key length
-    // without checking that the message holds that many bytes.
+    // Found by the `ulog` fuzz target when px4-ulog read ULogs: it sliced a parameter's value
+    // at 1 + key length without checking that the message holds that many bytes.
     let mut bytes = b"ULog\x01\x12\x35\x01".to_vec();
     bytes.extend_from_slice(&1000u64.to_le_bytes());
     bytes.extend(ulog_message(b'B', &[0; 40]));

@@ -12,3 +12,4 @@ mod logs_flight_ulog;
 mod logs_sensor_agreement;
 mod logs_stats;
 mod logs_ulog;
+mod logs_ulog_read;

@@ -31,3 +31,5 @@ pub fn rflysat(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+pub mod pyulog_fields;
