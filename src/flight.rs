@@ -524,6 +524,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
     let mut airborne = false;
     let rig_error = |t_s: f64, message: String| FlightError::Rig { t_s, message };
     let mut timed_out: Vec<(usize, f64)> = Vec::new();
+    let mut refused: Vec<(usize, f64, &'static str, String)> = Vec::new();
     let end_reason;
     loop {
         lp.t_s = lp.plant.time_us() as f64 * 1e-6;
@@ -570,6 +571,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
                     reason: e.to_string(),
                 }),
                 MissionAction::TimedOut(i) => timed_out.push((i, lp.t_s)),
+                MissionAction::Refused(i, c, e) => refused.push((i, lp.t_s, c, e.to_string())),
                 MissionAction::SequenceEnd => seq_end = true,
             }
         }
@@ -656,6 +658,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         steps_completed: lp.mission.step_index(),
         done: lp.mission.is_done(),
         timed_out,
+        refused,
         end_reason,
         end_t_s: end.t_s,
         max_time_s: case.max_time_s,
@@ -678,6 +681,8 @@ struct MissionFlown {
     done: bool,
     /// (step index, time) of every `wait_until` that timed out.
     timed_out: Vec<(usize, f64)>,
+    /// (step index, time, command, reason) of every step whose command the autopilot refused.
+    refused: Vec<(usize, f64, &'static str, String)>,
     end_reason: &'static str,
     end_t_s: f64,
     max_time_s: f64,
@@ -719,6 +724,17 @@ fn mission_completion(
                 ),
             });
         }
+    }
+    for (i, t, command, reason) in &f.refused {
+        problems.push(MissionProblem {
+            t_s: *t,
+            step: Some(*i),
+            kind: "command_refused".into(),
+            detail: format!(
+                "step {} of {n} ({command}) was refused by the autopilot at {t:.2} s: {reason}",
+                i + 1
+            ),
+        });
     }
     if !f.done {
         let i = f.steps_completed;
@@ -801,7 +817,12 @@ fn mission_completion(
     // written: it does not count as completed.
     // Nor do the step in progress at a fall and the ones after it.
     let reached = f.steps_completed.min(n).min(f.fall.map_or(n, |(_, i)| i));
-    let timed_out = f.timed_out.iter().filter(|(i, _)| *i < reached).count();
+    // Nor a step whose command the autopilot refused.
+    let mut short: Vec<usize> = f.timed_out.iter().map(|(i, _)| *i).collect();
+    short.extend(f.refused.iter().map(|r| r.0));
+    short.sort_unstable();
+    short.dedup();
+    let timed_out = short.iter().filter(|i| **i < reached).count();
     MissionCompletion {
         steps: n,
         steps_completed: reached - timed_out,

@@ -8,7 +8,7 @@ use crate::campaign;
 use crate::campaign::FallRule;
 use crate::fault::{Catalog, FaultId};
 use crate::logs::dataset;
-use crate::logs::offline::{self, InjectionTime, OfflineOptions};
+use crate::logs::offline::{self, InjectionTime, OfflineOptions, OwnFlight};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -30,16 +30,45 @@ pub struct LogRequest {
 pub enum PenaltySource {
     /// `--penalty`.
     Given,
-    /// The catalog entry of the fault the log's data-set readme names.
+    /// The case the log's flight was (rflysat's own ULog names it) in the `--campaign`: its
+    /// faults' largest penalty, as results.json has it (campaign overrides included).
+    CampaignCase { case: String },
+    /// The catalog entries of the log's faults (the largest k among them), found through
+    /// `named_by`: the data set's readme, or rflysat's own ULog's fault record.
     Catalog {
         catalog: String,
-        id: String,
-        name: String,
+        /// (ID as written, catalog name) of each fault.
+        faults: Vec<(String, String)>,
+        named_by: &'static str,
     },
     /// The largest penalty among the campaign's faults.
     Campaign,
     /// [`offline::DEFAULT_PENALTY`].
     Default,
+}
+
+impl PenaltySource {
+    /// Where k came from, in words (`catalog rflysim-default, fault 123450 Motor fault
+    /// recorded in the log`).
+    pub fn text(&self) -> String {
+        match self {
+            PenaltySource::Given => "--penalty".to_string(),
+            PenaltySource::CampaignCase { case } => {
+                format!("the campaign's case {case} (the case the log records)")
+            }
+            PenaltySource::Catalog {
+                catalog,
+                faults,
+                named_by,
+            } => {
+                let f: Vec<String> = faults.iter().map(|(id, n)| format!("{id} {n}")).collect();
+                let what = if f.len() == 1 { "fault" } else { "faults" };
+                format!("catalog {catalog}, {what} {} {named_by}", f.join(", "))
+            }
+            PenaltySource::Campaign => "the campaign's largest fault penalty".to_string(),
+            PenaltySource::Default => "default".to_string(),
+        }
+    }
 }
 
 /// The data-set case a log belongs to: a case folder, its `TrueData/` or its `log/*.ulg`.
@@ -56,37 +85,96 @@ fn dataset_case(path: &Path) -> Option<dataset::ReadmeCase> {
     dataset::readme_case_for(&case_dir)
 }
 
-/// Penalty k for a log: `--penalty`, else the catalog entry of the fault the log's data-set
-/// readme names (the campaign's catalog, else the default one), else the campaign's largest
-/// fault penalty, else the default.
+/// A penalty k found in a catalog: (k, catalog name, [(fault ID as written, entry name)]).
+type CatalogK = (f64, String, Vec<(String, String)>);
+
+/// The largest catalog penalty among fault `ids` (as written), from the first of `catalogs`
+/// that resolves and holds every one of them.
+fn catalog_penalty(ids: &[String], catalogs: &[&str], base: Option<&Path>) -> Option<CatalogK> {
+    if ids.is_empty() {
+        return None;
+    }
+    let parsed: Vec<FaultId> = ids.iter().map(|i| i.parse().ok()).collect::<Option<_>>()?;
+    catalogs.iter().find_map(|name| {
+        let catalog = Catalog::resolve(name, base).ok()?;
+        let entries: Vec<_> = parsed
+            .iter()
+            .map(|id| catalog.lookup(*id))
+            .collect::<Option<_>>()?;
+        let k = entries.iter().map(|e| e.penalty_k).fold(f64::NAN, f64::max);
+        let faults = ids
+            .iter()
+            .zip(&entries)
+            .map(|(i, e)| (i.clone(), e.name.clone()))
+            .collect();
+        k.is_finite().then(|| (k, name.to_string(), faults))
+    })
+}
+
+/// Penalty k for a log: `--penalty`; else, for rflysat's own ULog of a case of the
+/// `--campaign`, that case's (what results.json has); else the catalog entries of the faults
+/// the log records (rflysat's own ULog: its catalog, else the campaign's, else the default)
+/// or its data-set readme names (the campaign's catalog, else the default); else the
+/// campaign's largest fault penalty; else the default.
 pub fn log_penalty(
     req: &LogRequest,
     campaign: Option<&campaign::Campaign>,
+    own: Option<&OwnFlight>,
 ) -> (f64, PenaltySource) {
     if let Some(k) = req.penalty {
         return (k, PenaltySource::Given);
     }
-    let catalog_name = campaign.map_or(crate::fault::DEFAULT_CATALOG, |c| c.catalog.as_str());
+    if let (Some(c), Some(id)) = (campaign, own.and_then(|o| o.case_id.as_deref()))
+        && let Some(case) = c.cases.iter().find(|case| case.id == id)
+    {
+        let k = case
+            .faults
+            .iter()
+            .map(|f| f.penalty_k)
+            .fold(f64::NAN, f64::max);
+        let k = if k.is_finite() {
+            k
+        } else {
+            offline::DEFAULT_PENALTY
+        };
+        return (
+            k,
+            PenaltySource::CampaignCase {
+                case: id.to_string(),
+            },
+        );
+    }
+    let campaign_catalog = campaign.map_or(crate::fault::DEFAULT_CATALOG, |c| c.catalog.as_str());
     let base = req
         .campaign
         .as_deref()
         .and_then(Path::parent)
         .map(Path::to_path_buf);
-    let found = dataset_case(&req.log).and_then(|c| {
-        let id: FaultId = c.fault_id.parse().ok()?;
-        let catalog = Catalog::resolve(catalog_name, base.as_deref()).ok()?;
-        let e = catalog.lookup(id)?;
-        Some((
-            e.penalty_k,
+    let found = match own {
+        Some(o) => {
+            let mut catalogs: Vec<&str> = o.catalog.iter().map(String::as_str).collect();
+            catalogs.extend([campaign_catalog, crate::fault::DEFAULT_CATALOG]);
+            catalog_penalty(&o.fault_ids, &catalogs, base.as_deref())
+                .map(|f| (f, "recorded in the log"))
+        }
+        None => dataset_case(&req.log).and_then(|c| {
+            catalog_penalty(
+                std::slice::from_ref(&c.fault_id),
+                &[campaign_catalog],
+                base.as_deref(),
+            )
+            .map(|f| (f, "named by the data set's readme"))
+        }),
+    };
+    if let Some(((k, catalog, faults), named_by)) = found {
+        return (
+            k,
             PenaltySource::Catalog {
-                catalog: catalog_name.to_string(),
-                id: c.fault_id.clone(),
-                name: e.name.clone(),
+                catalog,
+                faults,
+                named_by,
             },
-        ))
-    });
-    if let Some(f) = found {
-        return f;
+        );
     }
     // The largest penalty among the campaign's faults.
     let k = campaign
@@ -121,9 +209,18 @@ pub fn assess_log(req: &LogRequest) -> Result<(), Failure> {
         opt.elos = c.elos.clone();
         opt.assessment = c.assessment.clone();
     }
-    let (k, source) = log_penalty(req, loaded.as_ref());
+    let flight = offline::read_log_flight(path).map_err(|e| Failure::invalid(e.to_string()))?;
+    let own = flight.own.as_ref();
+    let (k, source) = log_penalty(req, loaded.as_ref(), own);
     opt.penalty = k;
-    let a = offline::assess_log(path, &opt).map_err(|e| Failure::invalid(e.to_string()))?;
+    // rflysat's own ULog states the vehicle's mass (the fall energy's); other logs get the
+    // data set's quadrotor.
+    let mass_from_log = own.and_then(|o| o.mass_kg);
+    if let Some(m) = mass_from_log {
+        opt.mass_kg = m;
+    }
+    let a = offline::assess_read_log(path, &flight, &opt)
+        .map_err(|e| Failure::invalid(e.to_string()))?;
     if req.json {
         let s = serde_json::to_string(&a)
             .map_err(|e| Failure::infra(format!("cannot serialise the assessment: {e}")))?;
@@ -141,8 +238,11 @@ pub fn assess_log(req: &LogRequest) -> Result<(), Failure> {
         "injection      {:.3} s ({}), inject index {}, exit index {}\n",
         a.injection_t_s, a.injection_source, a.inject_index, a.exit_index
     ));
+    if let Some(case) = own.and_then(|o| o.case_id.as_deref()) {
+        t.push_str(&format!("case           {case} (recorded in the log)\n"));
+    }
     t.push_str(&format!(
-        "fall           {}{} (index {}, at {}, {} after injection), FallVel {} m/s, E {} J\n",
+        "fall           {}{} (index {}, at {}, {} after injection), FallVel {} m/s, E {} J (mass {} kg{})\n",
         if c.is_fall { "yes" } else { "no" },
         c.fall_rule
             .as_ref()
@@ -152,7 +252,13 @@ pub fn assess_log(req: &LogRequest) -> Result<(), Failure> {
         opt_s(c.fall_time_s),
         opt_s(c.fall_time_since_injection_s),
         c.fall_vel_mps,
-        c.fall_energy_j
+        c.fall_energy_j,
+        opt.mass_kg,
+        if mass_from_log.is_some() {
+            ", recorded in the log"
+        } else {
+            ", the data set's quadrotor"
+        }
     ));
     if let (Some(v), Some(e)) = (c.impact_speed_mps, c.impact_energy_j) {
         t.push_str(&format!("impact         {v:.2} m/s, {e} J\n"));
@@ -165,14 +271,7 @@ pub fn assess_log(req: &LogRequest) -> Result<(), Failure> {
         "profust        score {} level {} (crash score {})\n",
         c.safety_score, c.safety_level, c.crash_score
     ));
-    let from = match &source {
-        PenaltySource::Given => "--penalty".to_string(),
-        PenaltySource::Catalog { catalog, id, name } => {
-            format!("catalog {catalog}, fault {id} {name} named by the data set's readme")
-        }
-        PenaltySource::Campaign => "the campaign's largest fault penalty".to_string(),
-        PenaltySource::Default => "default".to_string(),
-    };
+    let from = source.text();
     t.push_str(&format!(
         "P_crash        {:.6} (penalty k {} from {from}, eta {})\n",
         c.p_crash, c.penalty_k, c.eta

@@ -149,8 +149,127 @@ pub fn parse_all<T: serde::de::DeserializeOwned>(
     Err(all)
 }
 
+/// What [`parse_all_partial`] could read of a file with type errors.
+#[derive(Debug)]
+pub struct Partial<T> {
+    /// The file without the items that failed (their lines blanked, so locations stay those
+    /// of the file), parsed; `None` when even that does not parse (or the YAML is malformed).
+    pub rest: Option<T>,
+    /// The text `rest` was parsed from.
+    pub rest_text: String,
+    /// Every type error, one per failing item, in file order.
+    pub errors: Vec<Diagnostic>,
+    /// Top-level keys whose whole section was left out.
+    pub removed_sections: Vec<String>,
+    /// Names of the items left out: a mapping entry's key, a list item's `id`/`name` (when on
+    /// its first line).
+    pub removed_names: Vec<String>,
+}
+
+/// [`parse_all`], and then the file again without every item that had a type error, so the
+/// caller can check the values of the rest (and leave out what depends on a removed item).
+/// `Ok` when the whole file parses.
+pub fn parse_all_partial<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &Path,
+    keep: &[&str],
+    collections: &[&str],
+) -> Result<T, Partial<T>> {
+    let errors = match parse_all::<T>(text, file, keep, collections) {
+        Ok(v) => return Ok(v),
+        Err(e) => e,
+    };
+    let mut partial = Partial {
+        rest: None,
+        rest_text: String::new(),
+        errors,
+        removed_sections: Vec::new(),
+        removed_names: Vec::new(),
+    };
+    let well_formed = serde_saphyr::from_str::<serde::de::IgnoredAny>(text).is_ok();
+    if !well_formed || text.len() > MAX_SPLIT_BYTES {
+        return Err(partial);
+    }
+    let (lines, kept, units) = item_units(text, keep, collections);
+    let mut blank = vec![false; lines.len()];
+    for (u, masked) in units.iter().zip(unit_texts(&lines, &kept, &units)) {
+        if parse::<T>(&masked, file).is_err() {
+            let &(h, a, b) = u;
+            let key = lines[h].split(':').next().unwrap_or("").trim().to_string();
+            if a == h {
+                partial.removed_sections.push(key);
+                blank[h..b].iter_mut().for_each(|x| *x = true);
+                continue;
+            }
+            blank[a..b].iter_mut().for_each(|x| *x = true);
+            let first = lines[a].trim_start().trim_start_matches('-').trim_start();
+            let name = if lines[a].trim_start().starts_with('-') {
+                // `- {id: X, …}` or `- id: X`.
+                let body = first.trim_start_matches('{');
+                body.split(',').find_map(|kv| {
+                    let (k, v) = kv.split_once(':')?;
+                    matches!(k.trim(), "id" | "name").then(|| {
+                        v.trim()
+                            .trim_end_matches('}')
+                            .trim()
+                            .trim_matches(|c| c == '"' || c == '\'')
+                            .to_string()
+                    })
+                })
+            } else {
+                first.split(':').next().map(|k| k.trim().to_string())
+            };
+            partial.removed_names.extend(name.filter(|n| !n.is_empty()));
+        }
+    }
+    // Nothing found to leave out: the errors are not in one item (or the file is too large
+    // to split), so nothing else can be checked.
+    if !blank.iter().any(|b| *b) {
+        return Err(partial);
+    }
+    let mut rest = String::with_capacity(text.len());
+    for (i, l) in lines.iter().enumerate() {
+        if !blank[i] {
+            rest.push_str(l);
+        }
+        rest.push('\n');
+    }
+    partial.rest = parse::<T>(&rest, file).ok();
+    partial.rest_text = rest;
+    Err(partial)
+}
+
 /// The texts [`parse_all`] parses: one per item, every other item's lines blanked.
 fn item_texts(text: &str, keep: &[&str], collections: &[&str]) -> Vec<String> {
+    let (lines, kept, units) = item_units(text, keep, collections);
+    unit_texts(&lines, &kept, &units)
+}
+
+/// One text per unit: the unit (with its section header) and the kept lines, the rest blank.
+fn unit_texts(lines: &[&str], kept: &[bool], units: &[(usize, usize, usize)]) -> Vec<String> {
+    units
+        .iter()
+        .map(|&(h, a, b)| {
+            let mut out = String::new();
+            for (i, l) in lines.iter().enumerate() {
+                if kept[i] || i == h || (a..b).contains(&i) {
+                    out.push_str(l);
+                }
+                out.push('\n');
+            }
+            out
+        })
+        .collect()
+}
+
+/// The file's lines, which of them every text keeps, and its units: (section header line,
+/// item start, item end); a whole section starts at its header.
+#[allow(clippy::type_complexity)]
+fn item_units<'t>(
+    text: &'t str,
+    keep: &[&str],
+    collections: &[&str],
+) -> (Vec<&'t str>, Vec<bool>, Vec<(usize, usize, usize)>) {
     let lines: Vec<&str> = text.lines().collect();
     let indent = |l: &str| l.len() - l.trim_start_matches(' ').len();
     let content = |l: &str| {
@@ -213,19 +332,7 @@ fn item_texts(text: &str, keep: &[&str], collections: &[&str]) -> Vec<String> {
         kept[..f].iter_mut().for_each(|x| *x = true);
     }
     units.truncate(MAX_SPLIT_ITEMS);
-    units
-        .iter()
-        .map(|&(h, a, b)| {
-            let mut out = String::with_capacity(text.len());
-            for (i, l) in lines.iter().enumerate() {
-                if kept[i] || i == h || (a..b).contains(&i) {
-                    out.push_str(l);
-                }
-                out.push('\n');
-            }
-            out
-        })
-        .collect()
+    (lines, kept, units)
 }
 
 /// Read a file as UTF-8 text; the error says what was expected.

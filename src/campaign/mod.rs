@@ -64,7 +64,8 @@ pub struct Campaign {
 
 /// Load, validate and expand a campaign file. Every problem found is returned, each located
 /// as `FILE:LINE:COL`. A YAML syntax error stops at the first one; type errors (unknown keys,
-/// wrong types) are reported one per item, and the checks after them run once there are none.
+/// wrong types) are reported one per item, and the value and name checks run on the rest of
+/// the file (what does not name a failed item).
 pub fn load(path: &Path) -> Result<Campaign, Vec<Diagnostic>> {
     let text = yaml::read_text(path).map_err(|d| vec![d])?;
     parse_str(&text, path)
@@ -73,9 +74,51 @@ pub fn load(path: &Path) -> Result<Campaign, Vec<Diagnostic>> {
 /// [`load`] on text already read; `path` names the file in diagnostics and locates sibling
 /// `frames/` and relative catalog paths.
 pub fn parse_str(text: &str, path: &Path) -> Result<Campaign, Vec<Diagnostic>> {
-    let file: CampaignFile =
-        yaml::parse_all(text, path, &["name", "id"], &["faults", "sequences"])?;
-    expand::resolve(file, text, path)
+    let partial = match yaml::parse_all_partial::<CampaignFile>(
+        text,
+        path,
+        &["name", "id"],
+        &["faults", "sequences"],
+    ) {
+        Ok(file) => return expand::resolve(file, text, path),
+        Err(p) => p,
+    };
+    let mut all = partial.errors;
+    // The rest of the file, without the items that had type errors: its value and name
+    // checks too, but nothing that names (or needs) a removed item — no "unknown fault X"
+    // because the entry defining X was the one with the type error. Without `defaults` or
+    // `frames` every case would be checked against settings the file does not have.
+    let needs_all = ["defaults", "frames"];
+    if let Some(rest) = partial.rest
+        && !partial
+            .removed_sections
+            .iter()
+            .any(|s| needs_all.contains(&s.as_str()))
+        && let Err(more) = expand::resolve(rest, &partial.rest_text, path)
+    {
+        // Messages quote names in backticks (`gps`, case `C1`); a removed section may be
+        // named bare (`without population`).
+        let word_in = |m: &str, n: &str| {
+            m.match_indices(n).any(|(i, _)| {
+                let before = m[..i].chars().next_back();
+                let after = m[i + n.len()..].chars().next();
+                let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+                !word(before) && !word(after)
+            })
+        };
+        let depends = |m: &str| {
+            partial
+                .removed_names
+                .iter()
+                .any(|n| m.contains(&format!("`{n}`")))
+                || partial.removed_sections.iter().any(|s| word_in(m, s))
+        };
+        all.extend(more.into_iter().filter(|d| !depends(&d.message)));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    all.retain(|d| seen.insert((d.line, d.col, d.message.clone())));
+    all.sort_by_key(|d| (d.line, d.col));
+    Err(all)
 }
 
 /// The JSON Schema of the campaign file format.

@@ -21,6 +21,13 @@
 //! | `rflysat_failsafe` (`count` so far) | each failsafe the autopilot took | on the event |
 //! | `rflysat_ground_contact` (`on_ground`) | the simulator's ground contact | on every change |
 //!
+//! The definitions state what the flight was (info messages): `rflysat_case` (the case id),
+//! `rflysat_catalog` (the campaign's fault catalog, as the campaign names it),
+//! `rflysat_mass_kg` (the vehicle's take-off mass, `double`) and one multi-info
+//! `rflysat_fault_id` per injected catalog fault, in the case's fault order (the ID in
+//! decimal, as the catalogs write it), so `rflysat assess` finds each fault's catalog entry
+//! (its penalty k) and the mass of the fall energy from the log alone.
+//!
 //! Every trace event is also a logged string (`event: detail`), fault injections and
 //! failsafes at warning level. The file's start time is 0 and timestamps are µs since the
 //! start of the flight: the bytes depend only on the flight, never on the clock.
@@ -106,12 +113,29 @@ struct Ids {
     ground: u16,
 }
 
-fn declare<W: io::Write>(w: &mut UlogWriter<W>, case_id: &str) -> io::Result<Ids> {
+/// What a flight's ULog states about the flight (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlightInfo {
+    pub case_id: String,
+    /// The campaign's fault catalog (built-in name or path, as the campaign gives it).
+    pub catalog: String,
+    /// The IDs of the case's catalog faults, in the case's fault order (kind faults have none).
+    pub fault_ids: Vec<crate::fault::FaultId>,
+    /// Take-off mass (kg).
+    pub mass_kg: f64,
+}
+
+fn declare<W: io::Write>(w: &mut UlogWriter<W>, flight: &FlightInfo) -> io::Result<Ids> {
     w.info("sys_name", "rflysat")?;
     w.info("ver_sw", env!("CARGO_PKG_VERSION"))?;
     w.info_u32("ver_sw_release", release_number(env!("CARGO_PKG_VERSION")))?;
     w.info("ver_hw", "RFLYSAT_SIL")?;
-    w.info("rflysat_case", case_id)?;
+    w.info("rflysat_case", &flight.case_id)?;
+    w.info("rflysat_catalog", &flight.catalog)?;
+    w.info_f64("rflysat_mass_kg", flight.mass_kg)?;
+    for id in &flight.fault_ids {
+        w.multi_info("rflysat_fault_id", &id.to_string())?;
+    }
     w.format("vehicle_local_position", &POSITION_FIELDS)?;
     w.format("vehicle_local_position_groundtruth", &POSITION_FIELDS)?;
     let q = [("float[4]", "q")];
@@ -241,8 +265,9 @@ pub struct FlightUlogSink {
 }
 
 impl FlightUlogSink {
-    /// Creates `path`'s directory and starts writing `path.partial` for case `case_id`.
-    pub fn create(path: &Path, case_id: &str) -> io::Result<FlightUlogSink> {
+    /// Creates `path`'s directory and starts writing `path.partial` for the flight `info`
+    /// describes.
+    pub fn create(path: &Path, info: &FlightInfo) -> io::Result<FlightUlogSink> {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)?;
         }
@@ -251,7 +276,7 @@ impl FlightUlogSink {
         let partial = PathBuf::from(partial);
         let file = File::create(&partial)?;
         let mut w = UlogWriter::new(BufWriter::with_capacity(64 * 1024, file), 0)?;
-        let ids = declare(&mut w, case_id)?;
+        let ids = declare(&mut w, info)?;
         Ok(FlightUlogSink {
             path: path.to_path_buf(),
             partial,

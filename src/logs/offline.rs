@@ -17,6 +17,8 @@
 //! * **rflysat's own ULogs** (`OUT/flights/CASE.ulg`) also state the truth
 //!   (`*_groundtruth` topics, preferred over the estimate), the injection (`rflysat_fault`)
 //!   and the failsafes (`rflysat_failsafe`); a landing mode there is a commanded landing.
+//!   Their info messages name the case, its catalog and fault IDs (the penalty k comes from
+//!   their catalog entries) and the take-off mass (the fall energy's).
 //! * **Attitude** (tilt at contact, max tilt): the ULog's `vehicle_attitude`; a truth folder
 //!   has none, so its tilt is taken as level and only the speed rules can fire at contact.
 //! * **Commanded landing**: a ULog `vehicle_status` landing/descend/RTL mode entered before
@@ -79,6 +81,22 @@ pub struct LogFlight {
     /// commanded (PX4 AUTO_LAND / DESCEND entered: true, left: false). Empty otherwise, and
     /// then the failsafe entries above say when a landing began.
     pub landing: Vec<(f64, bool)>,
+    /// What a ULog written by rflysat (`OUT/flights/CASE.ulg`) states about its flight; `None`
+    /// for other logs.
+    pub own: Option<OwnFlight>,
+}
+
+/// The flight a ULog written by rflysat describes (its info messages, see
+/// [`crate::logs::flight_ulog`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OwnFlight {
+    pub case_id: Option<String>,
+    /// The campaign's fault catalog, as the campaign names it.
+    pub catalog: Option<String>,
+    /// The case's catalog fault IDs as written (decimal), in the case's fault order.
+    pub fault_ids: Vec<String>,
+    /// Take-off mass (kg).
+    pub mass_kg: Option<f64>,
 }
 
 /// PX4 `nav_state` values that mean a failsafe reaction (hold, RTL, land, descend,
@@ -149,6 +167,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
             arm_t_s: Some(t[0]),
             failsafes: Vec::new(),
             landing: Vec::new(),
+            own: None,
         });
     }
     let u = read_ulog(path)?;
@@ -216,6 +235,15 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
             prev = Some(st.nav_state);
         }
     }
+    let own = u.info("rflysat_case").map(|case| OwnFlight {
+        case_id: Some(case.to_string()),
+        catalog: u.info("rflysat_catalog").map(str::to_string),
+        fault_ids: u.info_all("rflysat_fault_id").map(str::to_string).collect(),
+        mass_kg: u
+            .info("rflysat_mass_kg")
+            .and_then(|m| m.parse::<f64>().ok())
+            .filter(|m| m.is_finite() && *m > 0.0),
+    });
     Ok(LogFlight {
         kind: "ulog",
         samples,
@@ -223,6 +251,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
         arm_t_s: arm,
         failsafes,
         landing,
+        own,
     })
 }
 
@@ -456,6 +485,15 @@ pub fn assess_flight(
 /// folder without a marker the injection is the schedule's (arm + W_pre).
 pub fn assess_log(path: &Path, opt: &OfflineOptions) -> Result<LogAssessment, LogError> {
     let flight = read_log_flight(path)?;
+    assess_read_log(path, &flight, opt)
+}
+
+/// [`assess_log`] of a log already read from `path` with [`read_log_flight`].
+pub fn assess_read_log(
+    path: &Path,
+    flight: &LogFlight,
+    opt: &OfflineOptions,
+) -> Result<LogAssessment, LogError> {
     let schedule = if flight.kind == "truedata" {
         let case_dir = if path.join("TrueData").is_dir() {
             path.to_path_buf()
@@ -467,5 +505,5 @@ pub fn assess_log(path: &Path, opt: &OfflineOptions) -> Result<LogAssessment, Lo
     } else {
         None
     };
-    assess_flight(&flight, opt, schedule).map_err(|m| LogError::new(path, m))
+    assess_flight(flight, opt, schedule).map_err(|m| LogError::new(path, m))
 }

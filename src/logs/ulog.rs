@@ -125,11 +125,31 @@ pub struct UlogFlight {
     pub failsafe_events: Vec<f64>,
     /// Ground contact changes a log written by rflysat states (`rflysat_ground_contact`).
     pub ground_contact: Vec<(f64, bool)>,
+    /// Info (`I`) and multi-info (`M`) values, in file order: (key without its type, value
+    /// as text: a `char[]` value as written, a number in decimal). A multi-info key may
+    /// repeat (one entry per value; continued fragments are joined).
+    pub info: Vec<(String, String)>,
     /// `None` for a complete file; otherwise what broke (the data above is what preceded it).
     pub damage: Option<String>,
 }
 
 impl UlogFlight {
+    /// The first value of info key `key` (e.g. `sys_name`, `rflysat_case`).
+    pub fn info(&self, key: &str) -> Option<&str> {
+        self.info
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// Every value of a (multi-)info key, in file order.
+    pub fn info_all<'a>(&'a self, key: &'a str) -> impl Iterator<Item = &'a str> + 'a {
+        self.info
+            .iter()
+            .filter(move |(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
     /// The first injection: rflysat's own `rflysat_fault` record if the log has one, else
     /// the first fault-injection marker (`vehicle_command` 183, param1 999).
     pub fn fault_marker_t_s(&self) -> Option<f64> {
@@ -383,6 +403,32 @@ fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
     }
 }
 
+/// An info value as text: `char[N]` as written (lossy UTF-8), a scalar number in decimal,
+/// anything else as its bytes in hex.
+fn info_text(type_str: &str, value: &[u8]) -> String {
+    fn num<const N: usize>(v: &[u8]) -> Option<[u8; N]> {
+        v.get(..N)?.try_into().ok()
+    }
+    let n = match type_str {
+        t if t.starts_with("char") => return String::from_utf8_lossy(value).into_owned(),
+        "double" => num::<8>(value).map(|b| f64::from_le_bytes(b).to_string()),
+        "float" => num::<4>(value).map(|b| f32::from_le_bytes(b).to_string()),
+        "int32_t" => num::<4>(value).map(|b| i32::from_le_bytes(b).to_string()),
+        "uint32_t" => num::<4>(value).map(|b| u32::from_le_bytes(b).to_string()),
+        "int64_t" => num::<8>(value).map(|b| i64::from_le_bytes(b).to_string()),
+        "uint64_t" => num::<8>(value).map(|b| u64::from_le_bytes(b).to_string()),
+        "uint8_t" => value.first().map(|b| b.to_string()),
+        _ => None,
+    };
+    n.unwrap_or_else(|| value.iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// An info key split into its type and its name (`char[7] sys_name` → (`char[7]`, `sys_name`));
+/// a key without a space is all name.
+fn split_info_key(key: &str) -> (&str, &str) {
+    key.split_once(' ').unwrap_or(("", key))
+}
+
 /// Reads a ULog. `Err` when nothing usable could be read (missing file, not a ULog, broken
 /// header or definitions, damage before the first data record); a data section damaged
 /// later gives `Ok` with [`UlogFlight::damage`] set and the records that preceded it.
@@ -431,9 +477,29 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
     let mut gt_attitude: Vec<(f64, [f64; 4])> = Vec::new();
     let mut gt_rates: Vec<Sample3> = Vec::new();
     let mut values = Vec::with_capacity(17);
+    let mut info: Vec<(String, String)> = Vec::new();
     loop {
         let (msg_id, bytes) = match reader.next_message() {
             Ok(None) => break,
+            Ok(Some(Message::Info { key, value })) => {
+                let (ty, name) = split_info_key(key);
+                info.push((name.to_string(), info_text(ty, value)));
+                continue;
+            }
+            Ok(Some(Message::InfoMulti {
+                continued,
+                key,
+                value,
+            })) => {
+                let (ty, name) = split_info_key(key);
+                let text = info_text(ty, value);
+                // A continued fragment is part of the previous value of its key.
+                match info.last_mut() {
+                    Some((k, v)) if continued && k == name => v.push_str(&text),
+                    _ => info.push((name.to_string(), text)),
+                }
+                continue;
+            }
             Ok(Some(Message::Subscribe {
                 msg_id,
                 subscription,
@@ -556,5 +622,6 @@ pub fn read_ulog(path: &Path) -> Result<UlogFlight, LogError> {
         }
     }
     flight.topics = topics.into_iter().collect();
+    flight.info = info;
     Ok(flight)
 }

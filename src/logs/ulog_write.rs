@@ -153,6 +153,26 @@ impl<W: Write> UlogWriter<W> {
         self.key_value(b'I', &k, &value.to_le_bytes())
     }
 
+    /// An info message with a `double` value.
+    pub fn info_f64(&mut self, key: &str, value: f64) -> io::Result<()> {
+        let k = format!("double {key}");
+        self.key_value(b'I', &k, &value.to_le_bytes())
+    }
+
+    /// A multi-information message (`M`) with a string value, not continued: each call adds
+    /// one more value under `key` (how a list is stated, one entry per message).
+    pub fn multi_info(&mut self, key: &str, value: &str) -> io::Result<()> {
+        let k = format!("char[{}] {key}", value.len());
+        let klen = u8::try_from(k.len())
+            .map_err(|_| io::Error::other("ULog key longer than 255 bytes"))?;
+        let mut p = Vec::with_capacity(2 + k.len() + value.len());
+        p.push(0);
+        p.push(klen);
+        p.extend_from_slice(k.as_bytes());
+        p.extend_from_slice(value.as_bytes());
+        self.message(b'M', &p)
+    }
+
     /// A parameter with a float value.
     pub fn param_f32(&mut self, name: &str, value: f64) -> io::Result<()> {
         self.definitions_only("parameter")?;

@@ -50,6 +50,10 @@ pub enum MissionAction {
     Rejected(&'static str, ApReject),
     /// A `WaitUntil` ran out of time.
     TimedOut(usize),
+    /// The autopilot refused the command of step `.0` (arm after its retries, disarm,
+    /// takeoff, goto, velocity): the sequence goes on, as RflySim's does, but the step did not
+    /// complete as written.
+    Refused(usize, &'static str, ApReject),
     /// The sequence is complete.
     SequenceEnd,
 }
@@ -244,6 +248,7 @@ impl MissionExecutor {
                     Err(e) => {
                         if t_s - t0 >= ap.arm_wait_s() {
                             out.push(MissionAction::Rejected("arm", e));
+                            out.push(MissionAction::Refused(self.idx, "arm", e));
                             true
                         } else {
                             false
@@ -251,15 +256,23 @@ impl MissionExecutor {
                     }
                 },
                 Step::Disarm => {
-                    let _ = Self::send(ap, ApCommand::Disarm { force: false }, out);
-                    self.commanded = Commanded::Nothing;
+                    let r = Self::send(ap, ApCommand::Disarm { force: false }, out);
+                    if let Err(e) = r {
+                        // Still armed (e.g. in the air): the mission's command stays.
+                        out.push(MissionAction::Refused(self.idx, "disarm", e));
+                    } else {
+                        self.commanded = Commanded::Nothing;
+                    }
                     true
                 }
                 Step::Takeoff { alt_m } => {
-                    if Self::send(ap, ApCommand::Takeoff { alt_m: *alt_m }, out).is_ok() {
-                        let p = st.estimate.pos_ned_m;
-                        self.commanded = Commanded::Position(Vector3::new(p.x, p.y, -alt_m));
-                        self.landing = false;
+                    match Self::send(ap, ApCommand::Takeoff { alt_m: *alt_m }, out) {
+                        Ok(()) => {
+                            let p = st.estimate.pos_ned_m;
+                            self.commanded = Commanded::Position(Vector3::new(p.x, p.y, -alt_m));
+                            self.landing = false;
+                        }
+                        Err(e) => out.push(MissionAction::Refused(self.idx, "takeoff", e)),
                     }
                     true
                 }
@@ -271,13 +284,18 @@ impl MissionExecutor {
                         ned_m: *ned_m,
                         yaw_rad: f64::NAN,
                     };
-                    let _ = Self::send(ap, c, out);
+                    if let Err(e) = Self::send(ap, c, out) {
+                        out.push(MissionAction::Refused(self.idx, "goto", e));
+                    }
                     self.commanded = Commanded::Position(Vector3::from(*ned_m));
                     self.landing = false;
                     true
                 }
                 Step::Velocity { ned_mps } => {
-                    let _ = Self::send(ap, ApCommand::SetpointVelocity { ned_mps: *ned_mps }, out);
+                    let c = ApCommand::SetpointVelocity { ned_mps: *ned_mps };
+                    if let Err(e) = Self::send(ap, c, out) {
+                        out.push(MissionAction::Refused(self.idx, "velocity", e));
+                    }
                     self.commanded = Commanded::Velocity(Vector3::from(*ned_mps));
                     self.landing = false;
                     true

@@ -2,7 +2,7 @@
 //! anywhere) and the filters they use. `.html` templates are autoescaped; Markdown is not,
 //! and escapes table cells with the `md` filter.
 
-use super::text::{fixed, md_cell, opt_fixed, percent, yes_no};
+use super::text::{fixed, md_cell, md_code, opt_fixed, percent, yes_no};
 use minijinja::Environment;
 use minijinja::syntax::SyntaxConfig;
 
@@ -17,6 +17,7 @@ pub fn environment() -> Result<Environment<'static>, minijinja::Error> {
             .build()?,
     );
     env.add_filter("md", |s: String| md_cell(&s));
+    env.add_filter("md_code", |s: String| md_code(&s));
     env.add_filter("yesno", |b: Option<bool>| yes_no(b).to_string());
     env.add_filter("fixed", |x: Option<f64>, d: usize| opt_fixed(x, d));
     env.add_filter("pct", |x: f64| percent(x));

@@ -42,21 +42,49 @@ pub fn csv_field(s: &str) -> String {
     }
 }
 
-/// A Markdown table cell: pipes escaped, `<`/`>` as entities (no raw HTML), line breaks
-/// flattened, empty shown as `–`.
+/// A Markdown table cell that reads right both rendered (GitHub, any CommonMark viewer) and as
+/// plain text: pipes escaped, a `<` escaped (`\<`) only where it could open an HTML tag or an
+/// autolink (before a letter, `/`, `!` or `?`: `<builtin>`), so `k < 1` and `a -> b` stay as
+/// written (no entities), line breaks flattened, empty shown as `–`.
 pub fn md_cell(s: &str) -> String {
-    let s = s
-        .replace('\\', "\\\\")
-        .replace('|', "\\|")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace("\r\n", " ")
-        .replace(['\n', '\r'], " ");
-    if s.trim().is_empty() {
+    let flat = s.replace("\r\n", " ").replace(['\n', '\r'], " ");
+    let mut out = String::with_capacity(flat.len());
+    let mut chars = flat.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '\\' => out.push_str("\\\\"),
+            '|' => out.push_str("\\|"),
+            '<' if chars
+                .peek()
+                .is_some_and(|n| n.is_ascii_alphabetic() || matches!(n, '/' | '!' | '?')) =>
+            {
+                out.push_str("\\<")
+            }
+            c => out.push(c),
+        }
+    }
+    if out.trim().is_empty() {
         "–".to_string()
     } else {
-        s
+        out
     }
+}
+
+/// A Markdown table cell as a code span (file names, paths): shown literally rendered and as
+/// plain text; only pipes are escaped (a GFM table needs it, even in code), line breaks
+/// flattened, empty shown as `–`.
+pub fn md_code(s: &str) -> String {
+    let flat = s.replace("\r\n", " ").replace(['\n', '\r'], " ");
+    if flat.trim().is_empty() {
+        return "–".to_string();
+    }
+    let fence = if flat.contains('`') { "``" } else { "`" };
+    let pad = if flat.starts_with('`') || flat.ends_with('`') {
+        " "
+    } else {
+        ""
+    };
+    format!("{fence}{pad}{}{pad}{fence}", flat.replace('|', "\\|"))
 }
 
 /// Escapes text for XML/HTML content and attributes (used inside hand-built SVG).
@@ -90,7 +118,11 @@ mod tests {
     fn markdown_cells_cannot_break_the_table() {
         assert_eq!(md_cell("a|b\nc"), "a\\|b c");
         assert_eq!(md_cell(""), "–");
-        assert_eq!(md_cell("<b>"), "&lt;b&gt;");
+        assert_eq!(md_cell("<b>"), "\\<b>");
+        assert_eq!(md_cell("k < 1, a -> b"), "k < 1, a -> b");
+        assert_eq!(md_cell("<builtin>/x.yaml"), "\\<builtin>/x.yaml");
+        assert_eq!(md_code("<builtin>/x.yaml"), "`<builtin>/x.yaml`");
+        assert_eq!(md_code("a|b"), "`a\\|b`");
     }
 
     #[test]

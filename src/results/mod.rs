@@ -820,7 +820,7 @@ pub struct MissionProblem {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step: Option<usize>,
     /// `wait_until_timeout`, `land_not_completed`, `max_time_airborne`, `sequence_incomplete`,
-    /// `ended_by_fall`, `fell_during_sequence` or `link_lost_no_failsafe`.
+    /// `ended_by_fall`, `fell_during_sequence`, `link_lost_no_failsafe` or `command_refused`.
     pub kind: String,
     pub detail: String,
 }

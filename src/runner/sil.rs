@@ -8,7 +8,7 @@ use crate::case::Case;
 use crate::flight::outcome::FlightOutcome;
 use crate::flight::{self, FlightOptions};
 use crate::logs::compare::{self, TrackSink};
-use crate::logs::flight_ulog::FlightUlogSink;
+use crate::logs::flight_ulog::{FlightInfo, FlightUlogSink};
 use crate::results::Verdict;
 use crate::results::gates;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
@@ -58,11 +58,22 @@ pub fn flight_ulog_path(dir: &Path, id: &str) -> PathBuf {
     dir.join(format!("{}.ulg", crate::basics::ids::sanitize(id)))
 }
 
-/// Starts the ULog of `case` when `dir` is given; an error names the file.
-pub fn flight_ulog_sink(dir: Option<&Path>, case: &Case) -> Result<Option<FlightUlogSink>, String> {
+/// Starts the ULog of `case` (its faults from `catalog`) when `dir` is given; an error names
+/// the file.
+pub fn flight_ulog_sink(
+    dir: Option<&Path>,
+    catalog: &str,
+    case: &Case,
+) -> Result<Option<FlightUlogSink>, String> {
     let Some(dir) = dir else { return Ok(None) };
     let path = flight_ulog_path(dir, &case.id);
-    FlightUlogSink::create(&path, &case.id)
+    let info = FlightInfo {
+        case_id: case.id.clone(),
+        catalog: catalog.to_string(),
+        fault_ids: case.faults.iter().filter_map(|f| f.id).collect(),
+        mass_kg: case.frame.mass_kg,
+    };
+    FlightUlogSink::create(&path, &info)
         .map(Some)
         .map_err(|e| format!("flight log {}: {e}", path.display()))
 }
@@ -97,10 +108,11 @@ impl SilExecutor<'_> {
         let mut sink = ReportSink::new(self.plots);
         // The flown track, only for cases compared with a real log (`credibility:`).
         let mut track = compare::wants_track(self.campaign, &case.id).then(TrackSink::default);
-        let mut ulog = match flight_ulog_sink(self.flights_dir.as_deref(), case) {
-            Ok(u) => u,
-            Err(e) => return (with_error(shell, Verdict::Error, e), None),
-        };
+        let mut ulog =
+            match flight_ulog_sink(self.flights_dir.as_deref(), &self.campaign.catalog, case) {
+                Ok(u) => u,
+                Err(e) => return (with_error(shell, Verdict::Error, e), None),
+            };
         let flown = if track.is_none() && extra.is_none() && ulog.is_none() {
             flight::fly_with(case, &self.options, &mut sink)
         } else {

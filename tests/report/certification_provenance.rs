@@ -109,16 +109,17 @@ fn the_certification_report_carries_provenance_requirement_verdicts_and_a_readab
 
     // Every input by digest, and report.html.
     let campaign = row(&cert, "campaign");
-    assert_eq!(campaign[1], "c.yaml");
+    assert_eq!(campaign[1], "`c.yaml`");
     assert_eq!(campaign[3], format!("`{}`", sha256(CAMPAIGN.as_bytes())));
-    // (`<` and `>` are escaped in markdown table cells.)
+    // File names are code spans: `<builtin>` reads as written, rendered and as plain text
+    // (no `&lt;` entities, which a code span or a text viewer shows literally).
     assert_eq!(
         row(&cert, "catalog")[1],
-        "&lt;builtin&gt;/fault-catalog/rflysim-default.yaml"
+        "`<builtin>/fault-catalog/rflysim-default.yaml`"
     );
     assert_eq!(
         row(&cert, "frame")[1],
-        "&lt;builtin&gt;/frames/rflysim-quadx-default.yaml"
+        "`<builtin>/frames/rflysim-quadx-default.yaml`"
     );
     let html = std::fs::read(dir.join("a/report.html")).unwrap();
     assert_eq!(

@@ -166,11 +166,13 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
     let start = cx.errors.len();
     let frame = lookup_frame(cx, sh, spec.frame);
     let mut templates: Vec<(&str, &FaultTemplate)> = Vec::new();
+    // A fault declared but invalid is already reported: the case is not built (no cascade),
+    // but its own references (sequence, rig, parameters) are still checked.
+    let mut failed_fault = false;
     for f in &spec.faults {
         match sh.faults.get(&f.value) {
             Some(t) => templates.push((f.value.as_str(), t)),
-            // Declared but invalid: already reported; build nothing rather than cascade.
-            None if sh.declared_faults.contains(&f.value) => return None,
+            None if sh.declared_faults.contains(&f.value) => failed_fault = true,
             None => cx.err(
                 f,
                 format!(
@@ -221,7 +223,7 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
             ),
         );
     }
-    let (Some(frame), Some(seq)) = (frame, seq) else {
+    let (Some(frame), Some(seq), false) = (frame, seq, failed_fault) else {
         return None;
     };
     if cx.errors.len() > start {

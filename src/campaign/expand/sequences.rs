@@ -40,6 +40,16 @@ pub(super) fn resolve_sequence(
                 let def = match &s.value {
                     StepItem::Step(d) => d,
                     StepItem::InjectCaseFaults => {
+                        // A bare `inject` injects every fault of the case at once: a second
+                        // one would inject them again.
+                        if let Some((l, _)) = steps.iter().find_map(|x| match x {
+                            SeqStep::InjectCase(l, c) => Some((*l, *c)),
+                            _ => None,
+                        }) {
+                            cx.err(s, format!(
+                                "a second bare `inject` (the first is on line {l}): a bare `inject` injects all of the case's own faults at once, so this one would inject them twice; to inject faults at different steps, name each (`- inject: {{fault: NAME}}`)"
+                            ));
+                        }
                         steps.push(SeqStep::InjectCase(s.line, s.col));
                         continue;
                     }
