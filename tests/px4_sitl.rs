@@ -9,6 +9,8 @@
 //! that run may be left (they are found by their working directory under the run's output).
 
 mod px4_common;
+#[path = "logs/logs_common/pyulog_fields.rs"]
+mod pyulog_fields;
 
 use px4_common::px4_dir;
 use rflysat::hil::px4_instances::{self, Px4Instance};
@@ -304,6 +306,11 @@ fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
         .expect("PX4's ULog kept");
     let bytes = std::fs::read(out.join(ulog)).expect("ULog readable");
     assert!(bytes.starts_with(b"ULog"), "not a ULog file");
+    // rflysat's own ULog reader decodes PX4's v1.15 log as pyulog does, bit for bit (skipped
+    // with a notice where pyulog is not installed).
+    if let Some(n) = pyulog_fields::agree_with_pyulog(&out.join(ulog)) {
+        assert!(n > 10_000, "only {n} values compared");
+    }
     // Linked from the reports (relative to OUT, where they are), not only named: report.html
     // has a link per file in the case's rig cell (its `/` written as `&#x2f;`), certification.md
     // a row per case in its reproducibility bundle.
