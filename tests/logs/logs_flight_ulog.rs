@@ -3,10 +3,10 @@
 //! it gives the flight's outcome, the bytes depend only on the input, and `--no-ulog` writes
 //! none. The pyulog checks skip (with a message) when python3 or pyulog is missing.
 
+use crate::logs_common::pyulog_fields::pyulog_script;
 use crate::logs_common::rflysat;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const CAMPAIGN: &str = "campaigns/paper-rt.yaml";
 /// An IMU fault the vehicle survives and a motor stop it does not.
@@ -37,24 +37,7 @@ fn results(out: &Path) -> Value {
 /// pyulog's view of a ULog, or `None` after saying why the test skips.
 fn pyulog(path: &Path) -> Option<Value> {
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/flight_ulog_pyulog.py");
-    let out = match Command::new("python3").arg(script).arg(path).output() {
-        Ok(o) => o,
-        Err(e) => {
-            println!("skipping: python3 not available ({e})");
-            return None;
-        }
-    };
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    if out.status.code() == Some(77) {
-        println!("skipping: {stdout}");
-        return None;
-    }
-    assert!(
-        out.status.success(),
-        "pyulog failed on {}: {stdout}{}",
-        path.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = pyulog_script(script, path, &[])?;
     Some(serde_json::from_str(&stdout).unwrap())
 }
 

@@ -45,17 +45,13 @@ type Plan = (String, Vec<(String, usize, Scalar)>);
 /// topic → field → values (instance 0), `timestamp` among the fields.
 type Series = BTreeMap<String, BTreeMap<String, Vec<f64>>>;
 
-/// pyulog's decode of [`FIELDS`], or `None` after saying why the caller skips.
-fn pyulog_series(path: &Path) -> Option<Series> {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ulog_fields_pyulog.py");
-    let args: Vec<String> = FIELDS
-        .iter()
-        .map(|(t, f)| format!("{t}:{}", f.join(",")))
-        .collect();
+/// The standard output of the pyulog script `script` run on `path` with `args`, or `None`
+/// after saying why the caller skips (no python3, or the script's exit 77: no pyulog).
+pub fn pyulog_script(script: &str, path: &Path, args: &[String]) -> Option<String> {
     let out = match Command::new("python3")
         .arg(script)
         .arg(path)
-        .args(&args)
+        .args(args)
         .output()
     {
         Ok(o) => o,
@@ -64,7 +60,7 @@ fn pyulog_series(path: &Path) -> Option<Series> {
             return None;
         }
     };
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     if out.status.code() == Some(77) {
         println!("skipping the pyulog comparison: {stdout}");
         return None;
@@ -75,6 +71,17 @@ fn pyulog_series(path: &Path) -> Option<Series> {
         path.display(),
         String::from_utf8_lossy(&out.stderr)
     );
+    Some(stdout)
+}
+
+/// pyulog's decode of [`FIELDS`], or `None` after saying why the caller skips.
+fn pyulog_series(path: &Path) -> Option<Series> {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ulog_fields_pyulog.py");
+    let args: Vec<String> = FIELDS
+        .iter()
+        .map(|(t, f)| format!("{t}:{}", f.join(",")))
+        .collect();
+    let stdout = pyulog_script(script, path, &args)?;
     let mut series = Series::new();
     for line in stdout.lines() {
         let mut words = line.split(' ');
