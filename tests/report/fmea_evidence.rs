@@ -3,6 +3,7 @@
 //! is never S = 1 "no visible effect" (nor is a link lost for good), and the motor evidence is
 //! sampled while the fault acts in flight, not after the vehicle landed and disarmed.
 
+use crate::report_fixture::case;
 use serde_json::Value;
 use std::process::Command;
 
@@ -54,15 +55,6 @@ fn results() -> Value {
         c["effect_checks"] = d["effect_checks"].clone();
     }
     r
-}
-
-fn case<'a>(r: &'a Value, id: &str) -> &'a Value {
-    r["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["id"] == id)
-        .unwrap_or_else(|| panic!("no case {id}"))
 }
 
 #[test]

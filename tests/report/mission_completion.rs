@@ -3,6 +3,7 @@
 //! results.json (`mission.problems`), and the `mission_completed` gate fails such a case. A
 //! mission flown as written passes it.
 
+use crate::report_fixture::case;
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -46,15 +47,6 @@ fn run(dir: &Path, gate: bool) -> (Option<i32>, String, Value) {
     let text = std::fs::read_to_string(dir.join("out/results.json"))
         .unwrap_or_else(|e| panic!("no results ({e}): {err}"));
     (o.status.code(), err, serde_json::from_str(&text).unwrap())
-}
-
-fn case<'a>(r: &'a Value, id: &str) -> &'a Value {
-    r["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["id"] == id)
-        .unwrap_or_else(|| panic!("no case {id}"))
 }
 
 /// The kinds of a case's mission problems; results.json leaves an empty list out (format 3),

@@ -550,3 +550,13 @@ pub fn results() -> Results {
         twin: None,
     }
 }
+
+/// The case `id` of a results.json read as JSON (panics naming it when absent).
+pub fn case<'a>(r: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    r["cases"]
+        .as_array()
+        .expect("cases")
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("no case {id} in results.json"))
+}
