@@ -6,6 +6,9 @@
 # Usage: benches/flake-hunt.sh [N=20] [TEST_BINARY...]   e.g. benches/flake-hunt.sh 10 hil report
 # Everything runs under `nice -n ${FLAKE_NICE:-19}` (the busy loops too, so they compete with the
 # suite as equals without taking the machine from anyone else).
+# FLAKE_LOAD_1 / FLAKE_LOAD_2: a command that is CPU-bound on one core (e.g. a fuzzer) to run as
+# that load instead of an idle spin, so the loaded cycles do useful work; when it ends, the load
+# goes on as a busy loop. Each load runs in its own process group, stopped with the hunt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 n=${1:-20}
@@ -20,13 +23,14 @@ mkdir -p "$log"
 nice -n "$nice_level" cargo test --release --no-run --quiet "${targets[@]}"
 loops=()
 stop_loops() {
-  for pid in "${loops[@]}"; do kill "$pid" 2>/dev/null || true; done
+  for pid in "${loops[@]}"; do kill -- "-$pid" 2>/dev/null || kill "$pid" 2>/dev/null || true; done
   for pid in "${loops[@]}"; do wait "$pid" 2>/dev/null || true; done
   loops=()
 }
 trap stop_loops EXIT
-for _ in 1 2; do
-  nice -n "$nice_level" bash -c 'while :; do :; done' &
+for k in 1 2; do
+  var=FLAKE_LOAD_$k
+  setsid nice -n "$nice_level" bash -c "${!var:-}"$'\n''while :; do :; done' &
   loops+=($!)
 done
 failures=0
