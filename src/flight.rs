@@ -595,7 +595,11 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         lp.t_s = tr.t_s;
         let landing = lp.mission.landing() || st.mode == ApMode::Land;
         lp.acc.set_command(lp.mission.commanded());
-        if let Some(rule) = lp.acc.tick(&tr, lp.mission.position_setpoint(), landing) {
+        let fell = lp.acc.tick(&tr, lp.mission.position_setpoint(), landing);
+        if let Some(row) = lp.acc.take_recorded_row() {
+            lp.sinks.assessment_row(&row);
+        }
+        if let Some(rule) = fell {
             lp.emit(EventKind::FallDetected { rule });
         }
         if -tr.pos_ned_m.z > opts.outcome.airborne_alt_m {

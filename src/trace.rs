@@ -42,6 +42,22 @@ pub struct TraceRow {
     pub sensor_mag_gauss: [f64; 3],
 }
 
+/// One row of the per-case assessment's input (the profust indicator series,
+/// `crate::flight::outcome::ProfustSeries`), as the outcome records it: true NED velocity
+/// (m/s), position (m), body rates FRD (rad/s), and the deviations from the mission's
+/// commanded path and motion. Rows come at the outcome's recording rate from the first tick
+/// after the arm until the fall (or the end), so a log that keeps them can be assessed on
+/// exactly the samples the flight was assessed on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AssessmentRow {
+    pub t_s: f64,
+    pub vel_ned_mps: [f64; 3],
+    pub pos_ned_m: [f64; 3],
+    pub rates_radps: [f64; 3],
+    pub pos_dev_m: [f64; 3],
+    pub vel_dev_mps: [f64; 3],
+}
+
 /// Something that happened during a flight.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventKind {
@@ -182,6 +198,8 @@ pub struct TraceEvent {
 pub trait TraceSink {
     fn row(&mut self, row: &TraceRow);
     fn event(&mut self, ev: &TraceEvent);
+    /// A row of the assessment's input, as the outcome recorded it (most sinks ignore it).
+    fn assessment_row(&mut self, _row: &AssessmentRow) {}
     /// Called once at the end of the flight.
     fn finish(&mut self) -> io::Result<()> {
         Ok(())
@@ -227,6 +245,11 @@ impl TraceSink for Tee<'_> {
     fn event(&mut self, ev: &TraceEvent) {
         for s in self.sinks.iter_mut() {
             s.event(ev);
+        }
+    }
+    fn assessment_row(&mut self, row: &AssessmentRow) {
+        for s in self.sinks.iter_mut() {
+            s.assessment_row(row);
         }
     }
     fn finish(&mut self) -> io::Result<()> {

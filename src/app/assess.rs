@@ -231,8 +231,16 @@ pub fn assess_log(req: &LogRequest) -> Result<(), Failure> {
     let mut t = String::new();
     t.push_str(&format!("log            {} ({})\n", path.display(), a.kind));
     t.push_str(&format!(
-        "recorded       {} samples, {:.3}…{:.3} s, DataFreq {} Hz\n",
-        a.samples, a.start_t_s, a.end_t_s, a.rate_hz
+        "recorded       {} samples, {:.3}…{:.3} s, DataFreq {} Hz{}\n",
+        a.samples,
+        a.start_t_s,
+        a.end_t_s,
+        a.rate_hz,
+        if a.rows_source == "recorded" {
+            " (the flight's own assessment rows)"
+        } else {
+            ""
+        }
     ));
     t.push_str(&format!(
         "injection      {:.3} s ({}), inject index {}, exit index {}\n",

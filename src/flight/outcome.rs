@@ -53,7 +53,7 @@ use crate::fault::EffectCheck;
 use crate::mission::reference::{Commanded, Deviation, PathReference};
 pub use crate::results::hold::{HOLD_BIN_S, HoldProfile};
 use crate::signals::TruthState;
-use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
+use crate::trace::{AssessmentRow, EventKind, TraceEvent, TraceRow, TraceSink};
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -275,6 +275,8 @@ pub struct OutcomeAccumulator {
     deviation: Deviation,
     /// Largest distance from the commanded path after the injection (m).
     max_path_dev: f64,
+    /// The last tick recorded a row not yet taken by [`Self::take_recorded_row`].
+    row_pending: bool,
 }
 
 impl OutcomeAccumulator {
@@ -328,6 +330,7 @@ impl OutcomeAccumulator {
             reference: PathReference::default(),
             deviation: Deviation::default(),
             max_path_dev: 0.0,
+            row_pending: false,
         }
     }
 
@@ -373,6 +376,61 @@ impl OutcomeAccumulator {
         let (dp, dv) = (self.deviation.pos_m, self.deviation.vel_mps);
         self.series.pos_dev.push([dp.x, dp.y, dp.z]);
         self.series.vel_dev.push([dv.x, dv.y, dv.z]);
+        self.row_pending = true;
+    }
+
+    /// The row the last [`tick`](Self::tick) recorded into the indicator series, once (so a
+    /// flight log can keep the assessment's input exactly; see [`AssessmentRow`]).
+    pub fn take_recorded_row(&mut self) -> Option<AssessmentRow> {
+        if !std::mem::take(&mut self.row_pending) {
+            return None;
+        }
+        let s = &self.series;
+        let last = s.vel.len() - 1;
+        Some(AssessmentRow {
+            t_s: self.last_t,
+            vel_ned_mps: s.vel[last],
+            pos_ned_m: s.pos[last],
+            rates_radps: s.ang[last],
+            pos_dev_m: s.pos_dev[last],
+            vel_dev_mps: s.vel_dev[last],
+        })
+    }
+
+    /// Replaces the indicator series by `rows` (the rows a flight recorded, read back from
+    /// its log), recorded at `rate_hz`, before [`finish`](Self::finish): the profust input,
+    /// FallVel and the fall energy then come from exactly the samples the flight was assessed
+    /// on, while the fall and status rules keep what this accumulator saw. The injection row
+    /// is the last of the first `rows_before_injection` rows; when this accumulator found a
+    /// fall, the fall row is the last row (a flight's recording stops at its fall).
+    pub fn use_recorded_rows(
+        &mut self,
+        rows: &[AssessmentRow],
+        rate_hz: f64,
+        rows_before_injection: Option<usize>,
+    ) {
+        let mut s = ProfustSeries {
+            rate_hz,
+            vel: vec![[0.0; 3]],
+            pos: vec![[0.0; 3]],
+            ang: vec![[0.0; 3]],
+            pos_dev: vec![[0.0; 3]],
+            vel_dev: vec![[0.0; 3]],
+            ..Default::default()
+        };
+        for r in rows {
+            s.vel.push(r.vel_ned_mps);
+            s.pos.push(r.pos_ned_m);
+            s.ang.push(r.rates_radps);
+            s.pos_dev.push(r.pos_dev_m);
+            s.vel_dev.push(r.vel_dev_mps);
+        }
+        s.inject_index = rows_before_injection.map_or(0, |n| n.min(rows.len()));
+        if self.fall.is_some() {
+            s.fall_index = rows.len();
+        }
+        self.series = s;
+        self.row_pending = false;
     }
 
     /// One physics step of truth. `mission_sp` = the mission's position setpoint, if any;
@@ -877,6 +935,51 @@ mod tests {
         assert_eq!(s.rate_hz, 40.0);
         assert!(!o.is_fall);
         assert_eq!(o.status_after_fault, Some(StatusAfterFault::Stable));
+    }
+
+    /// Every row recorded into the series is handed out once, as recorded; and a replay given
+    /// those rows scores them, not its own samples (rate, rows and injection row).
+    #[test]
+    fn recorded_rows_are_handed_out_once_and_replace_a_replays_rows() {
+        let mut acc = OutcomeAccumulator::new(1.515, OutcomeParams::default(), vec![]);
+        acc.event(&ev(0.0, EventKind::Armed));
+        let mut rows = Vec::new();
+        for i in 1..=1000 {
+            let t = i as f64 * 0.001;
+            if i == 500 {
+                acc.event(&ev(t, EventKind::FaultInjected { slot: 0, kind: "x" }));
+            }
+            acc.tick(&truth(t, -10.0, 0.001 * i as f64, false), None, false);
+            rows.extend(acc.take_recorded_row());
+            assert!(
+                acc.take_recorded_row().is_none(),
+                "a row is handed out once"
+            );
+        }
+        let o = acc.clone().finish("A", 0, "end", vec![]);
+        // 125 Hz over 1 s: one row per 8 ms from the first tick after the arm.
+        assert_eq!(rows.len(), o.profust.vel.len() - 1);
+        assert_eq!(rows.len(), 125);
+        for (r, v) in rows.iter().zip(&o.profust.vel[1..]) {
+            assert_eq!(r.vel_ned_mps, *v);
+        }
+        let before = rows.iter().filter(|r| r.t_s <= 0.5).count();
+        assert_eq!(before, o.profust.inject_index);
+
+        // A replay at another rate, given the rows, ends with the recorded series.
+        let mut replay = OutcomeAccumulator::new(1.515, OutcomeParams::default(), vec![])
+            .recording_every_tick(100.0);
+        replay.event(&ev(0.0, EventKind::Armed));
+        for i in 1..=100 {
+            let t = i as f64 * 0.01;
+            replay.tick(&truth(t, -10.0, 0.0, false), None, false);
+        }
+        replay.use_recorded_rows(&rows, 125.0, Some(before));
+        let r = replay.finish("A", 0, "end", vec![]);
+        assert_eq!(r.profust.rate_hz, 125.0);
+        assert_eq!(r.profust.vel, o.profust.vel);
+        assert_eq!(r.profust.inject_index, o.profust.inject_index);
+        assert_eq!(r.profust.exit_index, o.profust.exit_index);
     }
 
     #[test]

@@ -20,10 +20,19 @@
 //! | `rflysat_fault` (`fault_mask` of active slots, `slot`, `active`) | each injection and clearing | on the event |
 //! | `rflysat_failsafe` (`count` so far) | each failsafe the autopilot took | on the event |
 //! | `rflysat_ground_contact` (`on_ground`) | the simulator's ground contact | on every change |
+//! | `rflysat_assessment` (`vel_ned_m_s`, and those of `pos_ned_m`, `rates_rad_s`, `pos_dev_m`, `vel_dev_m_s` the campaign's indicators read; all `double[3]`) | the per-case assessment's input rows (true velocity, position and body rates, deviations from the mission's commanded path and motion), exactly as the flight recorded them | the recording rate (`rflysat_recording_hz`), from the arm to the fall or the end |
+//!
+//! With those rows `rflysat assess FILE.ulg` scores the flight on the very samples the flight
+//! was scored on, so it gives the flight's own outcome: profust's score depends on the
+//! sampling (its errors are differences of pair means of consecutive rows), and the truth
+//! topics come at the trace rate, not the recording rate. The injection row is the last row
+//! at or before the injection's time. A log without the rows (PX4's) is scored on its truth
+//! topics as logged.
 //!
 //! The definitions state what the flight was (info messages): `rflysat_case` (the case id),
 //! `rflysat_catalog` (the campaign's fault catalog, as the campaign names it),
-//! `rflysat_mass_kg` (the vehicle's take-off mass, `double`) and one multi-info
+//! `rflysat_mass_kg` (the vehicle's take-off mass, `double`), `rflysat_recording_hz` (the
+//! rate of the `rflysat_assessment` rows, `double`) and one multi-info
 //! `rflysat_fault_id` per injected catalog fault, in the case's fault order (the ID in
 //! decimal, as the catalogs write it), so `rflysat assess` finds each fault's catalog entry
 //! (its penalty k) and the mass of the fall energy from the log alone.
@@ -39,8 +48,9 @@
 use super::ulog_write::{Level, Record, UlogWriter};
 use crate::autopilot::ApMode;
 use crate::basics::math;
+use crate::campaign::{Indicator, Quantity, Reference};
 use crate::signals::MAX_MOTORS;
-use crate::trace::{EventKind, TraceEvent, TraceRow, TraceSink};
+use crate::trace::{AssessmentRow, EventKind, TraceEvent, TraceRow, TraceSink};
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
@@ -111,6 +121,43 @@ struct Ids {
     fault: u16,
     failsafe: u16,
     ground: u16,
+    assessment: u16,
+}
+
+/// Which series of the assessment's input rows a flight's ULog keeps besides the velocity
+/// (which FallVel always reads): those the campaign's indicators read, so a log holds no
+/// column its own assessment does not use (a full row is 15 doubles at 125 Hz).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AssessmentColumns {
+    pub pos: bool,
+    pub rates: bool,
+    pub pos_dev: bool,
+    pub vel_dev: bool,
+}
+
+impl AssessmentColumns {
+    /// The columns `indicators` read.
+    pub fn for_indicators(indicators: &[Indicator]) -> AssessmentColumns {
+        let mut c = AssessmentColumns::default();
+        for i in indicators {
+            match (i.quantity, i.reference) {
+                (Quantity::Ang, _) => c.rates = true,
+                (Quantity::Pos, Reference::Target) => c.pos = true,
+                (Quantity::Pos, Reference::Mission) => c.pos_dev = true,
+                (Quantity::Vel, Reference::Mission) => c.vel_dev = true,
+                (Quantity::Vel, Reference::Target) => {}
+            }
+        }
+        c
+    }
+
+    /// Whether these columns hold everything `other` needs.
+    pub fn covers(&self, other: &AssessmentColumns) -> bool {
+        (self.pos || !other.pos)
+            && (self.rates || !other.rates)
+            && (self.pos_dev || !other.pos_dev)
+            && (self.vel_dev || !other.vel_dev)
+    }
 }
 
 /// What a flight's ULog states about the flight (see the module documentation).
@@ -123,6 +170,11 @@ pub struct FlightInfo {
     pub fault_ids: Vec<crate::fault::FaultId>,
     /// Take-off mass (kg).
     pub mass_kg: f64,
+    /// The rate the outcome records its assessment rows at (Hz,
+    /// `crate::flight::outcome::OutcomeParams::recording_hz`).
+    pub recording_hz: f64,
+    /// The assessment rows' columns to keep.
+    pub columns: AssessmentColumns,
 }
 
 fn declare<W: io::Write>(w: &mut UlogWriter<W>, flight: &FlightInfo) -> io::Result<Ids> {
@@ -133,6 +185,7 @@ fn declare<W: io::Write>(w: &mut UlogWriter<W>, flight: &FlightInfo) -> io::Resu
     w.info("rflysat_case", &flight.case_id)?;
     w.info("rflysat_catalog", &flight.catalog)?;
     w.info_f64("rflysat_mass_kg", flight.mass_kg)?;
+    w.info_f64("rflysat_recording_hz", flight.recording_hz)?;
     for id in &flight.fault_ids {
         w.multi_info("rflysat_fault_id", &id.to_string())?;
     }
@@ -196,6 +249,19 @@ fn declare<W: io::Write>(w: &mut UlogWriter<W>, flight: &FlightInfo) -> io::Resu
     )?;
     w.format("rflysat_failsafe", &[("uint8_t", "count")])?;
     w.format("rflysat_ground_contact", &[("bool", "on_ground")])?;
+    let c = flight.columns;
+    let columns: Vec<(&str, &str)> = [
+        (true, "vel_ned_m_s"),
+        (c.pos, "pos_ned_m"),
+        (c.rates, "rates_rad_s"),
+        (c.pos_dev, "pos_dev_m"),
+        (c.vel_dev, "vel_dev_m_s"),
+    ]
+    .into_iter()
+    .filter(|(keep, _)| *keep)
+    .map(|(_, name)| ("double[3]", name))
+    .collect();
+    w.format("rflysat_assessment", &columns)?;
     Ok(Ids {
         lpos: w.subscribe("vehicle_local_position", 0)?,
         lpos_gt: w.subscribe("vehicle_local_position_groundtruth", 0)?,
@@ -213,6 +279,7 @@ fn declare<W: io::Write>(w: &mut UlogWriter<W>, flight: &FlightInfo) -> io::Resu
         fault: w.subscribe("rflysat_fault", 0)?,
         failsafe: w.subscribe("rflysat_failsafe", 0)?,
         ground: w.subscribe("rflysat_ground_contact", 0)?,
+        assessment: w.subscribe("rflysat_assessment", 0)?,
     })
 }
 
@@ -261,6 +328,7 @@ pub struct FlightUlogSink {
     last_mode: u8,
     status_written: Option<(u8, u8, bool)>,
     on_ground: Option<bool>,
+    columns: AssessmentColumns,
     error: Option<io::Error>,
 }
 
@@ -291,6 +359,7 @@ impl FlightUlogSink {
             last_mode: ApMode::Disarmed.code(),
             status_written: None,
             on_ground: None,
+            columns: info.columns,
             error: None,
         })
     }
@@ -462,6 +531,30 @@ impl TraceSink for FlightUlogSink {
         if self.error.is_none()
             && let Err(e) = self.write_event(ev)
         {
+            self.error = Some(e);
+        }
+    }
+
+    fn assessment_row(&mut self, row: &AssessmentRow) {
+        if self.error.is_some() {
+            return;
+        }
+        let (Some(w), Some(ids)) = (self.w.as_mut(), self.ids.as_ref()) else {
+            return;
+        };
+        let c = self.columns;
+        self.rec.start(us(row.t_s)).f64s(&row.vel_ned_mps);
+        for (keep, v) in [
+            (c.pos, &row.pos_ned_m),
+            (c.rates, &row.rates_radps),
+            (c.pos_dev, &row.pos_dev_m),
+            (c.vel_dev, &row.vel_dev_mps),
+        ] {
+            if keep {
+                self.rec.f64s(v);
+            }
+        }
+        if let Err(e) = w.data(ids.assessment, &self.rec) {
             self.error = Some(e);
         }
     }

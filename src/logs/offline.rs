@@ -29,6 +29,7 @@
 
 use super::LogError;
 use super::dataset;
+use super::flight_ulog::AssessmentColumns;
 use super::truedata::read_truedata;
 use super::ulog::read_ulog;
 use crate::assess::case::{AssessContext, assess_faults};
@@ -36,7 +37,7 @@ use crate::campaign::{Assessment, Density, Elos};
 use crate::flight::outcome::{OutcomeAccumulator, OutcomeParams};
 use crate::results::CaseAssessment;
 use crate::signals::{MAX_MOTORS, TruthState};
-use crate::trace::{EventKind, TraceEvent, TraceSink};
+use crate::trace::{AssessmentRow, EventKind, TraceEvent, TraceSink};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::path::Path;
@@ -84,6 +85,19 @@ pub struct LogFlight {
     /// What a ULog written by rflysat (`OUT/flights/CASE.ulg`) states about its flight; `None`
     /// for other logs.
     pub own: Option<OwnFlight>,
+    /// The assessment's input rows a ULog written by rflysat keeps; `None` for other logs.
+    pub recorded: Option<RecordedRows>,
+}
+
+/// The profust input rows a flight recorded (`rflysat_assessment`), at the rate it recorded
+/// them: assessing these gives the flight's own score, where the truth topics (at the trace
+/// rate) would give a score of different samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedRows {
+    pub rate_hz: f64,
+    pub rows: Vec<AssessmentRow>,
+    /// The columns the rows hold (those the flight's own indicators read).
+    pub columns: AssessmentColumns,
 }
 
 /// The flight a ULog written by rflysat describes (its info messages, see
@@ -168,6 +182,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
             failsafes: Vec::new(),
             landing: Vec::new(),
             own: None,
+            recorded: None,
         });
     }
     let u = read_ulog(path)?;
@@ -244,6 +259,15 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
             .and_then(|m| m.parse::<f64>().ok())
             .filter(|m| m.is_finite() && *m > 0.0),
     });
+    let recorded = u
+        .info("rflysat_recording_hz")
+        .and_then(|r| r.parse::<f64>().ok())
+        .filter(|r| r.is_finite() && *r >= 1.0 && !u.assessment.is_empty())
+        .map(|rate_hz| RecordedRows {
+            rate_hz,
+            rows: u.assessment.clone(),
+            columns: u.assessment_columns,
+        });
     Ok(LogFlight {
         kind: "ulog",
         samples,
@@ -252,6 +276,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
         failsafes,
         landing,
         own,
+        recorded,
     })
 }
 
@@ -309,8 +334,12 @@ pub struct LogAssessment {
     /// or `given`.
     pub injection_t_s: f64,
     pub injection_source: &'static str,
-    /// DataFreq of the profust call (rows per second up to the exit row).
+    /// DataFreq of the profust call: the recording rate of the rows the log keeps
+    /// (`rows_source` `recorded`), else rows per second up to the exit row.
     pub rate_hz: f64,
+    /// The profust input: `recorded` (the flight's own rows, `rflysat_assessment`) or
+    /// `samples` (one row per log sample).
+    pub rows_source: &'static str,
     pub inject_index: usize,
     pub exit_index: usize,
     pub fall_index: usize,
@@ -447,18 +476,37 @@ pub fn assess_flight(
         });
         acc.tick(&truth, mission_sp, landing);
     }
+    // A flight's own rows replace the samples' rows: its profust input exactly (the injection
+    // row is the last row at or before the injection).
+    // When they hold what these indicators read (an assessment other than the flight's own may
+    // need a column the log does not keep: then the samples' rows, as for any log).
+    let needed = AssessmentColumns::for_indicators(&opt.assessment.indicators);
+    let recorded = flight
+        .recorded
+        .as_ref()
+        .filter(|rec| rec.columns.covers(&needed));
+    if let Some(rec) = recorded {
+        let before = rec.rows.iter().filter(|r| r.t_s <= injection_t_s).count();
+        acc.use_recorded_rows(&rec.rows, rec.rate_hz, Some(before));
+    }
     let mut outcome = acc.finish("log", 0, "log_end", Vec::new());
-    // DataFreq as the reference derives it: rows per second up to the exit row.
     let series = &mut outcome.profust;
-    let exit_index = series.exit_index;
-    let span = s[exit_index.clamp(1, s.len()) - 1].t_s - t0;
-    series.rate_hz = if span > 0.0 {
-        (exit_index as f64 / span).round_ties_even()
-    } else {
-        0.0
-    };
-    let (inject_index, fall_index, rate_hz) =
-        (series.inject_index, series.fall_index, series.rate_hz);
+    if recorded.is_none() {
+        // DataFreq as the reference derives it: rows per second up to the exit row.
+        let exit_index = series.exit_index;
+        let span = s[exit_index.clamp(1, s.len()) - 1].t_s - t0;
+        series.rate_hz = if span > 0.0 {
+            (exit_index as f64 / span).round_ties_even()
+        } else {
+            0.0
+        };
+    }
+    let (inject_index, exit_index, fall_index, rate_hz) = (
+        series.inject_index,
+        series.exit_index,
+        series.fall_index,
+        series.rate_hz,
+    );
     let ctx = AssessContext {
         assessment: &opt.assessment,
         densities: &opt.densities,
@@ -474,6 +522,11 @@ pub fn assess_flight(
         injection_t_s,
         injection_source,
         rate_hz,
+        rows_source: if recorded.is_some() {
+            "recorded"
+        } else {
+            "samples"
+        },
         inject_index,
         exit_index,
         fall_index,

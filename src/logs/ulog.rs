@@ -8,7 +8,9 @@
 //! with a clear message or use the readable prefix.
 
 use super::LogError;
+use super::flight_ulog::AssessmentColumns;
 use super::ulog_read::{ErrorKind, Message, Scalar, UlogReader};
+use crate::trace::AssessmentRow;
 use std::collections::{BTreeSet, HashMap};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -129,6 +131,11 @@ pub struct UlogFlight {
     /// as text: a `char[]` value as written, a number in decimal). A multi-info key may
     /// repeat (one entry per value; continued fragments are joined).
     pub info: Vec<(String, String)>,
+    /// The assessment's input rows a log written by rflysat keeps (`rflysat_assessment`,
+    /// see [`crate::logs::flight_ulog`]), in file order; a column the log does not keep is NaN.
+    pub assessment: Vec<AssessmentRow>,
+    /// The columns of `assessment` the log keeps (besides the velocity).
+    pub assessment_columns: AssessmentColumns,
     /// `None` for a complete file; otherwise what broke (the data above is what preceded it).
     pub damage: Option<String>,
 }
@@ -218,6 +225,7 @@ enum Sink {
     RflysatFault,
     RflysatFailsafe,
     RflysatGround,
+    RflysatAssessment,
     LocalPositionSetpoint,
     TrajectorySetpoint,
     Attitude,
@@ -246,6 +254,7 @@ fn topic_fields(topic: &str) -> Option<(Sink, Vec<&'static str>)> {
         "rflysat_fault" => (Sink::RflysatFault, f(&["active"])),
         "rflysat_failsafe" => (Sink::RflysatFailsafe, f(&["count"])),
         "rflysat_ground_contact" => (Sink::RflysatGround, f(&["on_ground"])),
+        "rflysat_assessment" => (Sink::RflysatAssessment, f(&ASSESSMENT_FIELDS)),
         "vehicle_local_position_setpoint" => (Sink::LocalPositionSetpoint, f(&["x", "y", "z"])),
         "trajectory_setpoint" => (
             Sink::TrajectorySetpoint,
@@ -288,6 +297,24 @@ fn topic_fields(topic: &str) -> Option<(Sink, Vec<&'static str>)> {
         _ => return None,
     })
 }
+
+const ASSESSMENT_FIELDS: [&str; 15] = [
+    "vel_ned_m_s[0]",
+    "vel_ned_m_s[1]",
+    "vel_ned_m_s[2]",
+    "pos_ned_m[0]",
+    "pos_ned_m[1]",
+    "pos_ned_m[2]",
+    "rates_rad_s[0]",
+    "rates_rad_s[1]",
+    "rates_rad_s[2]",
+    "pos_dev_m[0]",
+    "pos_dev_m[1]",
+    "pos_dev_m[2]",
+    "vel_dev_m_s[0]",
+    "vel_dev_m_s[1]",
+    "vel_dev_m_s[2]",
+];
 
 const OUTPUT_FIELDS: [&str; 16] = [
     "output[0]",
@@ -398,6 +425,23 @@ fn push(flight: &mut UlogFlight, plan: &Plan, t_s: f64, v: &[f64]) {
         }
         Sink::RflysatFailsafe => flight.failsafe_events.push(t_s),
         Sink::RflysatGround => flight.ground_contact.push((t_s, v[0] == 1.0)),
+        Sink::RflysatAssessment => {
+            let has = |i: usize| plan.fields[i].is_some();
+            flight.assessment_columns = AssessmentColumns {
+                pos: has(3),
+                rates: has(6),
+                pos_dev: has(9),
+                vel_dev: has(12),
+            };
+            flight.assessment.push(AssessmentRow {
+                t_s,
+                vel_ned_mps: v3(0),
+                pos_ned_m: v3(3),
+                rates_radps: v3(6),
+                pos_dev_m: v3(9),
+                vel_dev_mps: v3(12),
+            })
+        }
         // Collected separately by the reader (they replace the estimate when present).
         Sink::LocalPositionGt | Sink::AttitudeGt | Sink::AngularVelocityGt => {}
     }

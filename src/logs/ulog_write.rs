@@ -80,6 +80,12 @@ impl Record {
         }
         self
     }
+    pub fn f64s(&mut self, v: &[f64]) -> &mut Self {
+        for x in v {
+            self.bytes.extend_from_slice(&x.to_le_bytes());
+        }
+        self
+    }
     pub fn bytes(&self) -> &[u8] {
         &self.bytes
     }

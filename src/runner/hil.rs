@@ -199,11 +199,15 @@ impl CaseExecutor for HilExecutor<'_> {
                 listener: listener.as_ref(),
             };
             // Each attempt writes the case's ULog afresh: the last attempt's stays.
-            let mut ulog =
-                match flight_ulog_sink(self.flights_dir.as_deref(), &self.campaign.catalog, case) {
-                    Ok(u) => u,
-                    Err(e) => return with_error(shell, Verdict::Error, e),
-                };
+            let mut ulog = match flight_ulog_sink(
+                self.flights_dir.as_deref(),
+                self.campaign,
+                case,
+                self.options.outcome.recording_hz,
+            ) {
+                Ok(u) => u,
+                Err(e) => return with_error(shell, Verdict::Error, e),
+            };
             let mut sinks: Vec<&mut dyn TraceSink> = vec![&mut sink];
             if let Some(u) = ulog.as_mut() {
                 sinks.push(u);

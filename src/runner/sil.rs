@@ -8,7 +8,7 @@ use crate::case::Case;
 use crate::flight::outcome::FlightOutcome;
 use crate::flight::{self, FlightOptions};
 use crate::logs::compare::{self, TrackSink};
-use crate::logs::flight_ulog::{FlightInfo, FlightUlogSink};
+use crate::logs::flight_ulog::{AssessmentColumns, FlightInfo, FlightUlogSink};
 use crate::results::Verdict;
 use crate::results::gates;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
@@ -62,16 +62,19 @@ pub fn flight_ulog_path(dir: &Path, id: &str) -> PathBuf {
 /// the file.
 pub fn flight_ulog_sink(
     dir: Option<&Path>,
-    catalog: &str,
+    campaign: &Campaign,
     case: &Case,
+    recording_hz: f64,
 ) -> Result<Option<FlightUlogSink>, String> {
     let Some(dir) = dir else { return Ok(None) };
     let path = flight_ulog_path(dir, &case.id);
     let info = FlightInfo {
         case_id: case.id.clone(),
-        catalog: catalog.to_string(),
+        catalog: campaign.catalog.to_string(),
         fault_ids: case.faults.iter().filter_map(|f| f.id).collect(),
         mass_kg: case.frame.mass_kg,
+        recording_hz,
+        columns: AssessmentColumns::for_indicators(&campaign.assessment.indicators),
     };
     FlightUlogSink::create(&path, &info)
         .map(Some)
@@ -108,11 +111,15 @@ impl SilExecutor<'_> {
         let mut sink = ReportSink::new(self.plots);
         // The flown track, only for cases compared with a real log (`credibility:`).
         let mut track = compare::wants_track(self.campaign, &case.id).then(TrackSink::default);
-        let mut ulog =
-            match flight_ulog_sink(self.flights_dir.as_deref(), &self.campaign.catalog, case) {
-                Ok(u) => u,
-                Err(e) => return (with_error(shell, Verdict::Error, e), None),
-            };
+        let mut ulog = match flight_ulog_sink(
+            self.flights_dir.as_deref(),
+            self.campaign,
+            case,
+            self.options.outcome.recording_hz,
+        ) {
+            Ok(u) => u,
+            Err(e) => return (with_error(shell, Verdict::Error, e), None),
+        };
         let flown = if track.is_none() && extra.is_none() && ulog.is_none() {
             flight::fly_with(case, &self.options, &mut sink)
         } else {

@@ -207,7 +207,7 @@ const CASE_SHELL_KEYS: [&str; 15] = [
 ];
 
 /// Keys `assess LOG` adds about the log itself.
-const LOG_KEYS: [&str; 10] = [
+const LOG_KEYS: [&str; 11] = [
     "kind",
     "samples",
     "start_t_s",
@@ -215,6 +215,7 @@ const LOG_KEYS: [&str; 10] = [
     "injection_t_s",
     "injection_source",
     "rate_hz",
+    "rows_source",
     "inject_index",
     "exit_index",
     "fall_index",

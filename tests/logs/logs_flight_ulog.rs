@@ -96,6 +96,7 @@ fn pyulog_reads_each_flights_ulog_with_the_traces_topics_times_and_values() {
         };
         assert_eq!(log["info"]["sys_name"], "rflysat");
         assert_eq!(log["info"]["rflysat_case"], id);
+        assert_eq!(log["info"]["rflysat_recording_hz"], "125.0");
         assert_eq!(log["dropouts"], 0);
         let topics = &log["topics"];
         for t in [
@@ -109,6 +110,7 @@ fn pyulog_reads_each_flights_ulog_with_the_traces_topics_times_and_values() {
             "vehicle_status",
             "vehicle_command",
             "rflysat_fault",
+            "rflysat_assessment",
         ] {
             assert!(topics.get(t).is_some(), "{id}: topic {t} missing");
             assert!(
@@ -209,15 +211,82 @@ fn assessing_a_flights_ulog_gives_the_flights_outcome() {
             (a["injection_t_s"].as_f64().unwrap() - c["injection_time_s"].as_f64().unwrap()).abs()
                 < 1e-6
         );
-        for field in ["is_fall", "fall_rule", "status_after_fault", "safety_level"] {
-            assert_eq!(a[field], c[field], "{id}: {field}");
-        }
+        assert_same_assessment(&a, c, id);
     }
     // The two cases differ, so the comparison above can fail.
     assert_ne!(
         case(&res, "RT001")["is_fall"],
         case(&res, "RT004")["is_fall"]
     );
+    // The log keeps only the columns its campaign's indicators read (velocity and body rates
+    // here): indicators against the mission's path (twin-matrix's defaults) are scored on the
+    // log's samples instead, and the JSON says so.
+    let ulg = out.join("flights/RT001.ulg");
+    let (code, stdout, err) = rflysat(&[
+        "assess",
+        ulg.to_str().unwrap(),
+        "--campaign",
+        "campaigns/twin-matrix.yaml",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let a: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(a["rows_source"], "samples");
+    assert_eq!(a["rate_hz"], 100.0, "one row per truth sample");
+}
+
+/// `assess --json` of a flight's ULog against the flight's own case in results.json: every
+/// number of the verdict exactly, not approximately (the log keeps the very rows the flight
+/// was scored on, `rflysat_assessment`, at the recording rate).
+fn assert_same_assessment(a: &Value, c: &Value, id: &str) {
+    assert_eq!(a["rows_source"], "recorded", "{id}");
+    assert_eq!(a["rate_hz"], 125.0, "{id}: the outcome's recording rate");
+    for field in [
+        "is_fall",
+        "fall_rule",
+        "status_after_fault",
+        "safety_score",
+        "safety_level",
+        "indicator_scores",
+        "crash_score",
+        "fall_energy_j",
+        "p_crash",
+        "penalty_k",
+    ] {
+        assert_eq!(a[field], c[field], "{id}: {field}");
+    }
+}
+
+/// The data set's cases as the campaign flies them: a hover that keeps flying, a fall, the
+/// moving mission (indicators against the commanded path) and accelerometer noise. Scored from
+/// the truth topics at the trace rate, these gave other scores (ST001 0.944 against 0.941,
+/// ST014 0.872 against 0.864) and fall energies (ST006 129.99 J against 129.6 J).
+#[test]
+fn assessing_data_set_flights_ulogs_gives_their_scores_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let ids = ["ST001", "ST006", "ST014", "ST024"];
+    let filter = ids.map(|i| format!("id({i})")).join(" | ");
+    let out_s = out.to_str().unwrap();
+    let campaign = "campaigns/rflysimsafe-dataset.yaml";
+    let (code, _, err) = rflysat(&["run", campaign, "--out", out_s, "-q", "--filter", &filter]);
+    assert!(code == 0 || code == 1, "{err}");
+    let res = results(&out);
+    for id in ids {
+        let ulg = out.join("flights").join(format!("{id}.ulg"));
+        let (code, stdout, err) = rflysat(&[
+            "assess",
+            ulg.to_str().unwrap(),
+            "--campaign",
+            campaign,
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert_same_assessment(&serde_json::from_str(&stdout).unwrap(), case(&res, id), id);
+    }
+    // A fall and flights that keep flying: the comparison covers both branches of profust.
+    assert_eq!(case(&res, "ST006")["is_fall"], true);
+    assert_eq!(case(&res, "ST014")["is_fall"], false);
 }
 
 #[test]
