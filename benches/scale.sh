@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Scale benchmark (issue 18): N SIL cases of 30 s (bench-1000's matrix with more seeds) on 2 jobs.
-# Prints the peak RSS of the whole `rflysat run` (flying, results, every report; goal < 150 MB),
+# Prints the peak RSS of the whole `rflysat run` (flying, results, every report; goal < 150 MB)
+# and by phase (loaded and expanded, flown: run.json's peak_rss_loaded_mb and peak_rss_mb),
 # the flying time (run.json's total_wall_s), the time after flying (results.json + reports) and
 # its share of the flying time (goal < 10 %), the time `rflysat report` takes to regenerate the
 # reports alone, the sizes of results.json / report.html / junit.xml / flights/, and how long
@@ -34,6 +35,9 @@ EOF
 }
 read -r wall rss < <(measure "$bin" run "$tmp/bench.yaml" --jobs 2 --out "$tmp/out" --quiet "${extra[@]}")
 fly=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['total_wall_s'])" "$tmp/out/run.json")
+# run.json's peaks: once the campaign is loaded and expanded, and when run.json is written
+# (the flying and results.json included, the reports not).
+phases=$(python3 -c "import json,sys; r=json.load(open(sys.argv[1])); print(f\"loaded {r.get('peak_rss_loaded_mb') or 0:.1f} MB, flown {r.get('peak_rss_mb') or 0:.1f} MB\")" "$tmp/out/run.json")
 read -r rep_wall rep_rss < <(measure "$bin" report "$tmp/out/results.json")
 size() { du -sh "$1" 2>/dev/null | cut -f1; }
 python3 - "$n" "$wall" "$rss" "$fly" "$rep_wall" "$rep_rss" <<'EOF'
@@ -44,6 +48,7 @@ print(f"bench-{n}: 2 jobs, end to end {wall:.1f} s, peak RSS {rss:.1f} MB (goal 
 print(f"  flying {fly:.1f} s; after flying (results.json + reports) {after:.2f} s = {100 * after / fly:.2f} % of flying (goal < 10 %)")
 print(f"  rflysat report alone: {rep:.2f} s, peak RSS {rep_rss:.1f} MB")
 EOF
+echo "  peak RSS by phase (run.json): $phases; the rest is the reports"
 echo "  results.json $(size "$tmp/out/results.json"), report.html $(size "$tmp/out/report.html"), junit.xml $(size "$tmp/out/junit.xml"), flights/ $(size "$tmp/out/flights")"
 if command -v chromium >/dev/null 2>&1; then
   t0=$(date +%s.%N)

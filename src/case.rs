@@ -175,6 +175,22 @@ impl Default for Site {
     }
 }
 
+/// [`Case::frame`] (de)serialised as the frame itself (serde's `rc` feature would rebuild
+/// every serde user for this one field).
+mod shared_frame {
+    use crate::frame::Frame;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use std::sync::Arc;
+
+    pub fn serialize<S: Serializer>(f: &Arc<Frame>, s: S) -> Result<S::Ok, S::Error> {
+        Frame::serialize(f, s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<Frame>, D::Error> {
+        Frame::deserialize(d).map(Arc::new)
+    }
+}
+
 /// One case: a frame, its faults, a control sequence, a seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -184,7 +200,11 @@ pub struct Case {
     /// Content hash of everything that determines the flight (hex SHA-256 prefix).
     pub hash: String,
     pub mode: Mode,
-    pub frame: Frame,
+    /// Shared by every case of the campaign that flies it (a frame is ~1 KB; a matrix of
+    /// 100,000 cases flies a handful of frames).
+    #[serde(with = "shared_frame")]
+    #[schemars(with = "Frame")]
+    pub frame: std::sync::Arc<Frame>,
     pub faults: Vec<CaseFault>,
     pub sequence: Vec<Step>,
     /// The legacy RflySim sequence string, when the case was written that way.
@@ -230,13 +250,13 @@ impl Case {
     /// A case built in code (tests, benchmarks, `rflysat bench`) rather than expanded from a
     /// campaign: SIL, seed 1, default rates and site, no faults, an empty sequence, 60 s.
     /// The content hash is the campaign layer's (`campaign::case_hash`); it starts empty.
-    pub fn builder(id: impl Into<String>, frame: Frame) -> CaseBuilder {
+    pub fn builder(id: impl Into<String>, frame: impl Into<std::sync::Arc<Frame>>) -> CaseBuilder {
         CaseBuilder {
             case: Case {
                 id: id.into(),
                 hash: String::new(),
                 mode: Mode::Sil,
-                frame,
+                frame: frame.into(),
                 faults: vec![],
                 sequence: vec![],
                 legacy_sequence: None,

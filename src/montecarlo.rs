@@ -155,6 +155,42 @@ fn min_seeds(campaign: &Campaign) -> usize {
 /// appearance. `pairs` holds each case with its result (`None` if it was not run); a case
 /// whose hash repeats an earlier one is the same flight and is counted once.
 pub fn aggregate(campaign: &Campaign, pairs: &[(&Case, Option<&CaseResult>)]) -> Vec<FamilyResult> {
+    aggregate_samples(campaign, &samples_of(pairs))
+}
+
+/// What a family's aggregate reads of one flown case: its score, and whether and how fast it
+/// fell; `None` inside a [`Sample`] for a case flown without an assessment (an error).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assessed {
+    pub safety_score: f64,
+    pub is_fall: bool,
+    pub fall_vel_mps: f64,
+}
+
+/// One case's part in its family: `None` = not run, `Some(None)` = run but not assessed.
+pub type Sample = Option<Option<Assessed>>;
+
+impl Assessed {
+    /// The part of a case's record a family's aggregate reads (`None` = an error).
+    pub fn of(r: &CaseResult) -> Option<Assessed> {
+        r.assessment.as_ref().map(|a| Assessed {
+            safety_score: a.safety_score,
+            is_fall: a.is_fall,
+            fall_vel_mps: a.fall_vel_mps,
+        })
+    }
+}
+
+fn samples_of<'a>(pairs: &[(&'a Case, Option<&CaseResult>)]) -> Vec<(&'a Case, Sample)> {
+    pairs
+        .iter()
+        .map(|&(c, r)| (c, r.map(Assessed::of)))
+        .collect()
+}
+
+/// [`aggregate`] from each case's [`Sample`] instead of its record: what `rflysat run` keeps
+/// of a flown case (24 bytes) once its line is in results.json.
+pub fn aggregate_samples(campaign: &Campaign, pairs: &[(&Case, Sample)]) -> Vec<FamilyResult> {
     let min_seeds = min_seeds(campaign);
     aggregate_where(campaign, pairs, |_, members| members >= min_seeds)
 }
@@ -167,6 +203,15 @@ pub fn aggregate(campaign: &Campaign, pairs: &[(&Case, Option<&CaseResult>)]) ->
 pub fn aggregate_shard(
     campaign: &Campaign,
     pairs: &[(&Case, Option<&CaseResult>)],
+    all: &[Case],
+) -> Vec<FamilyResult> {
+    aggregate_shard_samples(campaign, &samples_of(pairs), all)
+}
+
+/// [`aggregate_shard`] from each case's [`Sample`].
+pub fn aggregate_shard_samples(
+    campaign: &Campaign,
+    pairs: &[(&Case, Sample)],
     all: &[Case],
 ) -> Vec<FamilyResult> {
     let min_seeds = min_seeds(campaign);
@@ -186,12 +231,12 @@ pub fn aggregate_shard(
 /// accepts.
 fn aggregate_where(
     campaign: &Campaign,
-    pairs: &[(&Case, Option<&CaseResult>)],
+    pairs: &[(&Case, Sample)],
     keep: impl Fn(&str, usize) -> bool,
 ) -> Vec<FamilyResult> {
     let settings = campaign.monte_carlo.clone().unwrap_or_default();
     let mut order: Vec<String> = Vec::new();
-    let mut groups: std::collections::HashMap<String, Vec<(&Case, Option<&CaseResult>)>> =
+    let mut groups: std::collections::HashMap<String, Vec<(&Case, Sample)>> =
         std::collections::HashMap::new();
     // One flight counts once: an explicit case identical to a member of a `seeds:` family
     // (same case hash) is the same flight, not another sample of the family.
@@ -221,7 +266,7 @@ fn family(
     campaign: &Campaign,
     settings: &crate::campaign::MonteCarlo,
     hash: &str,
-    members: &[(&Case, Option<&CaseResult>)],
+    members: &[(&Case, Sample)],
 ) -> FamilyResult {
     let first = members[0].0;
     let mut flights = 0u64;
@@ -230,7 +275,7 @@ fn family(
     let mut scores = Vec::new();
     let mut fall_vels = Vec::new();
     for (_, r) in members {
-        match r.and_then(|r| r.assessment.as_ref()) {
+        match r.flatten() {
             Some(a) => {
                 flights += 1;
                 scores.push(a.safety_score);

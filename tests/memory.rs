@@ -59,3 +59,105 @@ fn hashing_the_binary_for_run_json_holds_no_copy_of_it() {
         "hashing a {size}-byte binary held {peak} bytes at its peak"
     );
 }
+
+/// A campaign of `n` short SIL cases (4 frames × 5 faults × n/20 seeds, 3 s each): what a
+/// run keeps per case does not depend on how long a case flies.
+fn short_campaign(n: usize) -> String {
+    format!(
+        "name: memory {n}
+id: memory-{n}
+description: short cases whose count is all that changes
+defaults: {{mode: sil, catalog: rflysim-default, max_time_s: 3}}
+frames: [rflysim-quadx-default, rflysim-classic-f450, feisi-fs-x200, feisi-fs-x450]
+faults:
+  motor2_weak: {{id: 123450, params: [1, 0.7], onset: {{at_s: 1}}}}
+  accel_noise: {{id: 123544, params: [15], onset: {{at_s: 1}}}}
+  gyro_noise: {{id: 123545, params: [5], onset: {{at_s: 1}}}}
+  gusts: {{id: 123540, params: [8, 20], onset: {{at_s: 1}}}}
+  wind: {{kind: wind_constant, with: {{wind_ned_mps: [3, 4, 0]}}, onset: {{at_s: 1}}}}
+sequences:
+  short: [arm, {{takeoff: {{alt_m: 2}}}}, {{wait: {{s: 2}}}}]
+gates: {{no_fall: true}}
+matrix:
+  frames: [rflysim-quadx-default, rflysim-classic-f450, feisi-fs-x200, feisi-fs-x450]
+  faults: [motor2_weak, accel_noise, gyro_noise, gusts, wind]
+  sequences: [short]
+  seeds: {{count: {}, start: 1}}
+",
+        n / 20
+    )
+}
+
+/// Flies `n` short cases on 2 jobs and returns run.json's `peak_rss_loaded_mb` and
+/// `peak_rss_mb`: the process's peak resident memory once the campaign is loaded, expanded and
+/// planned, and when run.json is written (the flying and results.json included, the reports
+/// not).
+fn run_peaks_mb(n: usize) -> (f64, f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let campaign = dir.path().join("c.yaml");
+    std::fs::write(&campaign, short_campaign(n)).unwrap();
+    let out = dir.path().join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rflysat"))
+        .args(["run", campaign.to_str().unwrap(), "--jobs", "2", "--quiet"])
+        .args([
+            "--no-ulog",
+            "--plots",
+            "none",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    // Exit 1: a case fell (a gate outcome, not a failure of the run).
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "rflysat run of {n} cases: {:?}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let results = std::fs::read_to_string(out.join("results.json")).unwrap();
+    assert_eq!(
+        results
+            .lines()
+            .filter(|l| l.starts_with("{\"index\":"))
+            .count(),
+        n,
+        "results.json holds every case"
+    );
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let mb = |k: &str| {
+        run[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("run.json's {k} (Linux /proc): {run}"))
+    };
+    (mb("peak_rss_loaded_mb"), mb("peak_rss_mb"))
+}
+
+#[test]
+fn flying_keeps_no_record_per_case() {
+    // What the flying adds to the loaded campaign's peak must not grow with the number of
+    // cases: each record goes to results.json as it arrives and only a few bytes of it (its
+    // Monte Carlo sample, its wall time) are kept. A record is ~2.6 KB in memory
+    // (docs/performance.md); a run keeping even one record in five would add over 0.5 KB a
+    // case. Before, every record was kept (and half of them twice, in the runner's reorder
+    // buffer): the peak grew by 6.0 KB a case, 14.1 MB at 400 cases, 35.2 MB at 4,000.
+    if !std::path::Path::new("/proc/self/status").exists() {
+        eprintln!("skipped: no /proc (run.json records no peak RSS)");
+        return;
+    }
+    let (small_loaded, small) = run_peaks_mb(400);
+    let (large_loaded, large) = run_peaks_mb(4000);
+    let added = |loaded: f64, peak: f64| peak - loaded;
+    let per_case_kb = (added(large_loaded, large) - added(small_loaded, small)) * 1024.0 / 3600.0;
+    eprintln!(
+        "peak RSS loaded / flown: {small_loaded:.1} / {small:.1} MB at 400 cases, \
+         {large_loaded:.1} / {large:.1} MB at 4,000: the flying adds {per_case_kb:.2} KB a case"
+    );
+    assert!(
+        per_case_kb < 0.5,
+        "the flying adds {per_case_kb:.2} KB a case to the loaded campaign's peak RSS \
+         ({small_loaded:.1} -> {small:.1} MB at 400 cases, {large_loaded:.1} -> {large:.1} MB \
+         at 4,000): it keeps something of every record"
+    );
+}

@@ -9,7 +9,7 @@ use crate::case::{Case, Mode};
 use crate::gate::Outcome;
 use crate::hil::rig::unsupported_kind;
 use crate::report::provenance::InputDigest;
-use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT, Results};
+use crate::results::{CampaignMeta, CaseResult, RESULTS_FORMAT};
 use crate::runner::hil::{CampaignExecutor, HilExecutor};
 use crate::runner::progress::Progress;
 use crate::runner::sil::SilExecutor;
@@ -240,47 +240,6 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         }
     }
     interrupt::on_sigint(&resume_command(req, &out));
-    // Each record goes straight into the results' list as the runner hands it on (plan
-    // order): no second list of every record, and no copy of one into the other.
-    let mut cases: Vec<CaseResult> = Vec::with_capacity(selected.len());
-    let mut flown = vec![false; selected.len()];
-    let output = runner::run_each(
-        &journal_key,
-        &selected,
-        &out,
-        &opts,
-        &exec,
-        &mut progress,
-        &mut |i, r| {
-            if let Some(r) = r {
-                flown[i] = true;
-                cases.push(r);
-            }
-        },
-    )
-    .map_err(|e| Failure::infra(format!("run: {e}")))?;
-    // Each planned case's record, if it has one.
-    let records: Vec<Option<&CaseResult>> = {
-        let mut next = cases.iter();
-        flown
-            .iter()
-            .map(|&f| if f { next.next() } else { None })
-            .collect()
-    };
-
-    let twin = if req.twin {
-        Some(fly_twin(
-            &journal_key,
-            &selected,
-            &records,
-            &out,
-            &opts,
-            &mut exec,
-            req.quiet,
-        )?)
-    } else {
-        None
-    };
     let mut meta = campaign_meta(
         &campaign,
         &req.campaign,
@@ -291,43 +250,115 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     if req.twin {
         meta.reproduce.push_str(" --twin");
     }
-    let pairs: Vec<(&Case, Option<&CaseResult>)> =
-        selected.iter().zip(records.iter().copied()).collect();
-    let monte_carlo = if shard.is_some() {
-        // A shard holds only some seeds of a family (maybe fewer than `min_seeds`): it
-        // records every family of the whole selection it flew seeds of, and the merge
-        // decides the family gates.
-        let all: Vec<Case> = campaign
-            .cases
-            .iter()
-            .filter(|c| filter.matches(c))
-            .cloned()
-            .collect();
-        crate::montecarlo::aggregate_shard(&campaign, &pairs, &all)
-    } else {
-        crate::montecarlo::aggregate(&campaign, &pairs)
-    };
-    // Searches run once: in an unsharded run, or in shard 1.
-    let searches = if shard.is_none_or(|s| s.k == 1) {
-        run_searches(&campaign, &exec.sil, jobs, req.quiet)?
-    } else {
-        vec![]
-    };
-    drop(pairs);
-    drop(records);
-    let results = Results {
-        campaign: meta,
-        cases,
-        searches,
-        monte_carlo,
-        twin,
-    };
-    let results_digest = results.write_to_dir(&out).map_err(|e| {
-        Failure::infra(format!(
-            "writing {}: {e}",
-            out.join("results.json").display()
-        ))
-    })?;
+    // results.json is written as the cases are flown: each record's line goes to the file as
+    // the runner hands it on (plan order), and all that is kept of it is what the rest of the
+    // file needs: its Monte Carlo sample (a few bytes). `--twin` pairs every record with its
+    // other flight, so it keeps them (a twin run flies PX4: tens of cases, not thousands).
+    let mut samples: Vec<crate::montecarlo::Sample> = vec![None; selected.len()];
+    // The high-water mark of the loading, expansion and planning (run.json), before the
+    // flying adds its own.
+    let loaded_rss_mb = peak_rss_mb();
+    let mut kept: Vec<CaseResult> = Vec::new();
+    let mut output = None;
+    let mut failed: Option<Failure> = None;
+    let results_path = out.join(crate::report::RESULTS_FILE);
+    let written = crate::results::write_results_file(&results_path, |w| {
+        let mut file = crate::results::ResultsWriter::begin(w, &meta)?;
+        let mut write_error: Option<std::io::Error> = None;
+        let flown = runner::run_each(
+            &journal_key,
+            &selected,
+            &out,
+            &opts,
+            &exec,
+            &mut progress,
+            &mut |i, r| {
+                let Some(r) = r else { return };
+                samples[i] = Some(crate::montecarlo::Assessed::of(&r));
+                if write_error.is_none()
+                    && let Err(e) = file.case(&r)
+                {
+                    write_error = Some(e);
+                }
+                if req.twin {
+                    kept.push(r);
+                }
+            },
+        );
+        let flown = match flown {
+            Ok(f) => f,
+            Err(e) => {
+                failed = Some(Failure::infra(format!("run: {e}")));
+                return Err(std::io::Error::other("the run failed"));
+            }
+        };
+        if let Some(e) = write_error {
+            return Err(e);
+        }
+        let rest = (|| -> Result<_, Failure> {
+            let twin = if req.twin {
+                // Each planned case's record, if it has one.
+                let records: Vec<Option<&CaseResult>> = {
+                    let mut next = kept.iter();
+                    samples
+                        .iter()
+                        .map(|s| s.and_then(|_| next.next()))
+                        .collect()
+                };
+                Some(fly_twin(
+                    &journal_key,
+                    &selected,
+                    &records,
+                    &out,
+                    &opts,
+                    &mut exec,
+                    req.quiet,
+                )?)
+            } else {
+                None
+            };
+            let pairs: Vec<(&Case, crate::montecarlo::Sample)> =
+                selected.iter().zip(samples.iter().copied()).collect();
+            let monte_carlo = if shard.is_some() {
+                // A shard holds only some seeds of a family (maybe fewer than `min_seeds`):
+                // it records every family of the whole selection it flew seeds of, and the
+                // merge decides the family gates.
+                let all: Vec<Case> = campaign
+                    .cases
+                    .iter()
+                    .filter(|c| filter.matches(c))
+                    .cloned()
+                    .collect();
+                crate::montecarlo::aggregate_shard_samples(&campaign, &pairs, &all)
+            } else {
+                crate::montecarlo::aggregate_samples(&campaign, &pairs)
+            };
+            // Searches run once: in an unsharded run, or in shard 1.
+            let searches = if shard.is_none_or(|s| s.k == 1) {
+                run_searches(&campaign, &exec.sil, jobs, req.quiet)?
+            } else {
+                vec![]
+            };
+            Ok((twin, monte_carlo, searches))
+        })();
+        let (twin, monte_carlo, searches) = match rest {
+            Ok(r) => r,
+            Err(f) => {
+                failed = Some(f);
+                return Err(std::io::Error::other("the run failed"));
+            }
+        };
+        output = Some(flown);
+        file.finish(&searches, &monte_carlo, twin.as_ref())
+    });
+    if let Some(f) = failed {
+        return Err(f);
+    }
+    let results_digest =
+        written.map_err(|e| Failure::infra(format!("writing {}: {e}", results_path.display())))?;
+    let output = output.ok_or_else(|| Failure::infra("run: nothing was flown"))?;
+    drop(kept);
+    drop(samples);
     write_run_json(
         &out,
         &req.campaign,
@@ -338,13 +369,18 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         &output.wall,
         &output.reused,
         output.total_wall,
+        loaded_rss_mb,
     )
     .map_err(|e| Failure::infra(format!("writing run.json: {e}")))?;
     // The flying is over: the expanded cases (frame, faults, steps: ~1-2 KB each) and the
     // executors go before the reports are rendered, so their memory serves the reporters.
+    drop(output);
     drop(exec);
     drop(selected);
     drop(campaign);
+    // The reporters read the results back from the file just written.
+    let results = crate::results::read_results_file(&results_path)
+        .map_err(|e| Failure::infra(format!("reading back {}: {e}", results_path.display())))?;
 
     let paths = crate::report::write_all_digested(&results, &results_digest, &out)
         .map_err(|e| Failure::infra(format!("writing reports to {}: {e}", out.display())))?;
@@ -635,6 +671,7 @@ fn write_run_json(
     wall: &[Option<std::time::Duration>],
     reused: &[bool],
     total: std::time::Duration,
+    loaded_rss_mb: Option<f64>,
 ) -> std::io::Result<()> {
     use crate::report::provenance;
     let file = RunFile {
@@ -649,6 +686,7 @@ fn write_run_json(
         finished_utc: provenance::utc_iso(std::time::SystemTime::now()),
         inputs: input_digests(loaded, campaign),
         jobs,
+        peak_rss_loaded_mb: loaded_rss_mb,
         peak_rss_mb: peak_rss_mb(),
         rflysat_commit: provenance::COMMIT,
         rflysat_version: env!("CARGO_PKG_VERSION"),
@@ -673,6 +711,10 @@ struct RunFile<'a> {
     finished_utc: String,
     inputs: Vec<InputDigest>,
     jobs: usize,
+    /// Peak resident memory (MB) once the campaign was loaded, expanded and planned, before
+    /// the first case flew; `peak_rss_mb` is the peak when run.json is written (the flying
+    /// and results.json included, the reports not).
+    peak_rss_loaded_mb: Option<f64>,
     peak_rss_mb: Option<f64>,
     rflysat_commit: &'static str,
     rflysat_version: &'static str,

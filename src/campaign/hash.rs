@@ -17,7 +17,7 @@ pub const HASH_HEX_LEN: usize = 16;
 
 /// The canonical JSON text that [`case_hash`] hashes.
 pub fn canonical_flight_json(case: &Case) -> String {
-    let mut frame = serde_json::to_value(&case.frame).unwrap_or(Value::Null);
+    let mut frame = serde_json::to_value(&*case.frame).unwrap_or(Value::Null);
     if let Value::Object(m) = &mut frame {
         m.remove("name");
         m.remove("description");

@@ -490,32 +490,49 @@ impl std::io::Write for HashingWriter<'_> {
     }
 }
 
+/// Writes the results file `path` atomically with `fill` (streaming: no copy of the whole
+/// text in memory) and returns the digest of the bytes written.
+pub fn write_results_file(
+    path: &std::path::Path,
+    fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> std::io::Result<WrittenDigest> {
+    use sha2::Digest;
+    let mut digest = None;
+    crate::basics::fs::write_atomic_with(path, |w| {
+        let mut h = HashingWriter {
+            inner: w,
+            hasher: sha2::Sha256::new(),
+            bytes: 0,
+        };
+        fill(&mut h)?;
+        let sha256 = h
+            .hasher
+            .finalize()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        digest = Some(WrittenDigest {
+            sha256,
+            bytes: h.bytes,
+        });
+        Ok(())
+    })?;
+    digest.ok_or_else(|| std::io::Error::other("results.json: nothing was written"))
+}
+
+/// Reads a results file through a buffer (its text is never held whole). For a file this
+/// program wrote; a user's file goes through the slice parser, whose error positions the
+/// diagnostics cite.
+pub fn read_results_file(path: &std::path::Path) -> std::io::Result<Results> {
+    let f = std::io::BufReader::new(std::fs::File::open(path)?);
+    serde_json::from_reader(f).map_err(std::io::Error::other)
+}
+
 impl Results {
     /// Write `DIR/results.json` ([`Results::write_json`]) atomically, streaming (no copy of
     /// the whole text in memory), and return the digest of the bytes written.
     pub fn write_to_dir(&self, dir: &std::path::Path) -> std::io::Result<WrittenDigest> {
-        use sha2::Digest;
-        let mut digest = None;
-        crate::basics::fs::write_atomic_with(&dir.join("results.json"), |w| {
-            let mut h = HashingWriter {
-                inner: w,
-                hasher: sha2::Sha256::new(),
-                bytes: 0,
-            };
-            self.write_json(&mut h)?;
-            let sha256 = h
-                .hasher
-                .finalize()
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect();
-            digest = Some(WrittenDigest {
-                sha256,
-                bytes: h.bytes,
-            });
-            Ok(())
-        })?;
-        digest.ok_or_else(|| std::io::Error::other("results.json: nothing was written"))
+        write_results_file(&dir.join("results.json"), |w| self.write_json(w))
     }
 
     /// The bytes of results.json: compact JSON, one line for the campaign, one per case,
@@ -524,10 +541,83 @@ impl Results {
     /// in `fault_sets` (the seeds of a family share theirs) and the case names it by index
     /// (`fault_set`, last on the case's line); a fault-free case has neither.
     pub fn write_json(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
-        use std::collections::HashMap;
-        fn json<T: Serialize + ?Sized>(w: &mut dyn std::io::Write, v: &T) -> std::io::Result<()> {
-            serde_json::to_writer(&mut *w, v).map_err(std::io::Error::other)
+        let mut out = ResultsWriter::begin(w, &self.campaign)?;
+        for c in &self.cases {
+            out.case(c)?;
         }
+        out.finish(&self.searches, &self.monte_carlo, self.twin.as_ref())
+    }
+}
+
+/// results.json written as the run goes ([`Results::write_json`]'s bytes): the campaign line
+/// first, then each case's line as it is handed over, then the fault lists, searches,
+/// families and twin. It keeps only the distinct fault lists (the seeds of a family share
+/// theirs), so `rflysat run` need not hold the cases' records to write the file.
+pub struct ResultsWriter<'w> {
+    w: &'w mut dyn std::io::Write,
+    cases: usize,
+    /// Distinct fault lists in order of first use, and their index keyed by their JSON text.
+    sets: Vec<Vec<FaultSummary>>,
+    index: std::collections::HashMap<String, usize>,
+}
+
+fn json<T: Serialize + ?Sized>(w: &mut dyn std::io::Write, v: &T) -> std::io::Result<()> {
+    serde_json::to_writer(&mut *w, v).map_err(std::io::Error::other)
+}
+
+impl<'w> ResultsWriter<'w> {
+    /// Writes the head of the file (the campaign line) and opens the `cases` array.
+    pub fn begin(
+        w: &'w mut dyn std::io::Write,
+        campaign: &CampaignMeta,
+    ) -> std::io::Result<ResultsWriter<'w>> {
+        w.write_all(b"{\"campaign\":")?;
+        json(w, campaign)?;
+        w.write_all(b",\n\"cases\":[")?;
+        Ok(ResultsWriter {
+            w,
+            cases: 0,
+            sets: Vec::new(),
+            index: std::collections::HashMap::new(),
+        })
+    }
+
+    /// Cases written so far.
+    pub fn cases(&self) -> usize {
+        self.cases
+    }
+
+    /// Writes the next case's line: its fault list, if any, as the index of that list in
+    /// `fault_sets` (`fault_set`, last on the line).
+    pub fn case(&mut self, c: &CaseResult) -> std::io::Result<()> {
+        let w = &mut *self.w;
+        w.write_all(if self.cases == 0 { b"\n" } else { b",\n" })?;
+        self.cases += 1;
+        if c.faults.is_empty() {
+            return json(w, c);
+        }
+        let key = serde_json::to_string(&c.faults).map_err(std::io::Error::other)?;
+        let next = self.sets.len();
+        let set = *self.index.entry(key).or_insert(next);
+        if set == next {
+            self.sets.push(c.faults.clone());
+        }
+        json(
+            w,
+            &CaseLineOut {
+                case: &c.without_faults(),
+                fault_set: Some(set),
+            },
+        )
+    }
+
+    /// Closes the `cases` array and writes the fault lists, searches, families and twin.
+    pub fn finish(
+        self,
+        searches: &[search::SearchResult],
+        monte_carlo: &[montecarlo::FamilyResult],
+        twin: Option<&twin::TwinSummary>,
+    ) -> std::io::Result<()> {
         fn lines<T: Serialize>(
             w: &mut dyn std::io::Write,
             key: &str,
@@ -540,49 +630,22 @@ impl Results {
             }
             w.write_all(b"\n]")
         }
-        w.write_all(b"{\"campaign\":")?;
-        json(w, &self.campaign)?;
-        // Distinct fault lists in order of first use, keyed by their JSON text.
-        let mut sets: Vec<&[FaultSummary]> = Vec::new();
-        let mut index: HashMap<String, usize> = HashMap::new();
-        w.write_all(b",\n\"cases\":[")?;
-        for (i, c) in self.cases.iter().enumerate() {
-            w.write_all(if i == 0 { b"\n" } else { b",\n" })?;
-            if c.faults.is_empty() {
-                json(w, c)?;
-                continue;
-            }
-            let key = serde_json::to_string(&c.faults).map_err(std::io::Error::other)?;
-            let next = sets.len();
-            let set = *index.entry(key).or_insert(next);
-            if set == next {
-                sets.push(&c.faults);
-            }
-            let line = CaseLineOut {
-                case: &CaseResult {
-                    faults: vec![],
-                    ..c.clone()
-                },
-                fault_set: Some(set),
-            };
-            json(w, &line)?;
-        }
-        if self.cases.is_empty() {
+        let w = self.w;
+        if self.cases == 0 {
             w.write_all(b"]")?;
         } else {
             w.write_all(b"\n]")?;
         }
-        if !sets.is_empty() {
-            lines(w, "fault_sets", &sets)?;
+        if !self.sets.is_empty() {
+            lines(w, "fault_sets", &self.sets)?;
         }
-        if !self.searches.is_empty() {
-            lines(w, "searches", &self.searches)?;
+        if !searches.is_empty() {
+            lines(w, "searches", searches)?;
         }
-        if !self.monte_carlo.is_empty() {
+        if !monte_carlo.is_empty() {
             // A family's case ids are left out when they are `FAMILY-sSEED` for its seeds (the
             // ids seeds: families get); the reader rebuilds them.
-            let families: Vec<std::borrow::Cow<'_, montecarlo::FamilyResult>> = self
-                .monte_carlo
+            let families: Vec<std::borrow::Cow<'_, montecarlo::FamilyResult>> = monte_carlo
                 .iter()
                 .map(|f| {
                     if !f.case_ids.is_empty() && f.case_ids == montecarlo::seed_ids(f) {
@@ -597,11 +660,22 @@ impl Results {
                 .collect();
             lines(w, "monte_carlo", &families)?;
         }
-        if let Some(t) = &self.twin {
+        if let Some(t) = twin {
             w.write_all(b",\n\"twin\":")?;
             json(w, t)?;
         }
         w.write_all(b"}\n")
+    }
+}
+
+impl CaseResult {
+    /// The case without its fault list (what its results.json line carries besides
+    /// `fault_set`); a shallow copy of everything else.
+    fn without_faults(&self) -> CaseResult {
+        CaseResult {
+            faults: vec![],
+            ..self.clone()
+        }
     }
 }
 

@@ -129,8 +129,8 @@ impl<R> Reorder<R> {
 
 /// [`run`], handing each case's record to `consume` in plan order (its index, `None` for a
 /// case not run) as soon as it and every case before it are done; only the records that
-/// finished ahead of an earlier case are held meanwhile (with `jobs` workers, fewer than
-/// `jobs` at a time, plus the journal's records on `--resume`).
+/// finished ahead of an earlier case are held meanwhile (the workers take the cases in plan
+/// order, so only those that overtook a slower one, plus the journal's records on `--resume`).
 pub fn run_each<E: CaseExecutor>(
     campaign_id: &str,
     cases: &[Case],
@@ -208,23 +208,37 @@ pub fn run_each<E: CaseExecutor>(
         let cancel = &cancel;
         let pending = &pending;
         ts.spawn(move || {
-            pool.install(|| {
-                use rayon::prelude::*;
-                pending.par_iter().for_each_with(tx, |tx, &i| {
-                    if cancel.load(Ordering::SeqCst) {
-                        let _ = tx.send(Msg::Skipped(i));
-                        return;
-                    }
-                    let _ = tx.send(Msg::Started(i));
-                    let t = Instant::now();
-                    let r = exec.execute(&cases[i]);
-                    // Decide fail-fast on the worker, so no further case starts after this one.
-                    if opts.fail_fast && exec.verdict(&r) != Verdict::Pass {
-                        cancel.store(true, Ordering::SeqCst);
-                    }
-                    let _ = tx.send(Msg::Finished(i, r, t.elapsed()));
-                });
+            // Every worker takes the next case in plan order, so the cases finish about in
+            // that order and the reorder buffer holds only the few that overtook a slower
+            // one (rayon's splitting of the list gave one worker its second half: half of
+            // every record waited there for the first half).
+            let next = std::sync::atomic::AtomicUsize::new(0);
+            let next = &next;
+            pool.scope(|s| {
+                for _ in 0..jobs {
+                    let tx = tx.clone();
+                    s.spawn(move |_| {
+                        loop {
+                            let k = next.fetch_add(1, Ordering::SeqCst);
+                            let Some(&i) = pending.get(k) else { break };
+                            if cancel.load(Ordering::SeqCst) {
+                                let _ = tx.send(Msg::Skipped(i));
+                                continue;
+                            }
+                            let _ = tx.send(Msg::Started(i));
+                            let t = Instant::now();
+                            let r = exec.execute(&cases[i]);
+                            // Decide fail-fast on the worker, so no further case starts after
+                            // this one.
+                            if opts.fail_fast && exec.verdict(&r) != Verdict::Pass {
+                                cancel.store(true, Ordering::SeqCst);
+                            }
+                            let _ = tx.send(Msg::Finished(i, r, t.elapsed()));
+                        }
+                    });
+                }
             });
+            drop(tx);
         });
 
         for msg in rx {

@@ -98,7 +98,7 @@ pub(super) fn resolve_site(cx: &mut Ctx, s: Option<&At<crate::campaign::file::Si
 }
 
 pub(super) struct Shared<'a> {
-    pub(super) frames: &'a BTreeMap<String, Frame>,
+    pub(super) frames: &'a BTreeMap<String, std::sync::Arc<Frame>>,
     /// Frames listed in `frames` that did not load (already reported).
     pub(super) failed_frames: &'a BTreeSet<String>,
     pub(super) faults: &'a BTreeMap<String, FaultTemplate>,
@@ -129,7 +129,11 @@ pub(super) struct CaseSpec<'a> {
     pub(super) params: Option<&'a At<BTreeMap<String, f64>>>,
 }
 
-pub(super) fn lookup_frame(cx: &mut Ctx, sh: &Shared, name: &At<String>) -> Option<Frame> {
+pub(super) fn lookup_frame(
+    cx: &mut Ctx,
+    sh: &Shared,
+    name: &At<String>,
+) -> Option<std::sync::Arc<Frame>> {
     if let Some(f) = sh.frames.get(&name.value) {
         return Some(f.clone());
     }
@@ -137,7 +141,7 @@ pub(super) fn lookup_frame(cx: &mut Ctx, sh: &Shared, name: &At<String>) -> Opti
         return None;
     }
     match frame::find_frame(&name.value, sh.dir) {
-        Ok(Some(f)) => Some(f),
+        Ok(Some(f)) => Some(std::sync::Arc::new(f)),
         Ok(None) => {
             let mut known: Vec<String> = sh.frames.keys().cloned().collect();
             for b in frame::builtin_frame_names() {
@@ -610,6 +614,9 @@ pub(super) fn expand_matrix(
         return;
     }
     let traces = check_traces(cx, sh, &v.traces);
+    // Room for every case at once: a list grown by doubling would hold up to twice the
+    // matrix's cases (a case is ~200 bytes inline) at the end of the expansion.
+    cases.reserve(total);
     // Fault-name lists as At<String> so errors point at the matrix entry.
     let fault_sets: Vec<Vec<At<String>>> = v
         .faults

@@ -144,7 +144,7 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
     };
 
     // Frames.
-    let mut frames: BTreeMap<String, Frame> = BTreeMap::new();
+    let mut frames: BTreeMap<String, std::sync::Arc<Frame>> = BTreeMap::new();
     let mut failed_frames: BTreeSet<String> = BTreeSet::new();
     for fr in &file.frames {
         let declared = match &fr.value {
@@ -181,7 +181,7 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
             cx.err(fr, format!("frame `{}` is listed twice", f.name));
         }
         failed_frames.remove(&declared);
-        frames.insert(f.name.clone(), f);
+        frames.insert(f.name.clone(), std::sync::Arc::new(f));
     }
 
     // Faults.
