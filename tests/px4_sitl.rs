@@ -292,6 +292,16 @@ fn a_hover_on_real_px4_passes_and_keeps_px4s_console_ulog_and_version() {
     );
     let console = std::fs::read_to_string(out.join("artifacts/HOVER/px4-console.txt")).unwrap();
     assert!(console.contains("Disarmed by landing"), "{console}");
+    // junit.xml points at PX4's files too (a CI may show nothing else).
+    let junit = std::fs::read_to_string(out.join("junit.xml")).unwrap();
+    assert!(
+        junit.contains(r#"<property name="autopilot_version" value="1.15.0-dev"/>"#),
+        "{junit}"
+    );
+    for (i, a) in arts.iter().enumerate() {
+        let prop = format!(r#"<property name="autopilot_file.{i}" value="{a}"/>"#);
+        assert!(junit.contains(&prop), "{prop} not in {junit}");
+    }
     // PX4 runs only the ground-station link rflysat talks to (rflysat's px4-rc.mavlink), not
     // its offboard-API, payload and gimbal links.
     let links: Vec<&str> = console

@@ -5,8 +5,10 @@
 //! * a failed case carries `<failure>`: message = its first broken gate, type = that gate's
 //!   name, text = every broken gate with its numbers, one per line;
 //! * an errored case (`error`, `rig-error`) carries `<error>` with the reason;
-//! * properties: case hash, seed, frame, mode, every fault's id/hex/name/kind/params, and the
-//!   safety results (score, level, P_crash, fall, fall velocity, status, fault effective);
+//! * properties: case hash, seed, frame, mode, rig, for a PX4 rig case the firmware version and
+//!   git hash and the files kept from it (`autopilot_file.N`: its console and ULog, relative to
+//!   the output directory), every fault's id/hex/name/kind/params, and the safety results
+//!   (score, level, P_crash, fall, fall velocity, status, fault effective);
 //! * system-out: the case's event log, one `t_s event detail` line per event.
 //!
 //! Beyond the cases, a testsuite `<campaign id>.campaign` (only when there is something to
@@ -507,6 +509,18 @@ pub fn properties(case: &CaseResult) -> Vec<(String, String)> {
     if !case.attempts.is_empty() {
         p.push(("earlier_attempts".into(), case.attempts.len().to_string()));
     }
+    if let Some(run) = &case.rig_run {
+        if let Some(v) = &run.firmware_version {
+            p.push(("autopilot_version".into(), v.clone()));
+        }
+        if let Some(g) = &run.firmware_git_hash {
+            p.push(("autopilot_git_hash".into(), g.clone()));
+        }
+        // PX4's console and its own ULog, relative to the output directory.
+        for (i, f) in run.artifacts.iter().enumerate() {
+            p.push((format!("autopilot_file.{i}"), f.clone()));
+        }
+    }
     if !case.traces.is_empty() {
         p.push(("traces".into(), case.traces.join(",")));
     }
@@ -563,6 +577,37 @@ mod tests {
     use super::*;
     use crate::results::sample;
     use crate::results::{GateFailure, SafetyLevel};
+
+    /// A PX4 rig case names the firmware and the files kept from PX4, so a CI that shows
+    /// only junit.xml points at PX4's console and ULog.
+    #[test]
+    fn a_px4_rig_case_names_its_firmware_and_px4s_files() {
+        let mut c = sample::case(0, "HOVER", Verdict::Pass, None);
+        assert!(
+            !properties(&c)
+                .iter()
+                .any(|(k, _)| k.starts_with("autopilot")),
+            "a SIL case has none"
+        );
+        c.rig_run = Some(crate::results::RigRun {
+            firmware_version: Some("1.15.0-dev".into()),
+            firmware_git_hash: Some("9ececfdd".into()),
+            artifacts: vec![
+                "artifacts/HOVER/px4-console.txt".into(),
+                "artifacts/HOVER/log_0.ulg".into(),
+            ],
+            ..Default::default()
+        });
+        let p = properties(&c);
+        let get = |k: &str| p.iter().find(|(key, _)| key == k).map(|(_, v)| v.as_str());
+        assert_eq!(get("autopilot_version"), Some("1.15.0-dev"));
+        assert_eq!(get("autopilot_git_hash"), Some("9ececfdd"));
+        assert_eq!(
+            get("autopilot_file.0"),
+            Some("artifacts/HOVER/px4-console.txt")
+        );
+        assert_eq!(get("autopilot_file.1"), Some("artifacts/HOVER/log_0.ulg"));
+    }
 
     #[test]
     fn escape_quotes_markup_and_drops_what_xml_does_not_allow() {
