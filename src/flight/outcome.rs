@@ -186,6 +186,21 @@ pub struct ProfustSeries {
     pub fall_energy_j: f64,
 }
 
+impl ProfustSeries {
+    /// An empty series at `rate_hz`: only the reference's artificial zero row (row 0).
+    fn with_zero_row(rate_hz: f64) -> ProfustSeries {
+        ProfustSeries {
+            rate_hz,
+            vel: vec![[0.0; 3]],
+            pos: vec![[0.0; 3]],
+            ang: vec![[0.0; 3]],
+            pos_dev: vec![[0.0; 3]],
+            vel_dev: vec![[0.0; 3]],
+            ..Default::default()
+        }
+    }
+}
+
 /// Post-injection statistics behind `status_after_fault`.
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct PostFaultMetrics {
@@ -284,15 +299,7 @@ impl OutcomeAccumulator {
     pub fn new(mass_kg: f64, prm: OutcomeParams, faulted_sensors: Vec<&'static str>) -> Self {
         let rate = prm.recording_hz.max(1.0);
         OutcomeAccumulator {
-            series: ProfustSeries {
-                rate_hz: rate,
-                vel: vec![[0.0; 3]],
-                pos: vec![[0.0; 3]],
-                ang: vec![[0.0; 3]],
-                pos_dev: vec![[0.0; 3]],
-                vel_dev: vec![[0.0; 3]],
-                ..Default::default()
-            },
+            series: ProfustSeries::with_zero_row(rate),
             prm,
             mass_kg,
             armed_t: None,
@@ -409,15 +416,7 @@ impl OutcomeAccumulator {
         rate_hz: f64,
         rows_before_injection: Option<usize>,
     ) {
-        let mut s = ProfustSeries {
-            rate_hz,
-            vel: vec![[0.0; 3]],
-            pos: vec![[0.0; 3]],
-            ang: vec![[0.0; 3]],
-            pos_dev: vec![[0.0; 3]],
-            vel_dev: vec![[0.0; 3]],
-            ..Default::default()
-        };
+        let mut s = ProfustSeries::with_zero_row(rate_hz);
         for r in rows {
             s.vel.push(r.vel_ned_mps);
             s.pos.push(r.pos_ned_m);
