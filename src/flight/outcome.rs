@@ -414,7 +414,7 @@ impl OutcomeAccumulator {
         &mut self,
         rows: &[AssessmentRow],
         rate_hz: f64,
-        rows_before_injection: Option<usize>,
+        rows_before_injection: usize,
     ) {
         let mut s = ProfustSeries::with_zero_row(rate_hz);
         for r in rows {
@@ -424,7 +424,7 @@ impl OutcomeAccumulator {
             s.pos_dev.push(r.pos_dev_m);
             s.vel_dev.push(r.vel_dev_mps);
         }
-        s.inject_index = rows_before_injection.map_or(0, |n| n.min(rows.len()));
+        s.inject_index = rows_before_injection.min(rows.len());
         if self.fall.is_some() {
             s.fall_index = rows.len();
         }
@@ -973,7 +973,7 @@ mod tests {
             let t = i as f64 * 0.01;
             replay.tick(&truth(t, -10.0, 0.0, false), None, false);
         }
-        replay.use_recorded_rows(&rows, 125.0, Some(before));
+        replay.use_recorded_rows(&rows, 125.0, before);
         let r = replay.finish("A", 0, "end", vec![]);
         assert_eq!(r.profust.rate_hz, 125.0);
         assert_eq!(r.profust.vel, o.profust.vel);

@@ -185,7 +185,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
             recorded: None,
         });
     }
-    let u = read_ulog(path)?;
+    let mut u = read_ulog(path)?;
     u.require_complete()?;
     if u.local_position.is_empty() {
         return Err(LogError::new(
@@ -265,7 +265,7 @@ pub fn read_log_flight(path: &Path) -> Result<LogFlight, LogError> {
         .filter(|r| r.is_finite() && *r >= 1.0 && !u.assessment.is_empty())
         .map(|rate_hz| RecordedRows {
             rate_hz,
-            rows: u.assessment.clone(),
+            rows: std::mem::take(&mut u.assessment),
             columns: u.assessment_columns,
         });
     Ok(LogFlight {
@@ -476,10 +476,10 @@ pub fn assess_flight(
         });
         acc.tick(&truth, mission_sp, landing);
     }
-    // A flight's own rows replace the samples' rows: its profust input exactly (the injection
-    // row is the last row at or before the injection).
-    // When they hold what these indicators read (an assessment other than the flight's own may
-    // need a column the log does not keep: then the samples' rows, as for any log).
+    // A flight's own rows replace the samples' rows (its profust input exactly; the injection
+    // row is the last row at or before the injection) when they hold what these indicators read:
+    // another assessment may need a column the log does not keep, and then the samples' rows
+    // serve, as for any log.
     let needed = AssessmentColumns::for_indicators(&opt.assessment.indicators);
     let recorded = flight
         .recorded
@@ -487,7 +487,7 @@ pub fn assess_flight(
         .filter(|rec| rec.columns.covers(&needed));
     if let Some(rec) = recorded {
         let before = rec.rows.iter().filter(|r| r.t_s <= injection_t_s).count();
-        acc.use_recorded_rows(&rec.rows, rec.rate_hz, Some(before));
+        acc.use_recorded_rows(&rec.rows, rec.rate_hz, before);
     }
     let mut outcome = acc.finish("log", 0, "log_end", Vec::new());
     let series = &mut outcome.profust;
