@@ -195,16 +195,7 @@ fn assessing_a_flights_ulog_gives_the_flights_outcome() {
     run(&out, &[]);
     let res = results(&out);
     for id in ["RT001", "RT004"] {
-        let ulg = out.join("flights").join(format!("{id}.ulg"));
-        let (code, stdout, err) = rflysat(&[
-            "assess",
-            ulg.to_str().unwrap(),
-            "--campaign",
-            CAMPAIGN,
-            "--json",
-        ]);
-        assert_eq!(code, 0, "{err}");
-        let a: Value = serde_json::from_str(&stdout).unwrap();
+        let a = assess_json(&out.join("flights").join(format!("{id}.ulg")), CAMPAIGN);
         let c = case(&res, id);
         assert_eq!(a["injection_source"], "marker");
         assert!(
@@ -221,18 +212,22 @@ fn assessing_a_flights_ulog_gives_the_flights_outcome() {
     // The log keeps only the columns its campaign's indicators read (velocity and body rates
     // here): indicators against the mission's path (twin-matrix's defaults) are scored on the
     // log's samples instead, and the JSON says so.
-    let ulg = out.join("flights/RT001.ulg");
+    let a = assess_json(&out.join("flights/RT001.ulg"), "campaigns/twin-matrix.yaml");
+    assert_eq!(a["rows_source"], "samples");
+    assert_eq!(a["rate_hz"], 100.0, "one row per truth sample");
+}
+
+/// `rflysat assess ULG --campaign CAMPAIGN --json`, which must succeed, parsed.
+fn assess_json(ulg: &Path, campaign: &str) -> Value {
     let (code, stdout, err) = rflysat(&[
         "assess",
         ulg.to_str().unwrap(),
         "--campaign",
-        "campaigns/twin-matrix.yaml",
+        campaign,
         "--json",
     ]);
     assert_eq!(code, 0, "{err}");
-    let a: Value = serde_json::from_str(&stdout).unwrap();
-    assert_eq!(a["rows_source"], "samples");
-    assert_eq!(a["rate_hz"], 100.0, "one row per truth sample");
+    serde_json::from_str(&stdout).unwrap()
 }
 
 /// `assess --json` of a flight's ULog against the flight's own case in results.json: every
@@ -273,16 +268,8 @@ fn assessing_data_set_flights_ulogs_gives_their_scores_exactly() {
     assert!(code == 0 || code == 1, "{err}");
     let res = results(&out);
     for id in ids {
-        let ulg = out.join("flights").join(format!("{id}.ulg"));
-        let (code, stdout, err) = rflysat(&[
-            "assess",
-            ulg.to_str().unwrap(),
-            "--campaign",
-            campaign,
-            "--json",
-        ]);
-        assert_eq!(code, 0, "{err}");
-        assert_same_assessment(&serde_json::from_str(&stdout).unwrap(), case(&res, id), id);
+        let a = assess_json(&out.join("flights").join(format!("{id}.ulg")), campaign);
+        assert_same_assessment(&a, case(&res, id), id);
     }
     // A fall and flights that keep flying: the comparison covers both branches of profust.
     assert_eq!(case(&res, "ST006")["is_fall"], true);
