@@ -9,6 +9,7 @@
 //! (shortest round-trip form), −0 written as 0. The hash is the first 16 hex digits.
 
 use crate::case::Case;
+use crate::frame::Frame;
 use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
 
@@ -17,15 +18,29 @@ pub const HASH_HEX_LEN: usize = 16;
 
 /// The canonical JSON text that [`case_hash`] hashes.
 pub fn canonical_flight_json(case: &Case) -> String {
-    let mut frame = serde_json::to_value(&*case.frame).unwrap_or(Value::Null);
-    if let Value::Object(m) = &mut frame {
+    canonical_flight_json_with_frame(case, &canonical_frame_json(&case.frame))
+}
+
+/// The canonical JSON of a frame as [`canonical_flight_json`] embeds it (without `name` and
+/// `description`, rotors expanded). A campaign's cases share a few frames, so the expansion
+/// computes this once per frame and hashes each case with [`case_hash_with_frame`].
+pub fn canonical_frame_json(frame: &Frame) -> String {
+    let mut v = serde_json::to_value(frame).unwrap_or(Value::Null);
+    if let Value::Object(m) = &mut v {
         m.remove("name");
         m.remove("description");
         m.insert(
             "rotors".into(),
-            serde_json::to_value(case.frame.rotor_list()).unwrap_or(Value::Null),
+            serde_json::to_value(frame.rotor_list()).unwrap_or(Value::Null),
         );
     }
+    let mut out = String::new();
+    write_canonical(&v, &mut out);
+    out
+}
+
+/// [`canonical_flight_json`] with the case's frame given as its [`canonical_frame_json`].
+fn canonical_flight_json_with_frame(case: &Case, frame_json: &str) -> String {
     let faults: Vec<Value> = case
         .faults
         .iter()
@@ -39,7 +54,7 @@ pub fn canonical_flight_json(case: &Case) -> String {
         })
         .collect();
     let mut v = json!({
-        "frame": frame,
+        "frame": Value::Null,
         "faults": faults,
         "sequence": case.sequence,
         "seed": case.seed,
@@ -53,18 +68,37 @@ pub fn canonical_flight_json(case: &Case) -> String {
         v["params"] = json!(case.params);
     }
     let mut out = String::new();
-    write_canonical(&v, &mut out);
+    write_canonical_with(&v, &mut out, Some(("frame", frame_json)));
     out
 }
 
 /// The case's content hash (first [`HASH_HEX_LEN`] hex digits of SHA-256).
 pub fn case_hash(case: &Case) -> String {
-    let digest = Sha256::digest(canonical_flight_json(case).as_bytes());
-    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
-    hex[..HASH_HEX_LEN].to_string()
+    digest_hex(&canonical_flight_json(case))
+}
+
+/// [`case_hash`] with the case's frame already in canonical form (the same hash, without
+/// serialising the frame again for every case).
+pub fn case_hash_with_frame(case: &Case, frame_json: &str) -> String {
+    digest_hex(&canonical_flight_json_with_frame(case, frame_json))
+}
+
+fn digest_hex(text: &str) -> String {
+    let digest = Sha256::digest(text.as_bytes());
+    let mut hex = String::with_capacity(HASH_HEX_LEN);
+    for b in &digest[..HASH_HEX_LEN / 2] {
+        hex.push_str(&format!("{b:02x}"));
+    }
+    hex
 }
 
 fn write_canonical(v: &Value, out: &mut String) {
+    write_canonical_with(v, out, None);
+}
+
+/// Canonical JSON of `v`; `splice` = (key, text) writes `text` as the value of that key of the
+/// top-level object (already canonical) instead of the value held there.
+fn write_canonical_with(v: &Value, out: &mut String, splice: Option<(&str, &str)>) {
     match v {
         Value::Object(m) => {
             let mut keys: Vec<&String> = m.keys().collect();
@@ -76,7 +110,10 @@ fn write_canonical(v: &Value, out: &mut String) {
                 }
                 out.push_str(&Value::String((*k).clone()).to_string());
                 out.push(':');
-                write_canonical(&m[k.as_str()], out);
+                match splice {
+                    Some((key, text)) if key == k.as_str() => out.push_str(text),
+                    _ => write_canonical(&m[k.as_str()], out),
+                }
             }
             out.push('}');
         }

@@ -645,3 +645,26 @@ fn a_matrix_without_frames_flies_every_frame_the_campaign_declares() {
         "{e:?}"
     );
 }
+
+#[test]
+fn cases_naming_the_same_frame_share_it_and_each_hash_is_the_case_s_own() {
+    let c = parse(
+        "name: t\nid: t\nsequences:\n  s: [arm, {wait: {s: 5}}]\ncases:\n\
+         - {id: A, frame: feisi-fs-x200, sequence: s}\n\
+         - {id: B, frame: feisi-fs-x200, sequence: s, seed: 2}\n\
+         - {id: C, frame: feisi-fs-x450, sequence: s}\n",
+    );
+    assert_eq!(c.cases.len(), 3);
+    // One frame in memory for both cases that name it (a built-in frame, not in `frames`).
+    assert!(std::sync::Arc::ptr_eq(&c.cases[0].frame, &c.cases[1].frame));
+    assert!(!std::sync::Arc::ptr_eq(
+        &c.cases[0].frame,
+        &c.cases[2].frame
+    ));
+    // The expansion hashes each frame once; the hash is still the whole case's.
+    for case in &c.cases {
+        assert_eq!(case.hash, campaign::case_hash(case), "case {}", case.id);
+    }
+    assert_ne!(c.cases[0].hash, c.cases[1].hash);
+    assert_ne!(c.cases[0].hash, c.cases[2].hash);
+}

@@ -112,6 +112,25 @@ pub(super) struct Shared<'a> {
     pub(super) dir: Option<&'a Path>,
     /// `defaults.params`: autopilot parameters of every case.
     pub(super) params: Option<&'a At<BTreeMap<String, f64>>>,
+    /// Frames found by name outside `frames` (built-in or beside the campaign), loaded once
+    /// and shared by every case that names them.
+    pub(super) found_frames: std::cell::RefCell<BTreeMap<String, std::sync::Arc<Frame>>>,
+    /// Each frame's canonical JSON for the case hash, computed once per frame. The list holds
+    /// the frames themselves, so a pointer in it cannot be reused by another frame.
+    pub(super) frame_json: std::cell::RefCell<Vec<(std::sync::Arc<Frame>, std::rc::Rc<str>)>>,
+}
+
+impl Shared<'_> {
+    /// The frame's canonical JSON (`hash::canonical_frame_json`), computed on first use.
+    fn frame_json(&self, frame: &std::sync::Arc<Frame>) -> std::rc::Rc<str> {
+        let mut cache = self.frame_json.borrow_mut();
+        if let Some((_, text)) = cache.iter().find(|(f, _)| std::sync::Arc::ptr_eq(f, frame)) {
+            return text.clone();
+        }
+        let text: std::rc::Rc<str> = hash::canonical_frame_json(frame).into();
+        cache.push((frame.clone(), text.clone()));
+        text
+    }
 }
 
 /// What one case is made of, before it is built.
@@ -140,8 +159,17 @@ pub(super) fn lookup_frame(
     if sh.failed_frames.contains(&name.value) {
         return None;
     }
+    if let Some(f) = sh.found_frames.borrow().get(&name.value) {
+        return Some(f.clone());
+    }
     match frame::find_frame(&name.value, sh.dir) {
-        Ok(Some(f)) => Some(std::sync::Arc::new(f)),
+        Ok(Some(f)) => {
+            let f = std::sync::Arc::new(f);
+            sh.found_frames
+                .borrow_mut()
+                .insert(name.value.clone(), f.clone());
+            Some(f)
+        }
         Ok(None) => {
             let mut known: Vec<String> = sh.frames.keys().cloned().collect();
             for b in frame::builtin_frame_names() {
@@ -397,7 +425,7 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
         max_time_s: spec.max_time_s,
         params,
     };
-    case.hash = hash::case_hash(&case);
+    case.hash = hash::case_hash_with_frame(&case, &sh.frame_json(&case.frame));
     Some(case)
 }
 

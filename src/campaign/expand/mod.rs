@@ -220,6 +220,8 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
         trace_ids: &trace_ids,
         dir,
         params: d.params.as_ref(),
+        found_frames: Default::default(),
+        frame_json: Default::default(),
     };
     let mut cases: Vec<Case> = Vec::new();
     let mut ids: BTreeSet<String> = BTreeSet::new();
