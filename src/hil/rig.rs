@@ -214,11 +214,15 @@ pub fn command_link_spec(rig: &Rig) -> Result<Option<LinkSpec>, String> {
 /// PX4's HIL_SENSOR rate for simulators (IMU_INTEG_RATE), Hz.
 pub const PX4_SENSOR_RATE_HZ: f64 = 250.0;
 
-/// HIL_SENSOR period of `case` on `rig`, µs: the rig's `sensor_rate_hz`, else 250 Hz for
-/// PX4, else the case's rate loop — in whole physics steps.
+/// HIL_SENSOR period of `case` on `rig`, µs: the rig's `sensor_rate_hz`, else for PX4 250 Hz
+/// or the case's rate loop if that is slower, else the case's rate loop — in whole physics
+/// steps. The plant samples its IMU at the rate loop's rate; PX4 answers (in lockstep) only
+/// a HIL_SENSOR that carries a gyro sample, so a sensor rate above the IMU's would send
+/// frames without one, each waited on for the step time-out (a 125 Hz IMU at 250 Hz flew
+/// 25 s of a case in 11 minutes, docs/sensor-faults.md).
 pub fn rig_sensor_period_us(rig: &Rig, case: &Case) -> u64 {
     let rate = rig.sensor_rate_hz.or(match rig.autopilot {
-        Autopilot::Px4 => Some(PX4_SENSOR_RATE_HZ),
+        Autopilot::Px4 => Some(PX4_SENSOR_RATE_HZ.min(case.rates.rate_loop_hz)),
         Autopilot::Builtin => None,
     });
     match rate {
@@ -666,5 +670,26 @@ mod tests {
         assert_eq!(sensor_period_us(&c), 4000);
         let r = rig("a", &["motor_efficiency"]);
         assert_eq!(unsupported_kind(&r, &c), None);
+    }
+
+    #[test]
+    fn px4_gets_one_hil_sensor_per_imu_sample_below_250_hz() {
+        let mut c = Case::builder("T", crate::autopilot::mixer::test_frames::f450())
+            .mode(Mode::Hil)
+            .max_time_s(10.0)
+            .build();
+        let mut r = rig("px4", &[]);
+        r.autopilot = Autopilot::Px4;
+        // 500 Hz IMU: PX4's 250 Hz simulator rate.
+        assert_eq!(rig_sensor_period_us(&r, &c), 4000);
+        // The HITL rig's 66.7 Hz: one HIL_SENSOR per 15 ms IMU sample, not one in four.
+        c.rates.rate_loop_hz = 66.7;
+        c.rates.attitude_loop_hz = 66.7;
+        assert_eq!(rig_sensor_period_us(&r, &c), 15_000);
+        c.rates.rate_loop_hz = 125.0;
+        assert_eq!(rig_sensor_period_us(&r, &c), 8000);
+        // The rig's own rate still wins.
+        r.sensor_rate_hz = Some(250.0);
+        assert_eq!(rig_sensor_period_us(&r, &c), 4000);
     }
 }

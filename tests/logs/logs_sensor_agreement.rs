@@ -173,3 +173,64 @@ fn sil_noise_std_is_within_20_percent_of_the_hitl_ulog_for_st022_to_st027() {
         assert!((a / b - 1.0).abs() <= 0.2, "{id}: {a} vs {b}");
     }
 }
+
+/// The cases where PX4 in the loop, fed as the HITL rig fed its autopilot
+/// (`campaigns/rflysimsafe-dataset-px4-hitl.yaml`: one HIL sensor sample every 15 ms, the HITL
+/// firmware's parameters), shakes within a factor 1.5 of the HITL run (docs/sensor-faults.md,
+/// 2026-12-18: ST022–ST024 0.76–0.95, ST027 0.74–0.85 over two runs; ST025 and ST026 at
+/// 0.47–0.56 are not reached).
+const PX4_HITL_RIG_REACHED: [(&str, &str); 4] = [
+    ("ST022", "accel_x"),
+    ("ST023", "accel_x"),
+    ("ST024", "accel_x"),
+    ("ST027", "gyro_z"),
+];
+
+#[test]
+fn px4_at_the_hitl_rig_s_sensor_rate_shakes_within_a_factor_1_5_of_hitl_where_reached() {
+    let Some(ds) = dataset() else { return };
+    let Some(px4) = crate::px4_common::px4_dir("px4_at_the_hitl_rig_s_sensor_rate") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let filter = PX4_HITL_RIG_REACHED
+        .iter()
+        .map(|(id, _)| *id)
+        .collect::<Vec<_>>()
+        .join(" | ");
+    let (code, _, err) = rflysat(&[
+        "run",
+        "campaigns/rflysimsafe-dataset-px4-hitl.yaml",
+        "--px4",
+        px4.to_str().unwrap(),
+        "--filter",
+        &filter,
+        "--jobs",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    // 1: a case broke a gate (ST024 may fall, as its HITL run nearly did): the flight still
+    // counts; a rig error or bad input does not.
+    assert!(code == 0 || code == 1, "run exited {code}: {err}");
+    for (id, channel) in PX4_HITL_RIG_REACHED {
+        let ulog = out.join("flights").join(format!("{id}.ulg"));
+        let px4 = stats::stats_of(&ulog, None, 10.0, Some(channel)).unwrap();
+        let real = stats::stats_of(&ds.join("HITL").join(id), None, 10.0, Some(channel)).unwrap();
+        let (a, b) = (px4.response.rate_rms_radps, real.response.rate_rms_radps);
+        eprintln!(
+            "PX4 at 66.7 Hz {id}: body-rate RMS {a:.3} HITL {b:.3} rad/s (PX4/HITL {:.2}); \
+             noise std {:.3} HITL {:.3}",
+            a / b,
+            px4.faulted_channel().unwrap().post_std,
+            real.faulted_channel().unwrap().post_std
+        );
+        assert!(
+            (1.0 / 1.5..=1.5).contains(&(a / b)),
+            "{id}: PX4/HITL {}",
+            a / b
+        );
+    }
+}

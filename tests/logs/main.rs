@@ -13,3 +13,5 @@ mod logs_sensor_agreement;
 mod logs_stats;
 mod logs_ulog;
 mod logs_ulog_read;
+#[path = "../px4_common/mod.rs"]
+mod px4_common;
