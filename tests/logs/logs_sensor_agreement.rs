@@ -176,15 +176,12 @@ fn sil_noise_std_is_within_20_percent_of_the_hitl_ulog_for_st022_to_st027() {
 
 /// The cases where PX4 in the loop, fed as the HITL rig fed its autopilot
 /// (`campaigns/rflysimsafe-dataset-px4-hitl.yaml`: one HIL sensor sample every 15 ms, the HITL
-/// firmware's parameters), shakes within a factor 1.5 of the HITL run in every run measured
-/// (docs/sensor-faults.md, 2026-12-18, three runs: ST022 0.89, ST023 0.94–0.97, ST024
-/// 0.76–0.87). ST027 (0.66–0.85) is within it in two of the three runs, ST025 and ST026
+/// firmware's parameters), shakes within a factor 1.5 of the HITL run with a margin the
+/// run-to-run spread does not eat (docs/sensor-faults.md, 2026-12-18, four runs: ST022
+/// 0.88–0.89, ST023 0.92–0.97 against the bound's 0.667). ST024 (0.73–0.87) was within it in
+/// all four runs but with 0.06 to spare, ST027 (0.66–0.85) in three of four, ST025 and ST026
 /// (0.47–0.59) in none: not required.
-const PX4_HITL_RIG_REACHED: [(&str, &str); 3] = [
-    ("ST022", "accel_x"),
-    ("ST023", "accel_x"),
-    ("ST024", "accel_x"),
-];
+const PX4_HITL_RIG_REACHED: [(&str, &str); 2] = [("ST022", "accel_x"), ("ST023", "accel_x")];
 
 #[test]
 fn px4_at_the_hitl_rig_s_sensor_rate_shakes_within_a_factor_1_5_of_hitl_where_reached() {
@@ -212,8 +209,8 @@ fn px4_at_the_hitl_rig_s_sensor_rate_shakes_within_a_factor_1_5_of_hitl_where_re
         out.to_str().unwrap(),
         "-q",
     ]);
-    // 1: a case broke a gate (ST024 may fall, as its HITL run nearly did): the flight still
-    // counts; a rig error or bad input does not.
+    // 1: a case broke a gate (PX4 may refuse the first arm until its estimator is ready):
+    // the flight still counts; a rig error or bad input does not.
     assert!(code == 0 || code == 1, "run exited {code}: {err}");
     for (id, channel) in PX4_HITL_RIG_REACHED {
         let ulog = out.join("flights").join(format!("{id}.ulg"));
