@@ -38,15 +38,16 @@ defaults:
   # section of its ULogs (pyulog `initial_parameters`; docs/sensor-faults.md): identical in all
   # 29 HITL logs (PX4 1.10.0 on the Pixhawk), and the same rate and attitude gains and tilt limit
   # in the five SITL logs (PX4 1.12). Facts of the rigs, not tuning: the built-in autopilot's
-  # own gains (roll rate P 0.070 in PX4's units) are neither these nor PX4 1.15's. MC_DTERM_CUTOFF
-  # is the HITL firmware's 0 (no D-term filter; SITL 30 Hz); IMU_GYRO_CUTOFF is not in the HITL
+  # own gains (roll rate P 0.070 in PX4's units) are neither these nor PX4 1.15's. IMU_DGYRO_CUTOFF
+  # 0 is the HITL firmware's MC_DTERM_CUTOFF 0 (no D-term filter; SITL 30 Hz) under PX4 1.15's
+  # name for the same filter, which PX4 1.15 rigs also know (`--twin --px4`); IMU_GYRO_CUTOFF is not in the HITL
   # logs and at 65.7 Hz the built-in's 40 Hz gyro filter is off anyway. EKF2_ACC_NOISE (0.35 in
   # both) is left out: measured, the built-in estimator's fixed accelerometer weight does not
   # reproduce the HITL response (docs/sensor-faults.md).
   params: {MC_ROLLRATE_P: 0.15, MC_ROLLRATE_I: 0.2, MC_ROLLRATE_D: 0.003,
            MC_PITCHRATE_P: 0.15, MC_PITCHRATE_I: 0.2, MC_PITCHRATE_D: 0.003,
            MC_YAWRATE_P: 0.2, MC_YAWRATE_I: 0.1, MC_YAWRATE_D: 0,
-           MC_DTERM_CUTOFF: 0, MC_ROLL_P: 6.5, MC_PITCH_P: 6.5, MC_YAW_P: 2.8,
+           IMU_DGYRO_CUTOFF: 0, MC_ROLL_P: 6.5, MC_PITCH_P: 6.5, MC_YAW_P: 2.8,
            MPC_TILTMAX_AIR: 45}
 
 frames: [rflysim-classic-f450]

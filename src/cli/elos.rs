@@ -77,7 +77,7 @@ pub fn run(args: ElosArgs) -> ExitCode {
             }
         }
     } else {
-        print!("{}", table(&query, &report));
+        let _ = crate::app::out(&table(&query, &report));
     }
     if report.passed == Some(false) {
         ExitCode::from(EXIT_GATE_FAILED)

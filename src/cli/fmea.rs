@@ -81,7 +81,7 @@ pub fn run(args: FmeaArgs) -> ExitCode {
             }
         }
     } else {
-        print!("{}", table(&rows));
+        let _ = crate::app::out(&table(&rows));
     }
     ExitCode::SUCCESS
 }

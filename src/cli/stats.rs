@@ -44,9 +44,9 @@ pub fn run(args: StatsArgs) -> ExitCode {
     ) {
         Ok(s) => {
             if args.json {
-                println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
+                say!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
             } else {
-                print!("{}", s.text());
+                let _ = crate::app::out(&s.text());
             }
             ExitCode::SUCCESS
         }

@@ -82,6 +82,32 @@ fn a_closed_pipe_ends_every_command_quietly() {
     let o = with_closed_pipe(d, &["run", "c.yaml", "--out", "out", "-j", "1"], true);
     assert_eq!(o.status.code(), Some(1));
     assert!(d.join("out/results.json").is_file());
+    // The table printers too: a flight's statistics, FMEA and ELOS tables, as text and JSON.
+    std::fs::write(
+        d.join("modes.csv"),
+        "component,failure_mode,effect,o,s,d\nmotor,stops,falls,2,5,3\n",
+    )
+    .unwrap();
+    for args in [
+        &["stats", "out/flights/HOVER.ulg"][..],
+        &["stats", "out/flights/HOVER.ulg", "--json"],
+        &["fmea", "--input", "modes.csv"],
+        &["fmea", "--input", "modes.csv", "--json"],
+        &["elos", "--safety-score", "0.5", "--penalty", "0.6"],
+        &[
+            "elos",
+            "--safety-score",
+            "0.5",
+            "--penalty",
+            "0.6",
+            "--json",
+        ],
+    ] {
+        let o = with_closed_pipe(d, args, false);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
 }
 
 #[test]
