@@ -492,8 +492,30 @@ pub fn parse_csv(text: &str) -> Result<Vec<Vec<CsvField>>, CsvError> {
 /// The required CSV columns, in the documented order.
 pub const COLUMNS: [&str; 6] = ["component", "failure_mode", "effect", "o", "s", "d"];
 
+/// Columns of rflysat's own `fmea.csv` that are worked out from the ratings (or say where they
+/// came from): accepted on input and recomputed, so a run's `fmea.csv` with edited ratings can
+/// be rated again (`rflysat fmea --input OUT/fmea.csv`).
+pub const DERIVED_COLUMNS: [&str; 7] = [
+    "rpn",
+    "risk_level",
+    "action_priority",
+    "scale",
+    "o_source",
+    "d_source",
+    "cases",
+];
+
+/// Column index in [`COLUMNS`] of a header name (case-insensitive; `effects`, the name in
+/// rflysat's own `fmea.csv`, is `effect`).
+fn column_of(name: &str) -> Option<usize> {
+    let name = if name == "effects" { "effect" } else { name };
+    COLUMNS.iter().position(|c| *c == name)
+}
+
 /// Reads failure modes from CSV text with a header naming the six [`COLUMNS`] (in any order,
-/// case-insensitive). Ratings must be integers on the scale. Every problem is reported.
+/// case-insensitive; rflysat's own `fmea.csv` reads as it is: its `effects` column is the
+/// effect, its [`DERIVED_COLUMNS`] are ignored). Ratings must be integers on the scale. Every
+/// problem is reported.
 pub fn read_failure_modes(text: &str, scale: Scale) -> Result<Vec<FailureMode>, Vec<CsvError>> {
     let records = parse_csv(text).map_err(|e| vec![e])?;
     let Some((header, rows)) = records.split_first() else {
@@ -507,7 +529,8 @@ pub fn read_failure_modes(text: &str, scale: Scale) -> Result<Vec<FailureMode>, 
     let mut errors = Vec::new();
     for (i, field) in header.iter().enumerate() {
         let name = field.value.trim().to_ascii_lowercase();
-        match COLUMNS.iter().position(|c| *c == name) {
+        match column_of(&name) {
+            None if DERIVED_COLUMNS.contains(&name.as_str()) => {}
             Some(k) if position[k] == usize::MAX => position[k] = i,
             Some(_) => errors.push(CsvError::new(
                 field.line,

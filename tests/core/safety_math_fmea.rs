@@ -247,3 +247,76 @@ fn a_malformed_csv_is_reported_with_file_line_and_column() {
         Some(2)
     );
 }
+
+#[test]
+fn a_run_s_own_fmea_csv_is_read_back_and_rated_again_from_its_ratings() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("c.yaml"),
+        "name: FMEA round trip\nid: fmea-rt\n\
+         defaults: {mode: sil, catalog: rflysim-default, seed: 1, max_time_s: 6}\n\
+         frames: [rflysim-quadx-default]\n\
+         faults:\n  motor_one_out: {kind: motor_efficiency, with: {efficiency: [0, 1, 1, 1]}, onset: {at_s: 2}}\n\
+         sequences:\n  hover: [arm, {takeoff: {alt_m: 1}}, {wait: {s: 3}}]\n\
+         cases:\n  - {id: STOP, frame: rflysim-quadx-default, faults: [motor_one_out], sequence: hover}\n",
+    )
+    .unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_rflysat"))
+        .args(["run", "c.yaml", "--out", "out", "-q"])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    let written = std::fs::read_to_string(d.join("out/fmea.csv")).unwrap();
+    assert!(
+        written.starts_with("component,failure_mode,effects,"),
+        "{written}"
+    );
+    assert!(run.status.code().is_some());
+    let rated = rflysat(&[
+        "--input",
+        d.join("out/fmea.csv").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        rated.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rated.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&rated.stdout).unwrap();
+    let row = &v["rows"][0];
+    // The run's own figures, worked out again from its ratings (counted from the end: the
+    // effect text may hold commas).
+    let record: Vec<&str> = written.lines().nth(1).unwrap().split(',').collect();
+    let (o, s, dd): (u64, u64, u64) = (
+        record[record.len() - 10].parse().unwrap(),
+        record[record.len() - 9].parse().unwrap(),
+        record[record.len() - 8].parse().unwrap(),
+    );
+    assert_eq!(row["rpn"], o * s * dd, "{written}");
+    assert_eq!(
+        row["rpn"].to_string(),
+        record[record.len() - 7],
+        "{written}"
+    );
+    assert_eq!(
+        row["action_priority"],
+        record[record.len() - 5],
+        "{written}"
+    );
+    // An edited rating is rated again; the stale RPN beside it is not read.
+    let edited = written.replacen(
+        &format!(",{o},{s},{dd},"),
+        &format!(",{},{s},{dd},", if o == 1 { 2 } else { 1 }),
+        1,
+    );
+    std::fs::write(d.join("edited.csv"), &edited).unwrap();
+    let again = rflysat(&["--input", d.join("edited.csv").to_str().unwrap(), "--json"]);
+    let w: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(w["rows"][0]["rpn"], (if o == 1 { 2 } else { 1 }) * s * dd);
+    // Other columns are still refused.
+    std::fs::write(d.join("bad.csv"), written.replacen("rpn", "rpm", 1)).unwrap();
+    let bad = rflysat(&["--input", d.join("bad.csv").to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown column `rpm`"));
+}

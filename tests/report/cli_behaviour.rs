@@ -89,8 +89,8 @@ fn a_closed_pipe_ends_every_command_quietly() {
     )
     .unwrap();
     for args in [
-        &["stats", "out/flights/HOVER.ulg"][..],
-        &["stats", "out/flights/HOVER.ulg", "--json"],
+        &["stats", "out/flights/STOP.ulg"][..],
+        &["stats", "out/flights/STOP.ulg", "--json"],
         &["fmea", "--input", "modes.csv"],
         &["fmea", "--input", "modes.csv", "--json"],
         &["elos", "--safety-score", "0.5", "--penalty", "0.6"],
