@@ -161,3 +161,95 @@ fn flying_keeps_no_record_per_case() {
          at 4,000): it keeps something of every record"
     );
 }
+
+/// A results file of `n` cases in `dir` (4 frames, 5 fault lists, one case in ten failing),
+/// as `rflysat run` writes it, and its digest.
+fn results_file(dir: &std::path::Path, n: usize) -> rflysat::results::WrittenDigest {
+    use rflysat::results::{FaultSummary, GateFailure, SafetyLevel, Verdict, sample};
+    let meta = sample::meta("memory-reports", n);
+    let frames = ["quadx", "f450", "fs-x200", "fs-x450"];
+    rflysat::results::write_results_file(&dir.join("results.json"), |w| {
+        let mut out = rflysat::results::ResultsWriter::begin(w, &meta)?;
+        for i in 0..n {
+            let fail = i % 10 == 3;
+            let mut c = sample::case(
+                i,
+                &format!("MEM-{i:06}"),
+                if fail { Verdict::Fail } else { Verdict::Pass },
+                Some(sample::assessment(
+                    fail,
+                    (i % 97) as f64 / 97.0,
+                    SafetyLevel::Slight,
+                )),
+            );
+            c.frame = frames[i % 4].to_string();
+            c.seed = (i / 20) as u64 + 1;
+            c.faults = vec![FaultSummary {
+                id: Some(123450 + (i % 5) as u32),
+                hex: None,
+                name: format!("fault {}", i % 5),
+                key: Some(format!("f{}", i % 5)),
+                effects: vec![],
+                params: vec![1.0, 0.7],
+                penalty_k: 0.6,
+            }];
+            if fail {
+                c.gate_failures = vec![GateFailure {
+                    gate: "no_fall".into(),
+                    message: "fell".into(),
+                }];
+            }
+            out.case(&c)?;
+        }
+        out.finish(&[], &[], None)
+    })
+    .unwrap()
+}
+
+/// Bytes live at the peak of writing every report of an `n`-case results file, its cases
+/// read a pass at a time from the file.
+fn reports_peak(n: usize) -> usize {
+    let dir = tempfile::tempdir().unwrap();
+    let digest = results_file(dir.path(), n);
+    let results = std::sync::Arc::new(
+        rflysat::results::stream::ResultsStream::open(&dir.path().join("results.json")).unwrap(),
+    );
+    assert!(
+        results.streams(),
+        "the writer's layout is read a pass at a time"
+    );
+    let (paths, peak) =
+        peak_of(|| rflysat::report::write_all_digested(&results, &digest, dir.path()));
+    assert_eq!(paths.unwrap().len(), 5);
+    let junit = std::fs::read_to_string(dir.path().join("junit.xml")).unwrap();
+    assert_eq!(
+        junit.matches("<testcase ").count(),
+        n,
+        "junit.xml has every case"
+    );
+    peak
+}
+
+#[test]
+fn the_reports_keep_no_record_per_case() {
+    // The reporters read the cases a pass at a time and keep tallies, the worst cases shown
+    // in full (100 of a large campaign) and the failing cases. A record is ~2.6 KB in memory
+    // (docs/performance.md): holding every record, as the reporters did when they were
+    // functions of the whole results, costs more than 2.6 KB a case (measured: the whole
+    // results of 10,000 such cases held ~25 MB). What is still kept per case is written
+    // per case: each case's id in the FMEA table's case lists and the report's searchable
+    // table (~0.2 KB); the bound leaves room for that and fails at one record in four.
+    let small = reports_peak(1_000);
+    let large = reports_peak(10_000);
+    let per_case = (large as f64 - small as f64) / 9_000.0;
+    eprintln!(
+        "reports' peak heap: {:.1} MB at 1,000 cases, {:.1} MB at 10,000: {per_case:.0} bytes a case",
+        small as f64 / 1e6,
+        large as f64 / 1e6
+    );
+    assert!(
+        per_case < 650.0,
+        "writing the reports holds {per_case:.0} bytes a case ({small} bytes at 1,000 cases, \
+         {large} at 10,000): they keep something of every record"
+    );
+}

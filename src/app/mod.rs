@@ -101,7 +101,17 @@ pub fn read_results(path: &Path) -> Result<Results, String> {
 /// Print the outcome of `results` on standard error — a line per failure and deferred gate,
 /// then the headline — and return it.
 pub fn print_outcome(results: &Results) -> crate::gate::Outcome {
-    let outcome = crate::gate::Outcome::of(results);
+    print(crate::gate::Outcome::of(results))
+}
+
+/// [`print_outcome`] of results read a pass at a time.
+pub fn print_outcome_of_stream(
+    results: &crate::results::stream::ResultsStream,
+) -> crate::gate::Outcome {
+    print(crate::gate::Outcome::of_stream(results))
+}
+
+fn print(outcome: crate::gate::Outcome) -> crate::gate::Outcome {
     for line in outcome.lines() {
         note(&line);
     }

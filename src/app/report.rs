@@ -4,8 +4,8 @@
 use super::{Failure, note, outln, read_results};
 use crate::basics::diag::{Diagnostic, EXIT_GATE_FAILED, EXIT_OK};
 use crate::report::{self, ReportOptions};
-use crate::results::Results;
 use crate::results::fmea::Scale;
+use crate::results::stream::{OpenError, ResultsStream};
 use std::path::PathBuf;
 
 /// What to report.
@@ -27,22 +27,27 @@ pub struct ReportRequest {
 /// remain), or 1 when the gate passed but a case regressed and `fail_on_regression` is set.
 /// An unreadable file is invalid input (2), as in `rflysat gate`.
 pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
-    let bytes = std::fs::read(&req.results)
-        .map_err(|e| Failure::invalid(format!("{}: cannot read: {e}", req.results.display())))?;
-    let results: Results = serde_json::from_slice(&bytes).map_err(|e| {
-        Failure::invalid(
-            Diagnostic::new(
-                &req.results,
-                e.line(),
-                e.column(),
-                format!("expected a results file written by `rflysat run`: {e}"),
-            )
-            .to_string(),
-        )
-    })?;
-    // The reports cite the file's digest, not its bytes: those go before the reports.
-    let digest = report::certification::Digest::of(report::RESULTS_FILE, &bytes);
-    drop(bytes);
+    let cannot_read = |e: std::io::Error| {
+        Failure::invalid(format!("{}: cannot read: {e}", req.results.display()))
+    };
+    // The cases stay in the file: each reporter reads them a pass at a time.
+    let results = ResultsStream::open(&req.results)
+        .map(std::sync::Arc::new)
+        .map_err(|e| match e {
+            OpenError::Io(e) => cannot_read(e),
+            OpenError::Invalid(e) => Failure::invalid(
+                Diagnostic::new(
+                    &req.results,
+                    e.line(),
+                    e.column(),
+                    format!("expected a results file written by `rflysat run`: {e}"),
+                )
+                .to_string(),
+            ),
+        })?;
+    // The reports cite the file's digest, hashed as it is read (never held whole).
+    let digest = report::certification::Digest::of_file(report::RESULTS_FILE, &req.results)
+        .map_err(cannot_read)?;
     let here = || {
         req.results
             .parent()
@@ -69,9 +74,11 @@ pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
         None => None,
         Some(b) => {
             let base = read_results(b).map_err(|e| Failure::invalid(format!("--baseline {e}")))?;
+            // The comparison pairs every case of both files: it reads the new one whole.
+            let new = read_results(&req.results).map_err(Failure::invalid)?;
             Some(crate::compare::compare(
                 &base,
-                &results,
+                &new,
                 crate::compare::CompareOptions {
                     score_tolerance: req.score_tolerance,
                 },
@@ -93,7 +100,7 @@ pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
         outln(&p.display().to_string())?;
     }
     // The reports show the gate's outcome; so does the exit code (as `rflysat gate`).
-    let mut code = super::print_outcome(&results).code;
+    let mut code = super::print_outcome_of_stream(&results).code;
     if let Some(c) = &comparison {
         note(&format!(
             "{} regressions, {} improvements against {label}",

@@ -378,15 +378,17 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     drop(exec);
     drop(selected);
     drop(campaign);
-    // The reporters read the results back from the file just written.
-    let results = crate::results::read_results_file(&results_path)
+    // The reporters read the results back from the file just written, a pass at a time
+    // over its cases (none is held for the reports).
+    let results = crate::results::stream::ResultsStream::open(&results_path)
+        .map(std::sync::Arc::new)
         .map_err(|e| Failure::infra(format!("reading back {}: {e}", results_path.display())))?;
 
     let paths = crate::report::write_all_digested(&results, &results_digest, &out)
         .map_err(|e| Failure::infra(format!("writing reports to {}: {e}", out.display())))?;
     if req.quiet {
         // Quiet: only what needs attention — the failures and deferred gates, with the headline.
-        let outcome = Outcome::of(&results);
+        let outcome = Outcome::of_stream(&results);
         if !outcome.failures.is_empty() || !outcome.deferred.is_empty() {
             for line in outcome.lines() {
                 note(&line);
@@ -400,7 +402,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         .map(|n| n.to_string_lossy().into_owned())
         .collect();
     note(&format!("reports: {}", names.join(", ")));
-    if let Some(c) = crate::logs::compare::CredibilitySummary::of(&results.cases) {
+    if let Some(c) = crate::logs::compare::CredibilitySummary::of(results.cases()) {
         note(&c.line());
     }
     if let Some(t) = &results.twin {
@@ -409,7 +411,11 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         }
     }
     note(&format!("results: {}", out.join("results.json").display()));
-    Ok(super::print_outcome(&results))
+    let outcome = super::print_outcome_of_stream(&results);
+    results
+        .check()
+        .map_err(|e| Failure::infra(format!("reading back {}: {e}", results_path.display())))?;
+    Ok(outcome)
 }
 
 /// `--twin`: fly each case that has a result again with the other autopilot

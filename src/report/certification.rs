@@ -10,10 +10,11 @@
 //! results file's bytes, so it names exactly one set of results.
 
 use super::fmea::FmeaTable;
-use super::summary::{VerdictCounts, frames};
+use super::summary::VerdictCounts;
 use super::text::{fixed, percent};
+use crate::results::CaseResult;
 use crate::results::Verdict;
-use crate::results::{CaseResult, Results};
+use crate::results::stream::ResultsStream;
 use crate::results::{FallRuleKind, Mode};
 use minijinja::Value;
 use minijinja::value::{Enumerator, Object, ObjectRepr};
@@ -35,6 +36,32 @@ impl Digest {
             sha256: super::sha256_hex(bytes),
             bytes: bytes.len(),
         }
+    }
+
+    /// The digest of the file at `path` (named `file`), hashed as it is read.
+    pub fn of_file(file: &str, path: &std::path::Path) -> std::io::Result<Digest> {
+        use sha2::Digest as _;
+        let mut f = std::fs::File::open(path)?;
+        let mut hasher = sha2::Sha256::new();
+        let mut buf = vec![0u8; 1 << 16];
+        let mut bytes = 0;
+        loop {
+            let n = std::io::Read::read(&mut f, &mut buf)?;
+            if n == 0 {
+                break;
+            }
+            hasher.update(&buf[..n]);
+            bytes += n;
+        }
+        Ok(Digest {
+            file: file.to_string(),
+            sha256: hasher
+                .finalize()
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect(),
+            bytes,
+        })
     }
 }
 
@@ -205,11 +232,12 @@ pub struct Certification {
     pub indicators: Vec<String>,
     pub traceability: Vec<TraceRow>,
     /// The per-case lists (untraced cases, matrix, results, seeds) are not serialised with
-    /// the report: templates read them row by row through [`Certification::template_value`].
+    /// the report, nor held: templates read them row by row, each made from a pass over the
+    /// cases ([`PerCase`], [`Certification::template_value`]).
     #[serde(skip)]
-    pub untraced_cases: Arc<Vec<String>>,
+    pub untraced_cases: PerCase<String>,
     #[serde(skip)]
-    pub matrix: Arc<Vec<MatrixRow>>,
+    pub matrix: PerCase<MatrixRow>,
     pub excluded: Vec<Excluded>,
     pub gates: Vec<String>,
     pub fall_rule: String,
@@ -217,7 +245,7 @@ pub struct Certification {
     pub measured: String,
     pub counts: VerdictCounts,
     #[serde(skip)]
-    pub results: Arc<Vec<ResultRow>>,
+    pub results: PerCase<ResultRow>,
     /// Cases whose rig kept the autopilot's own records (PX4 SITL rigs rflysat started).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub autopilot_files: Vec<AutopilotFiles>,
@@ -236,11 +264,76 @@ pub struct Certification {
     pub open_items: Vec<String>,
     pub reproduce: String,
     #[serde(skip)]
-    pub seeds: Arc<Vec<(String, u64)>>,
+    pub seeds: PerCase<(String, u64)>,
     pub versions: Vec<String>,
     pub digests: Vec<Digest>,
     /// Overall conclusion in one sentence.
     pub conclusion: String,
+}
+
+/// The results table's row of a case.
+pub fn result_row(c: &CaseResult) -> ResultRow {
+    let (fall, score, level, p_crash, k, status) = match &c.assessment {
+        Some(a) => (
+            if a.is_fall {
+                match a.fall_time_since_injection_s {
+                    Some(t) => format!("yes, +{} s", fixed(t, 2)),
+                    None => "yes".into(),
+                }
+            } else {
+                "no".into()
+            },
+            fixed(a.safety_score, 3),
+            a.safety_level.to_string(),
+            percent(a.p_crash),
+            a.penalty_k.to_string(),
+            a.status_after_fault.clone().unwrap_or_else(|| "–".into()),
+        ),
+        None => (
+            "–".into(),
+            "–".into(),
+            "–".into(),
+            "–".into(),
+            "–".into(),
+            "–".into(),
+        ),
+    };
+    let detail = match c.verdict {
+        Verdict::Pass => "all gates hold".to_string(),
+        Verdict::Fail => c
+            .gate_failures
+            .iter()
+            .map(|g| format!("{}: {}", g.gate, g.message))
+            .collect::<Vec<_>>()
+            .join("; "),
+        Verdict::Error | Verdict::RigError => {
+            c.error.clone().unwrap_or_else(|| "(no message)".into())
+        }
+    };
+    ResultRow {
+        id: c.id.clone(),
+        verdict: c.verdict.as_str().to_string(),
+        fall,
+        score,
+        level,
+        p_crash,
+        k,
+        status,
+        detail,
+    }
+}
+
+/// The test matrix's row of a case.
+pub fn matrix_row(c: &CaseResult) -> MatrixRow {
+    MatrixRow {
+        id: c.id.clone(),
+        frame: c.frame.clone(),
+        mode: mode_name(c.mode),
+        faults: fault_list(c),
+        seed: c.seed,
+        traces: c.traces.join(", "),
+        verdict: c.verdict.as_str().to_string(),
+    }
 }
 
 fn mode_name(m: Mode) -> &'static str {
@@ -289,7 +382,7 @@ impl Certification {
     /// Assembles the report. `results_sha256` is the hex SHA-256 of the results file's bytes
     /// (the report id); `digests` are the artifacts' digests (results first).
     pub fn build(
-        results: &Results,
+        results: &Arc<ResultsStream>,
         results_sha256: &str,
         fmea: &FmeaTable,
         digests: Vec<Digest>,
@@ -297,23 +390,27 @@ impl Certification {
     ) -> Certification {
         let meta = &results.campaign;
         let sha = results_sha256.to_string();
-        let outcome = crate::results::outcome::Outcome::of(results);
+        let outcome = crate::results::outcome::Outcome::of_stream(results);
         let counts = outcome.counts;
 
         let mut modes = Vec::new();
-        for c in &results.cases {
+        let mut rigs: Vec<String> = Vec::new();
+        let mut frames: Vec<String> = Vec::new();
+        let mut untraced = 0;
+        for c in results.cases() {
             let m = mode_name(c.mode);
             if !modes.contains(&m) {
                 modes.push(m);
             }
-        }
-        let mut rigs: Vec<String> = Vec::new();
-        for c in &results.cases {
             for r in c.rig.iter() {
                 if !rigs.contains(r) {
                     rigs.push(r.clone());
                 }
             }
+            if !frames.contains(&c.frame) {
+                frames.push(c.frame.clone());
+            }
+            untraced += usize::from(c.traces.is_empty());
         }
         let mut autopilot = Vec::new();
         if modes.contains(&"sil") {
@@ -325,7 +422,7 @@ impl Certification {
         if modes.contains(&"hil") {
             // The firmware each rig reported (AUTOPILOT_VERSION), as recorded per case.
             let mut seen: Vec<String> = Vec::new();
-            for c in &results.cases {
+            for c in results.cases() {
                 let (Some(rig), Some(run)) = (&c.rig, &c.rig_run) else {
                     continue;
                 };
@@ -352,26 +449,10 @@ impl Certification {
         }
 
         let traceability = trace_rows(results);
-        let untraced_cases: Vec<String> = results
-            .cases
-            .iter()
-            .filter(|c| c.traces.is_empty())
-            .map(|c| c.id.clone())
-            .collect();
-
-        let matrix: Vec<MatrixRow> = results
-            .cases
-            .iter()
-            .map(|c| MatrixRow {
-                id: c.id.clone(),
-                frame: c.frame.clone(),
-                mode: mode_name(c.mode),
-                faults: fault_list(c),
-                seed: c.seed,
-                traces: c.traces.join(", "),
-                verdict: c.verdict.as_str().to_string(),
-            })
-            .collect();
+        let untraced_cases = PerCase::new(results, untraced, |c| {
+            c.traces.is_empty().then(|| c.id.clone())
+        });
+        let matrix = PerCase::new(results, results.len(), |c| Some(matrix_row(c)));
 
         let mut excluded = Vec::new();
         if counts.filtered_out > 0 {
@@ -410,60 +491,7 @@ impl Certification {
             }
         );
 
-        let results_rows: Vec<ResultRow> = results
-            .cases
-            .iter()
-            .map(|c| {
-                let (fall, score, level, p_crash, k, status) = match &c.assessment {
-                    Some(a) => (
-                        if a.is_fall {
-                            match a.fall_time_since_injection_s {
-                                Some(t) => format!("yes, +{} s", fixed(t, 2)),
-                                None => "yes".into(),
-                            }
-                        } else {
-                            "no".into()
-                        },
-                        fixed(a.safety_score, 3),
-                        a.safety_level.to_string(),
-                        percent(a.p_crash),
-                        a.penalty_k.to_string(),
-                        a.status_after_fault.clone().unwrap_or_else(|| "–".into()),
-                    ),
-                    None => (
-                        "–".into(),
-                        "–".into(),
-                        "–".into(),
-                        "–".into(),
-                        "–".into(),
-                        "–".into(),
-                    ),
-                };
-                let detail = match c.verdict {
-                    Verdict::Pass => "all gates hold".to_string(),
-                    Verdict::Fail => c
-                        .gate_failures
-                        .iter()
-                        .map(|g| format!("{}: {}", g.gate, g.message))
-                        .collect::<Vec<_>>()
-                        .join("; "),
-                    Verdict::Error | Verdict::RigError => {
-                        c.error.clone().unwrap_or_else(|| "(no message)".into())
-                    }
-                };
-                ResultRow {
-                    id: c.id.clone(),
-                    verdict: c.verdict.as_str().to_string(),
-                    fall,
-                    score,
-                    level,
-                    p_crash,
-                    k,
-                    status,
-                    detail,
-                }
-            })
-            .collect();
+        let results_rows = PerCase::new(results, results.len(), |c| Some(result_row(c)));
 
         let families = family_rows(results);
         let searches = search_rows(results);
@@ -471,11 +499,7 @@ impl Certification {
         let credibility = credibility(results);
         let open_items = open_items(results, &outcome, fmea, &traceability);
 
-        let seeds: Vec<(String, u64)> = results
-            .cases
-            .iter()
-            .map(|c| (c.id.clone(), c.seed))
-            .collect();
+        let seeds = PerCase::new(results, results.len(), |c| Some((c.id.clone(), c.seed)));
         let versions = vec![
             format!("rflysat {}", meta.rflysat_version),
             format!("results format {}", meta.results_format),
@@ -525,7 +549,7 @@ impl Certification {
             requirements,
             mtbf,
             results_sha256: sha,
-            frames: frames(results).into_iter().map(str::to_string).collect(),
+            frames,
             modes,
             autopilot,
             simulator: format!(
@@ -576,17 +600,16 @@ impl Certification {
                 })
                 .collect(),
             traceability,
-            untraced_cases: Arc::new(untraced_cases),
-            matrix: Arc::new(matrix),
+            untraced_cases,
+            matrix,
             excluded,
             gates,
             fall_rule,
             measured: meta.assessment.measured_text(),
             counts,
-            results: Arc::new(results_rows),
+            results: results_rows,
             autopilot_files: results
-                .cases
-                .iter()
+                .cases()
                 .filter_map(|c| {
                     let run = c.rig_run.as_ref()?;
                     (!run.artifacts.is_empty()).then(|| AutopilotFiles {
@@ -607,7 +630,7 @@ impl Certification {
             credibility,
             open_items,
             reproduce: meta.reproduce.clone(),
-            seeds: Arc::new(seeds),
+            seeds,
             versions,
             digests,
             conclusion,
@@ -620,7 +643,7 @@ impl Certification {
 /// none), and no Monte Carlo family of its cases broke `max_crash_rate_upper` when that gate
 /// is one of them.
 fn requirement_rows(
-    results: &Results,
+    results: &ResultsStream,
     outcome: &crate::results::outcome::Outcome,
 ) -> Vec<RequirementRow> {
     use crate::results::outcome::Subject;
@@ -629,14 +652,15 @@ fn requirement_rows(
         .iter()
         .map(|r| {
             let applies = |gate: &str| r.gates.is_empty() || r.gates.iter().any(|g| g == gate);
-            let cases: Vec<&CaseResult> = results
-                .cases
-                .iter()
-                .filter(|c| c.traces.iter().any(|t| t == &r.id))
-                .collect();
+            // The ids of the cases tracing to it (bounded by the traced cases).
+            let mut cases: std::collections::HashSet<String> = std::collections::HashSet::new();
             let mut broke = Vec::new();
             let mut no_evidence = Vec::new();
-            for c in &cases {
+            for c in results
+                .cases()
+                .filter(|c| c.traces.iter().any(|t| t == &r.id))
+            {
+                cases.insert(c.id.clone());
                 match c.verdict {
                     Verdict::Error | Verdict::RigError => no_evidence.push(c.id.clone()),
                     _ => {
@@ -652,11 +676,7 @@ fn requirement_rows(
                 .filter(|f| f.subject == Subject::MonteCarlo && applies(&f.gate))
             {
                 let family = results.monte_carlo.iter().find(|m| m.family == f.id);
-                if family.is_some_and(|m| {
-                    m.case_ids
-                        .iter()
-                        .any(|id| cases.iter().any(|c| &c.id == id))
-                }) {
+                if family.is_some_and(|m| m.case_ids.iter().any(|id| cases.contains(id))) {
                     broke.push(format!("family {} broke {}", f.id, f.gate));
                 }
             }
@@ -702,7 +722,7 @@ fn requirement_rows(
 /// The Eq. 6 table by fault: cases with the same faults are one row, shown by their worst
 /// case (the highest required MTBF in any column); rows worst first, so the table stays one
 /// line per failure mode however many cases (seeds, frames) the campaign flies.
-pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
+pub fn mtbf_table(results: &ResultsStream) -> Option<MtbfTable> {
     use crate::basics::num::hours_text;
     let meta = &results.campaign;
     if meta.densities.is_empty() || meta.mitigations.is_empty() {
@@ -734,47 +754,64 @@ pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
             .collect();
         serde_json::to_string(&e).unwrap_or_default()
     };
-    let mut groups: Vec<(String, String, Vec<&CaseResult>)> = Vec::new();
-    for c in results.cases.iter().filter(|c| {
+    // Per failure mode: its label, its first case's effects, how many cases, and its worst
+    // case (the last of equal ones, as `max_by` picks).
+    struct Group {
+        mode: String,
+        label: String,
+        effects: String,
+        cases: usize,
+        worst: CaseResult,
+    }
+    let mut groups: Vec<Group> = Vec::new();
+    for c in results.cases().filter(|c| {
         c.assessment
             .as_ref()
             .is_some_and(|a| !a.mtbf_required_h.is_empty())
     }) {
-        let m = mode(c);
-        match groups.iter_mut().find(|(k, _, _)| *k == m) {
-            Some((_, _, v)) => v.push(c),
-            None => groups.push((m, fault_list(c), vec![c])),
-        }
-    }
-    let labels: Vec<String> = groups
-        .iter()
-        .map(|(_, label, cases)| {
-            let ambiguous = groups.iter().filter(|(_, l, _)| l == label).count() > 1;
-            if ambiguous {
-                let effects: Vec<String> = cases[0]
+        let m = mode(&c);
+        match groups.iter_mut().find(|g| g.mode == m) {
+            Some(g) => {
+                g.cases += 1;
+                if worst(&c).total_cmp(&worst(&g.worst)) != std::cmp::Ordering::Less {
+                    g.worst = c;
+                }
+            }
+            None => groups.push(Group {
+                mode: m,
+                label: fault_list(&c),
+                effects: c
                     .faults
                     .iter()
                     .flat_map(|f| &f.effects)
                     .map(|k| serde_json::to_string(k).unwrap_or_default())
-                    .collect();
-                format!("{label} {}", effects.join(", "))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                cases: 1,
+                worst: c,
+            }),
+        }
+    }
+    let labels: Vec<String> = groups
+        .iter()
+        .map(|g| {
+            let ambiguous = groups.iter().filter(|x| x.label == g.label).count() > 1;
+            if ambiguous {
+                format!("{} {}", g.label, g.effects)
             } else {
-                label.clone()
+                g.label.clone()
             }
         })
-        .collect();
-    let groups: Vec<(String, Vec<&CaseResult>)> = groups
-        .into_iter()
-        .zip(labels)
-        .map(|((_, _, cases), label)| (label, cases))
         .collect();
     if groups.is_empty() {
         return None;
     }
     let mut rows: Vec<(f64, MtbfTableRow)> = groups
         .into_iter()
-        .filter_map(|(faults, cases)| {
-            let w = *cases.iter().max_by(|a, b| worst(a).total_cmp(&worst(b)))?;
+        .zip(labels)
+        .filter_map(|(g, faults)| {
+            let cases = g.cases;
+            let w = &g.worst;
             let a = w.assessment.as_ref()?;
             let mut hours = Vec::new();
             let mut classes = Vec::new();
@@ -803,7 +840,7 @@ pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
                 MtbfTableRow {
                     faults,
                     worst_case: w.id.clone(),
-                    cases: cases.len(),
+                    cases,
                     p_crash: percent(a.p_crash),
                     k: a.penalty_k.to_string(),
                     claimed: a.claimed_mtbf_h.map_or_else(|| "–".into(), hours_text),
@@ -821,7 +858,7 @@ pub fn mtbf_table(results: &Results) -> Option<MtbfTable> {
 }
 
 /// The overall conclusion, from the gate's outcome: what passed, and everything that did not.
-fn conclusion(outcome: &crate::results::outcome::Outcome, results: &Results) -> String {
+fn conclusion(outcome: &crate::results::outcome::Outcome, results: &ResultsStream) -> String {
     let c = &outcome.counts;
     if c.total == 0 && results.monte_carlo.is_empty() && results.searches.is_empty() {
         return "No case was run: no evidence.".to_string();
@@ -880,7 +917,22 @@ fn conclusion(outcome: &crate::results::outcome::Outcome, results: &Results) -> 
     format!("Not passed: {}.", parts.join("; "))
 }
 
-fn family_rows(results: &Results) -> Vec<FamilyRow> {
+fn family_rows(results: &ResultsStream) -> Vec<FamilyRow> {
+    // The fault list of each family's first case, from one pass.
+    let mut firsts: std::collections::HashMap<&str, Option<String>> = results
+        .monte_carlo
+        .iter()
+        .filter_map(|f| Some((f.case_ids.first()?.as_str(), None)))
+        .collect();
+    if !firsts.is_empty() {
+        for c in results.cases() {
+            if let Some(slot) = firsts.get_mut(c.id.as_str())
+                && slot.is_none()
+            {
+                *slot = Some(fault_list(&c));
+            }
+        }
+    }
     results
         .monte_carlo
         .iter()
@@ -892,9 +944,9 @@ fn family_rows(results: &Results) -> Vec<FamilyRow> {
             faults: match f
                 .case_ids
                 .first()
-                .and_then(|id| results.cases.iter().find(|c| &c.id == id))
+                .and_then(|id| firsts.get(id.as_str()).cloned().flatten())
             {
-                Some(c) => fault_list(c),
+                Some(faults) => faults,
                 None if f.faults.is_empty() => "none".into(),
                 None => f.faults.join(", "),
             },
@@ -922,7 +974,7 @@ fn family_rows(results: &Results) -> Vec<FamilyRow> {
         .collect()
 }
 
-fn search_rows(results: &Results) -> Vec<SearchRow> {
+fn search_rows(results: &ResultsStream) -> Vec<SearchRow> {
     results
         .searches
         .iter()
@@ -938,7 +990,7 @@ fn search_rows(results: &Results) -> Vec<SearchRow> {
         .collect()
 }
 
-fn trace_rows(results: &Results) -> Vec<TraceRow> {
+fn trace_rows(results: &ResultsStream) -> Vec<TraceRow> {
     let meta = &results.campaign;
     let items = meta
         .requirements
@@ -953,8 +1005,7 @@ fn trace_rows(results: &Results) -> Vec<TraceRow> {
             // A hazard is tested by the cases tracing to it and by those tracing to a
             // requirement that mitigates it (`hazards:` of the requirement).
             links: results
-                .cases
-                .iter()
+                .cases()
                 .filter(|c| {
                     c.traces.iter().any(|x| {
                         x == &t.id
@@ -967,18 +1018,18 @@ fn trace_rows(results: &Results) -> Vec<TraceRow> {
                 })
                 .map(|c| TraceLink {
                     case: c.id.clone(),
-                    faults: fault_list(c),
+                    faults: fault_list(&c),
                     verdict: c.verdict.as_str().to_string(),
-                    outcome: outcome_text(c),
+                    outcome: outcome_text(&c),
                 })
                 .collect(),
         })
         .collect()
 }
 
-fn deviations(results: &Results) -> Vec<Deviation> {
+fn deviations(results: &ResultsStream) -> Vec<Deviation> {
     let mut out = Vec::new();
-    for c in &results.cases {
+    for c in results.cases() {
         for a in &c.attempts {
             out.push(Deviation {
                 case: c.id.clone(),
@@ -1018,39 +1069,36 @@ fn deviations(results: &Results) -> Vec<Deviation> {
     out
 }
 
-fn credibility(results: &Results) -> Vec<String> {
+fn credibility(results: &ResultsStream) -> Vec<String> {
     let mut out = vec![
         "HIL/real-flight credibility (paper Eq. 7): none recorded — results.json carries no simulation-versus-real metrics (see `rflysat credibility`).".to_string(),
     ];
-    let injected: Vec<_> = results
-        .cases
-        .iter()
-        .filter_map(|c| c.assessment.as_ref())
-        .filter(|a| a.fault_effective.is_some())
-        .collect();
-    if injected.is_empty() {
+    let (mut injected, mut effective) = (0, 0);
+    for e in results
+        .cases()
+        .filter_map(|c| c.assessment.and_then(|a| a.fault_effective))
+    {
+        injected += 1;
+        effective += usize::from(e);
+    }
+    if injected == 0 {
         out.push("Fault effect checks: none recorded.".into());
     } else {
-        let effective = injected
-            .iter()
-            .filter(|a| a.fault_effective == Some(true))
-            .count();
         out.push(format!(
-            "Fault effect checks: {effective} of {} injected cases show every fault visibly acting.",
-            injected.len()
+            "Fault effect checks: {effective} of {injected} injected cases show every fault visibly acting.",
         ));
     }
     out
 }
 
 fn open_items(
-    results: &Results,
+    results: &ResultsStream,
     outcome: &crate::results::outcome::Outcome,
     fmea: &FmeaTable,
     trace: &[TraceRow],
 ) -> Vec<String> {
     let mut out = Vec::new();
-    for c in &results.cases {
+    for c in results.cases() {
         match c.verdict {
             Verdict::Fail => {
                 let g: Vec<&str> = c.gate_failures.iter().map(|g| g.gate.as_str()).collect();
@@ -1113,48 +1161,122 @@ impl Certification {
 }
 
 /// [`Certification::template_value`]: the report's other fields as one template value, its
-/// per-case lists shared.
+/// per-case lists served from passes over the cases.
 #[derive(Debug)]
 struct TemplateView {
     rest: Value,
-    untraced_cases: Arc<Vec<String>>,
-    matrix: Arc<Vec<MatrixRow>>,
-    results: Arc<Vec<ResultRow>>,
-    seeds: Arc<Vec<(String, u64)>>,
+    untraced_cases: PerCase<String>,
+    matrix: PerCase<MatrixRow>,
+    results: PerCase<ResultRow>,
+    seeds: PerCase<(String, u64)>,
 }
 
 impl Object for TemplateView {
     fn get_value(self: &Arc<Self>, key: &Value) -> Option<Value> {
         Some(match key.as_str()? {
-            "untraced_cases" => Rows::value(&self.untraced_cases),
-            "matrix" => Rows::value(&self.matrix),
-            "results" => Rows::value(&self.results),
-            "seeds" => Rows::value(&self.seeds),
+            "untraced_cases" => self.untraced_cases.value(),
+            "matrix" => self.matrix.value(),
+            "results" => self.results.value(),
+            "seeds" => self.seeds.value(),
             k => return self.rest.get_attr(k).ok().filter(|v| !v.is_undefined()),
         })
     }
 }
 
-/// A list shown to templates as a sequence whose rows become template values one at a time.
-#[derive(Debug)]
-struct Rows<T>(Arc<Vec<T>>);
+/// A per-case list of the report: the row `row` makes of each case it keeps, made from a
+/// pass over the cases when it is read, so the list is never held whole.
+pub struct PerCase<T> {
+    cases: Arc<ResultsStream>,
+    row: fn(&CaseResult) -> Option<T>,
+    len: usize,
+}
 
-impl<T: Serialize + std::fmt::Debug + Send + Sync + 'static> Rows<T> {
-    fn value(rows: &Arc<Vec<T>>) -> Value {
-        Value::from_object(Rows(rows.clone()))
+impl<T> Clone for PerCase<T> {
+    fn clone(&self) -> Self {
+        PerCase {
+            cases: self.cases.clone(),
+            row: self.row,
+            len: self.len,
+        }
     }
 }
 
-impl<T: Serialize + std::fmt::Debug + Send + Sync + 'static> Object for Rows<T> {
-    fn repr(self: &Arc<Self>) -> ObjectRepr {
-        ObjectRepr::Seq
+impl<T> std::fmt::Debug for PerCase<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "PerCase({} rows)", self.len)
     }
-    fn get_value(self: &Arc<Self>, key: &Value) -> Option<Value> {
-        let row = self.0.get(key.as_usize()?)?;
-        Some(Value::from(minijinja::value::Serde(row)))
+}
+
+impl<T> PerCase<T> {
+    /// The list of the `len` rows `row` makes of `cases`.
+    fn new(cases: &Arc<ResultsStream>, len: usize, row: fn(&CaseResult) -> Option<T>) -> Self {
+        PerCase {
+            cases: cases.clone(),
+            row,
+            len,
+        }
+    }
+
+    /// Rows in the list.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// A pass over the rows.
+    pub fn iter(&self) -> impl Iterator<Item = T> + '_ {
+        let row = self.row;
+        self.cases.cases().filter_map(move |c| row(&c))
+    }
+}
+
+impl<T: Serialize + Send + Sync + 'static> PerCase<T> {
+    /// The list as a template value: a sequence of known length whose rows become template
+    /// values one at a time, from a pass over the cases each time a template walks it.
+    fn value(&self) -> Value {
+        Value::from_object(self.clone())
+    }
+}
+
+impl<T: Serialize + Send + Sync + 'static> Object for PerCase<T> {
+    fn repr(self: &Arc<Self>) -> ObjectRepr {
+        ObjectRepr::Iterable
     }
     fn enumerate(self: &Arc<Self>) -> Enumerator {
-        Enumerator::Seq(self.0.len())
+        let row = self.row;
+        let rows = self
+            .cases
+            .cases_owned()
+            .filter_map(move |c| row(&c))
+            .map(|r| Value::from(minijinja::value::Serde(r)));
+        Enumerator::Iter(Box::new(Counted {
+            rows,
+            left: self.len,
+        }))
+    }
+    fn enumerator_len(self: &Arc<Self>) -> Option<usize> {
+        Some(self.len)
+    }
+}
+
+/// An iterator that knows how many items are left (what templates read as its length).
+struct Counted<I> {
+    rows: I,
+    left: usize,
+}
+
+impl<I: Iterator> Iterator for Counted<I> {
+    type Item = I::Item;
+    fn next(&mut self) -> Option<I::Item> {
+        let r = self.rows.next()?;
+        self.left = self.left.saturating_sub(1);
+        Some(r)
+    }
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.left, Some(self.left))
     }
 }
 

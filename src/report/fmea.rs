@@ -23,9 +23,10 @@
 //! test cannot show. RPN is computed on the mapped ratings; RL stays the paper's Table III
 //! on the original 1–5 ratings (the handbook has no risk-level table).
 
-use crate::results::Results;
 use crate::results::Verdict;
 use crate::results::fmea::{self, ActionPriority, FailureMode, Scale, action_priority_aiag_vda};
+use crate::results::stream::ResultsStream;
+use crate::results::{CaseResult, Results};
 use serde::Serialize;
 
 use super::text::{csv_field, md_cell};
@@ -103,9 +104,23 @@ fn push_distinct(v: &mut Vec<String>, s: &str) {
 impl FmeaTable {
     /// Aggregates the cases' FMEA records by component × failure mode and rates the rows.
     pub fn from_results(results: &Results, scale: Scale) -> FmeaTable {
+        Self::from_cases(results.cases.iter(), scale)
+    }
+
+    /// [`FmeaTable::from_results`] of results whose cases are read a pass at a time.
+    pub fn from_stream(results: &ResultsStream, scale: Scale) -> FmeaTable {
+        Self::from_cases(results.cases(), scale)
+    }
+
+    /// The table of one pass over the cases.
+    fn from_cases<C: std::borrow::Borrow<CaseResult>>(
+        cases: impl Iterator<Item = C>,
+        scale: Scale,
+    ) -> FmeaTable {
         let mut rows: Vec<FmeaTableRow> = Vec::new();
         let mut unassessed = Vec::new();
-        for case in &results.cases {
+        for case in cases {
+            let case = case.borrow();
             let Some(a) = &case.assessment else {
                 unassessed.push(case.id.clone());
                 continue;

@@ -10,7 +10,8 @@ use super::fmea::FmeaTable;
 use super::summary::{VerdictCounts, worst_first};
 use super::svg::{Chart, Marker, Series, render as render_svg};
 use super::text::{fixed, opt_fixed, percent, yes_no};
-use crate::results::{CaseResult, PlotSeries, Results};
+use crate::results::stream::ResultsStream;
+use crate::results::{CaseResult, PlotSeries};
 use minijinja::Value;
 use serde::Serialize;
 
@@ -147,9 +148,9 @@ fn seed_ranges(seeds: &mut [u64]) -> String {
 }
 
 fn cert_large(
-    results: &Results,
+    results: &ResultsStream,
     cert: &Certification,
-    worst: &[&CaseResult],
+    worst: &[CaseResult],
     shown: usize,
 ) -> CertLarge {
     use crate::results::Verdict;
@@ -157,7 +158,8 @@ fn cert_large(
     let mut groups: Vec<(MatrixGroup, Vec<u64>, [usize; 4])> = Vec::new();
     let mut at: std::collections::HashMap<(String, String, String, String), usize> =
         std::collections::HashMap::new();
-    for (c, m) in results.cases.iter().zip(cert.matrix.iter()) {
+    for c in results.cases() {
+        let m = super::certification::matrix_row(&c);
         let key = (
             m.frame.clone(),
             m.mode.to_string(),
@@ -211,12 +213,10 @@ fn cert_large(
             g
         })
         .collect();
-    let by_id: std::collections::HashMap<&str, &super::certification::ResultRow> =
-        cert.results.iter().map(|r| (r.id.as_str(), r)).collect();
     let results_rows = worst
         .iter()
         .take(shown)
-        .filter_map(|c| by_id.get(c.id.as_str()).map(|r| (*r).clone()))
+        .map(super::certification::result_row)
         .collect();
     let traceability = cert
         .traceability
@@ -243,7 +243,7 @@ fn cert_large(
         results: results_rows,
         traceability,
         untraced: if cert.untraced_cases.len() <= UNTRACED_LISTED {
-            cert.untraced_cases.to_vec()
+            cert.untraced_cases.iter().collect()
         } else {
             Vec::new()
         },
@@ -582,18 +582,18 @@ struct CredTable {
 }
 
 /// The simulated-versus-real section (cases with a `credibility` entry), if any.
-fn credibility_table(results: &Results) -> Option<CredTable> {
-    let summary = crate::results::credibility::CredibilitySummary::of(&results.cases)?;
-    let with: Vec<(&CaseResult, &crate::results::CaseCredibility)> = results
-        .cases
-        .iter()
-        .filter_map(|c| Some((c, c.assessment.as_ref()?.credibility.as_ref()?)))
+fn credibility_table(results: &ResultsStream) -> Option<CredTable> {
+    let summary = crate::results::credibility::CredibilitySummary::of(results.cases())?;
+    // The cases with a credibility entry (the few a campaign compares with real logs).
+    let with: Vec<(String, crate::results::CaseCredibility)> = results
+        .cases()
+        .filter_map(|c| Some((c.id, c.assessment?.credibility?)))
         .collect();
     let yn = |b: Option<bool>| yes_no(b).to_string();
     let rows = with
         .iter()
-        .map(|(c, k)| CredRow {
-            id: c.id.clone(),
+        .map(|(id, k)| CredRow {
+            id: id.clone(),
             real_log: k.real_log.clone(),
             status: k.status.clone(),
             sim_fall: yes_no(Some(k.sim_is_fall)).to_string(),
@@ -613,7 +613,7 @@ fn credibility_table(results: &Results) -> Option<CredTable> {
             note: k.note.clone().unwrap_or_default(),
         })
         .collect();
-    let first = with.first().map(|(_, k)| *k);
+    let first = with.first().map(|(_, k)| k);
     Some(CredTable {
         summary,
         metric: first.map(|k| k.metric.clone()).unwrap_or_default(),
@@ -638,7 +638,7 @@ struct TwinCells {
 }
 
 /// The twin section: the summary numbers and a row per case, from `results.twin` alone.
-fn twin_table(results: &Results) -> Option<Value> {
+fn twin_table(results: &ResultsStream) -> Option<Value> {
     use crate::results::twin::TwinSide;
     let t = results.twin.as_ref()?;
     let side = |s: &TwinSide| {
@@ -689,7 +689,7 @@ fn twin_table(results: &Results) -> Option<Value> {
 }
 
 pub fn render(
-    results: &Results,
+    results: &ResultsStream,
     fmea: &FmeaTable,
     cert: &Certification,
 ) -> Result<String, minijinja::Error> {
@@ -700,7 +700,7 @@ pub fn render(
 /// given: counts, then every case whose verdict, fall, level or score changed (beyond the
 /// comparison's score tolerance), regressions first, and cases added or removed.
 pub fn render_compared(
-    results: &Results,
+    results: &ResultsStream,
     fmea: &FmeaTable,
     cert: &Certification,
     baseline: Option<Baseline<'_>>,
@@ -711,7 +711,7 @@ pub fn render_compared(
 /// [`render_compared`], reading the plots of the plotted cases from their per-case files in
 /// `flights` (see [`crate::results::detail`]) when the records do not carry them.
 pub fn render_compared_with(
-    results: &Results,
+    results: &ResultsStream,
     fmea: &FmeaTable,
     cert: &Certification,
     baseline: Option<Baseline<'_>>,
@@ -726,16 +726,17 @@ pub fn render_compared_with(
 /// [`render_compared_with`] written straight to `w` as it is rendered (the page is never
 /// one string in memory: 20+ MB at 100,000 cases).
 pub fn write_compared_with(
-    results: &Results,
+    results: &ResultsStream,
     fmea: &FmeaTable,
     cert: &Certification,
     baseline: Option<Baseline<'_>>,
     flights: Option<&std::path::Path>,
     w: &mut dyn std::io::Write,
 ) -> Result<(), minijinja::Error> {
-    let ordered = worst_first(results);
-    let large = results.cases.len() > FULL_REPORT_CASES;
+    let large = results.len() > FULL_REPORT_CASES;
     let shown = if large { WORST_ROWS } else { usize::MAX };
+    // The worst cases (all of a small campaign), worst first: the only records kept.
+    let ordered = worst_first(results, shown);
     let full: std::collections::HashSet<&str> =
         ordered.iter().take(shown).map(|c| c.id.as_str()).collect();
     let worst: Vec<WorstRow> = ordered
@@ -759,13 +760,12 @@ pub fn write_compared_with(
         })
         .collect();
     let rows: Vec<CaseRow> = results
-        .cases
-        .iter()
+        .cases()
         .filter(|c| full.contains(c.id.as_str()))
         .map(|c| CaseRow {
             id: c.id.clone(),
             verdict: c.verdict.as_str().to_string(),
-            cells: case_cells(c),
+            cells: case_cells(&c),
             files: c
                 .rig_run
                 .as_ref()
@@ -793,7 +793,7 @@ pub fn write_compared_with(
             block
         })
         .collect();
-    let counts = VerdictCounts::of(results);
+    let counts = VerdictCounts::of_cases(&results.campaign, results.cases());
     let regression = baseline.map(|b| {
         let mut rows = regression_rows(b.comparison);
         // Regressions first, then the rest in comparison order (stable sort).
@@ -821,8 +821,8 @@ pub fn write_compared_with(
         plots => v(&plots),
         no_plots => v(&no_plots),
         large => large,
-        cases_total => results.cases.len(),
-        worst_rows => WORST_ROWS.min(results.cases.len()),
+        cases_total => results.len(),
+        worst_rows => WORST_ROWS.min(results.len()),
         plotted_cases => PLOTTED_CASES,
         compact_json => Value::from_safe_string(compact_json),
         compact_shown => COMPACT_SHOWN,
@@ -842,7 +842,7 @@ pub fn write_compared_with(
 /// `{"frames": [...], "faults": [...], "cases": [[id, verdict, frame index, faults index,
 /// fall, status after fault, score, level, has a full row], ...]}` in campaign order, with
 /// `</` written `<\/` so that no value can end the script element.
-fn compact_json(results: &Results, full: &std::collections::HashSet<&str>) -> String {
+fn compact_json(results: &ResultsStream, full: &std::collections::HashSet<&str>) -> String {
     type Table = (Vec<String>, std::collections::HashMap<String, usize>);
     fn index(t: &mut Table, s: String) -> usize {
         if let Some(&i) = t.1.get(&s) {
@@ -861,7 +861,8 @@ fn compact_json(results: &Results, full: &std::collections::HashSet<&str>) -> St
     // Each case's row is written as it is made (a JSON value per case cost ~1 KB a case);
     // the keys in serde_json's order (sorted), as the object was written before.
     let mut out = String::from("{\"cases\":[");
-    for (i, c) in results.cases.iter().enumerate() {
+    for (i, c) in results.cases().enumerate() {
+        let c = &c;
         let a = c.assessment.as_ref();
         if i > 0 {
             out.push(',');
@@ -893,6 +894,7 @@ fn compact_json(results: &Results, full: &std::collections::HashSet<&str>) -> St
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::results::Results;
 
     /// The compact table written row by row equals the JSON value it was built as before.
     #[test]
@@ -959,7 +961,7 @@ mod tests {
         let value = serde_json::json!({"frames": frames, "faults": faults, "cases": rows})
             .to_string()
             .replace("</", "<\\/");
-        assert_eq!(compact_json(&results, &full), value);
+        assert_eq!(compact_json(&ResultsStream::from(results), &full), value);
         assert!(!value.contains("</"));
     }
 

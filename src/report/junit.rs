@@ -27,12 +27,11 @@
 //! when the writer replaced it), and every attribute value and text is escaped for XML
 //! ([`escape`]).
 
+use crate::results::CaseResult;
 use crate::results::Verdict;
-use crate::results::{CaseResult, Results};
+use crate::results::stream::ResultsStream;
 use std::borrow::Cow;
 use std::io::{self, Write};
-
-use super::summary::frames;
 
 /// Class name of a case's testcase.
 pub fn classname(campaign_id: &str, frame: &str) -> String {
@@ -250,15 +249,24 @@ fn write_suite_head(
 /// suite, a pass per frame writes its testcases, each built, written and dropped in turn, so
 /// memory does not grow with the number of cases.
 pub fn write_with(
-    results: &Results,
+    results: &ResultsStream,
     flights: Option<&std::path::Path>,
     w: &mut dyn Write,
 ) -> io::Result<()> {
     let id = &results.campaign.id;
-    let frames = frames(results);
-    let mut suites: Vec<Counts> = vec![Counts::default(); frames.len()];
-    for case in &results.cases {
-        if let Some(k) = frames.iter().position(|f| *f == case.frame) {
+    // Frames in order of first appearance, and each one's counts.
+    let mut frames: Vec<String> = Vec::new();
+    let mut suites: Vec<Counts> = Vec::new();
+    for case in results.cases() {
+        let k = match frames.iter().position(|f| *f == case.frame) {
+            Some(k) => k,
+            None => {
+                frames.push(case.frame.clone());
+                suites.push(Counts::default());
+                frames.len() - 1
+            }
+        };
+        {
             let c = &mut suites[k];
             c.tests += 1;
             match case.verdict {
@@ -318,8 +326,8 @@ pub fn write_with(
             ("catalog", meta.catalog.as_str()),
         ];
         write_suite_head(w, &name, *counts, &props, true)?;
-        for case in results.cases.iter().filter(|c| c.frame == *frame) {
-            write_test_case(w, &test_case(id, case, flights))?;
+        for case in results.cases().filter(|c| c.frame == *frame) {
+            write_test_case(w, &test_case(id, &case, flights))?;
         }
         w.write_all(b"    </testsuite>\n")?;
     }
@@ -336,9 +344,9 @@ pub fn write_with(
 
 /// The testcases of what is not one case (the `<campaign id>.campaign` suite): gated Monte
 /// Carlo families, searches, run-level failures.
-fn campaign_cases(results: &Results) -> Vec<TestCase> {
+fn campaign_cases(results: &ResultsStream) -> Vec<TestCase> {
     let id = &results.campaign.id;
-    let outcome = crate::results::outcome::Outcome::of(results);
+    let outcome = crate::results::outcome::Outcome::of_stream(results);
     let classname = format!("{id}.campaign");
     let mut cases = Vec::new();
     let failing = |message: &str, kind: &str, text: &str| {
@@ -576,7 +584,7 @@ pub fn properties(case: &CaseResult) -> Vec<(String, String)> {
 mod tests {
     use super::*;
     use crate::results::sample;
-    use crate::results::{GateFailure, SafetyLevel};
+    use crate::results::{GateFailure, Results, SafetyLevel};
 
     /// A PX4 rig case names the firmware and the files kept from PX4, so a CI that shows
     /// only junit.xml points at PX4's console and ULog.
@@ -668,7 +676,7 @@ mod tests {
 
     fn written(r: &Results) -> String {
         let mut out = Vec::new();
-        write_with(r, None, &mut out).unwrap();
+        write_with(&ResultsStream::from(r.clone()), None, &mut out).unwrap();
         String::from_utf8(out).unwrap()
     }
 

@@ -22,9 +22,11 @@ mod text;
 
 use crate::results::Results;
 use crate::results::fmea::Scale;
+use crate::results::stream::ResultsStream;
 use sha2::{Digest, Sha256};
 use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// File names of the outputs, in the order [`write_all`] returns them.
 pub const JUNIT_FILE: &str = "junit.xml";
@@ -105,14 +107,19 @@ pub fn write_all(results: &Results, out_dir: &Path) -> io::Result<Vec<PathBuf>> 
         bytes: bytes.len(),
     };
     drop(bytes);
-    write_all_digested(results, &digest, out_dir)
+    write_all_digested(&in_memory(results), &digest, out_dir)
+}
+
+/// Results in memory as the reporters read them (a copy of the cases).
+fn in_memory(results: &Results) -> Arc<ResultsStream> {
+    Arc::new(ResultsStream::from(results.clone()))
 }
 
 /// [`write_all`] for results whose file was just written, given that file's digest (what
-/// [`crate::results::Results::write_to_dir`] returns): neither reads the file back nor holds its bytes, so
-/// `rflysat run` reports without a second copy of the results in memory.
+/// [`crate::results::Results::write_to_dir`] returns): neither reads the file back whole nor
+/// holds its bytes, so `rflysat run` reports from a pass at a time over its cases.
 pub fn write_all_digested(
-    results: &Results,
+    results: &Arc<ResultsStream>,
     results_digest: &crate::results::WrittenDigest,
     out_dir: &Path,
 ) -> io::Result<Vec<PathBuf>> {
@@ -158,13 +165,13 @@ pub fn write_all_compared(
     baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Vec<PathBuf>> {
     let digest = certification::Digest::of(RESULTS_FILE, results_json);
-    write_digested(results, digest, opts, baseline, out_dir)
+    write_digested(&in_memory(results), digest, opts, baseline, out_dir)
 }
 
 /// [`write_all_compared`] given the results file's digest instead of its bytes (which the
 /// caller need not keep while the reports are written).
 pub fn write_all_compared_digested(
-    results: &Results,
+    results: &Arc<ResultsStream>,
     results_digest: certification::Digest,
     out_dir: &Path,
     opts: &ReportOptions,
@@ -177,7 +184,7 @@ pub fn write_all_compared_digested(
 /// time: junit.xml case by case ([`junit::write_with`]), each other file dropped once
 /// written, so no two reports are in memory together. Returns the paths.
 fn write_digested(
-    results: &Results,
+    results: &Arc<ResultsStream>,
     results_digest: certification::Digest,
     opts: &ReportOptions,
     baseline: Option<html::Baseline<'_>>,
@@ -302,12 +309,12 @@ pub fn render_all_compared(
     baseline: Option<html::Baseline<'_>>,
 ) -> io::Result<Rendered> {
     let digest = certification::Digest::of(RESULTS_FILE, results_json);
-    render_digested(results, digest, opts, baseline)
+    render_digested(&in_memory(results), digest, opts, baseline)
 }
 
 /// [`render_all_compared`] given the results file's digest instead of its bytes.
 fn render_digested(
-    results: &Results,
+    results: &Arc<ResultsStream>,
     results_digest: certification::Digest,
     opts: &ReportOptions,
     baseline: Option<html::Baseline<'_>>,
@@ -319,7 +326,7 @@ fn render_digested(
 
 /// Renders every output into `sink`, in the order they are written.
 fn render_into(
-    results: &Results,
+    results: &Arc<ResultsStream>,
     results_digest: certification::Digest,
     opts: &ReportOptions,
     baseline: Option<html::Baseline<'_>>,
@@ -327,7 +334,8 @@ fn render_into(
 ) -> io::Result<()> {
     let flights = opts.flights_dir.as_deref();
     let junit = sink.put(JUNIT_FILE, &mut |w| junit::write_with(results, flights, w))?;
-    let table = fmea::FmeaTable::from_results(results, opts.fmea_scale);
+    results.check()?;
+    let table = fmea::FmeaTable::from_stream(results, opts.fmea_scale);
     let fmea_csv = sink.put(FMEA_CSV_FILE, &mut |w| {
         w.write_all(table.to_csv().as_bytes())
     })?;
@@ -357,7 +365,8 @@ fn render_into(
         certification::write_markdown(&cert, w).map_err(io::Error::other)
     })?;
     sink.swap_last_two();
-    Ok(())
+    // A pass that met a file changed since it was read ended early: the reports are wrong.
+    results.check()
 }
 
 /// The bytes `rflysat run` writes for `results` ([`Results::write_json`]).

@@ -23,9 +23,12 @@ pub struct CredibilitySummary {
 
 impl CredibilitySummary {
     /// The summary over a run's cases; `None` when no case has a credibility entry.
-    pub fn of(cases: &[CaseResult]) -> Option<CredibilitySummary> {
+    pub fn of<C: std::borrow::Borrow<CaseResult>>(
+        cases: impl IntoIterator<Item = C>,
+    ) -> Option<CredibilitySummary> {
         let mut s = CredibilitySummary::default();
         for r in cases {
+            let r = r.borrow();
             let Some(c) = r.assessment.as_ref().and_then(|a| a.credibility.as_ref()) else {
                 continue;
             };

@@ -14,6 +14,7 @@ pub mod hold;
 pub mod montecarlo;
 pub mod outcome;
 pub mod search;
+pub mod stream;
 pub mod twin;
 
 /// Vocabulary of the campaign and case that results carry, re-exported so that reporters name
@@ -518,14 +519,6 @@ pub fn write_results_file(
         Ok(())
     })?;
     digest.ok_or_else(|| std::io::Error::other("results.json: nothing was written"))
-}
-
-/// Reads a results file through a buffer (its text is never held whole). For a file this
-/// program wrote; a user's file goes through the slice parser, whose error positions the
-/// diagnostics cite.
-pub fn read_results_file(path: &std::path::Path) -> std::io::Result<Results> {
-    let f = std::io::BufReader::new(std::fs::File::open(path)?);
-    serde_json::from_reader(f).map_err(std::io::Error::other)
 }
 
 impl Results {

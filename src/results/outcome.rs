@@ -13,9 +13,11 @@
 //! seed.
 
 use super::montecarlo::FamilyResult;
-use super::{Results, Verdict};
+use super::stream::ResultsStream;
+use super::{CampaignMeta, CaseResult, Results, Verdict};
 use crate::basics::diag::{EXIT_GATE_FAILED, EXIT_INFRA, EXIT_OK};
 use serde::Serialize;
+use std::borrow::Borrow;
 
 /// How many cases got each verdict, and how many were planned but not reported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -33,20 +35,25 @@ pub struct VerdictCounts {
 
 impl VerdictCounts {
     pub fn of(results: &Results) -> VerdictCounts {
-        let mut c = VerdictCounts {
-            total: results.cases.len(),
-            ..Default::default()
-        };
-        for r in &results.cases {
-            match r.verdict {
+        Self::of_cases(&results.campaign, results.cases.iter())
+    }
+
+    /// The counts of a pass over the cases of results run for `meta`.
+    pub fn of_cases<C: Borrow<CaseResult>>(
+        meta: &CampaignMeta,
+        cases: impl Iterator<Item = C>,
+    ) -> VerdictCounts {
+        let mut c = VerdictCounts::default();
+        for r in cases {
+            c.total += 1;
+            match r.borrow().verdict {
                 Verdict::Pass => c.pass += 1,
                 Verdict::Fail => c.fail += 1,
                 Verdict::Error => c.error += 1,
                 Verdict::RigError => c.rig_error += 1,
             }
         }
-        let meta = &results.campaign;
-        c.not_run = meta.cases_selected.saturating_sub(results.cases.len());
+        c.not_run = meta.cases_selected.saturating_sub(c.total);
         c.filtered_out = meta.cases_in_campaign.saturating_sub(meta.cases_selected);
         c
     }
@@ -167,13 +174,60 @@ fn shards(spec: &str) -> Option<(Vec<u64>, u64, bool)> {
     Some((ks, n, merged))
 }
 
+/// The results but their cases.
+struct Parts<'a> {
+    campaign: &'a CampaignMeta,
+    searches: &'a [super::search::SearchResult],
+    monte_carlo: &'a [FamilyResult],
+    twin: Option<&'a super::twin::TwinSummary>,
+}
+
 impl Outcome {
     /// The outcome of `results`, from the results alone.
     pub fn of(results: &Results) -> Outcome {
-        let counts = VerdictCounts::of(results);
-        let meta = &results.campaign;
+        Self::of_parts(
+            Parts {
+                campaign: &results.campaign,
+                searches: &results.searches,
+                monte_carlo: &results.monte_carlo,
+                twin: results.twin.as_ref(),
+            },
+            results.cases.iter(),
+        )
+    }
+
+    /// [`Outcome::of`] results whose cases are read a pass at a time.
+    pub fn of_stream(results: &ResultsStream) -> Outcome {
+        Self::of_parts(
+            Parts {
+                campaign: &results.campaign,
+                searches: &results.searches,
+                monte_carlo: &results.monte_carlo,
+                twin: results.twin.as_ref(),
+            },
+            results.cases(),
+        )
+    }
+
+    /// The outcome of one pass over the cases and the rest of the results.
+    fn of_parts<C: Borrow<CaseResult>>(
+        results: Parts<'_>,
+        cases: impl Iterator<Item = C>,
+    ) -> Outcome {
+        let meta = results.campaign;
+        let mut counts = VerdictCounts::default();
+        let mut rig_error = false;
         let mut failures = Vec::new();
-        for c in &results.cases {
+        for c in cases {
+            let c = c.borrow();
+            counts.total += 1;
+            match c.verdict {
+                Verdict::Pass => counts.pass += 1,
+                Verdict::Fail => counts.fail += 1,
+                Verdict::Error => counts.error += 1,
+                Verdict::RigError => counts.rig_error += 1,
+            }
+            rig_error |= c.verdict == Verdict::RigError;
             match c.verdict {
                 Verdict::Pass => {}
                 Verdict::Fail => {
@@ -203,12 +257,14 @@ impl Outcome {
             }
         }
 
+        counts.not_run = meta.cases_selected.saturating_sub(counts.total);
+        counts.filtered_out = meta.cases_in_campaign.saturating_sub(meta.cases_selected);
         let shard = meta.shard.as_deref().and_then(shards);
         let is_single_shard = shard.as_ref().is_some_and(|(_, _, merged)| !merged);
         let mut deferred = Vec::new();
         let mut families_gated = 0;
         let mut families_failed = 0;
-        for f in &results.monte_carlo {
+        for f in results.monte_carlo {
             let Some(bound) = f.max_crash_rate_upper else {
                 continue;
             };
@@ -258,7 +314,7 @@ impl Outcome {
         }
 
         let mut searches_failed = 0;
-        for s in &results.searches {
+        for s in results.searches {
             if s.status != "found" {
                 searches_failed += 1;
                 failures.push(Failure {
@@ -285,7 +341,7 @@ impl Outcome {
                 ),
             ));
         }
-        let missing = meta.cases_in_campaign.saturating_sub(results.cases.len());
+        let missing = meta.cases_in_campaign.saturating_sub(counts.total);
         match &shard {
             Some((present, n, true)) => {
                 let absent: Vec<String> = (1..=*n)
@@ -316,7 +372,7 @@ impl Outcome {
         // The twin comparison is evidence, not a gate; but a twin flight that gave no evidence
         // is reported, never dropped from the agreement silently.
         let mut twin_rig_error = false;
-        if let Some(t) = &results.twin {
+        if let Some(t) = results.twin {
             for r in &t.cases {
                 for (who, key, side) in
                     [("built-in", "builtin", &r.builtin), ("PX4", "px4", &r.px4)]
@@ -344,8 +400,7 @@ impl Outcome {
             }
         }
 
-        let code = if twin_rig_error || results.cases.iter().any(|c| c.verdict == Verdict::RigError)
-        {
+        let code = if twin_rig_error || rig_error {
             EXIT_INFRA
         } else if !failures.is_empty() {
             EXIT_GATE_FAILED
