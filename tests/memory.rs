@@ -88,16 +88,25 @@ matrix:
     )
 }
 
-/// Flies `n` short cases on 2 jobs and returns run.json's `peak_rss_loaded_mb` and
-/// `peak_rss_mb`: the process's peak resident memory once the campaign is loaded, expanded and
-/// planned, and when run.json is written (the flying and results.json included, the reports
-/// not).
-fn run_peaks_mb(n: usize) -> (f64, f64) {
+/// Peak resident memory of a run, MB, by phase.
+struct Peaks {
+    /// run.json's `peak_rss_loaded_mb`: once the campaign is loaded, expanded and planned.
+    loaded: f64,
+    /// run.json's `peak_rss_mb`: when run.json is written (the flying and results.json
+    /// included, the reports not).
+    flown: f64,
+    /// The whole process, reports included (the kernel's `ru_maxrss` of the child).
+    whole: f64,
+}
+
+/// Flies `n` short cases on 2 jobs and returns the run's peaks.
+fn run_peaks_mb(n: usize) -> Peaks {
     let dir = tempfile::tempdir().unwrap();
     let campaign = dir.path().join("c.yaml");
     std::fs::write(&campaign, short_campaign(n)).unwrap();
     let out = dir.path().join("out");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rflysat"))
+    let stderr = dir.path().join("stderr.txt");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rflysat"))
         .args(["run", campaign.to_str().unwrap(), "--jobs", "2", "--quiet"])
         .args([
             "--no-ulog",
@@ -106,14 +115,24 @@ fn run_peaks_mb(n: usize) -> (f64, f64) {
             "--out",
             out.to_str().unwrap(),
         ])
-        .output()
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(&stderr).unwrap())
+        .spawn()
         .unwrap();
+    // wait4, not `Child::wait`: it gives this child's own resource usage (other tests of
+    // this binary run children of their own at the same time).
+    let mut status = 0;
+    // SAFETY: a zeroed rusage is a valid value for the kernel to fill in.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: the pid is our own child's, not yet waited for; both pointers are valid.
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as libc::pid_t, "wait4 on the run");
+    let code = libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status));
     // Exit 1: a case fell (a gate outcome, not a failure of the run).
     assert!(
-        matches!(o.status.code(), Some(0 | 1)),
-        "rflysat run of {n} cases: {:?}\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
+        matches!(code, Some(0 | 1)),
+        "rflysat run of {n} cases: status {status}\n{}",
+        std::fs::read_to_string(&stderr).unwrap_or_default()
     );
     let results = std::fs::read_to_string(out.join("results.json")).unwrap();
     assert_eq!(
@@ -131,7 +150,12 @@ fn run_peaks_mb(n: usize) -> (f64, f64) {
             .as_f64()
             .unwrap_or_else(|| panic!("run.json's {k} (Linux /proc): {run}"))
     };
-    (mb("peak_rss_loaded_mb"), mb("peak_rss_mb"))
+    Peaks {
+        loaded: mb("peak_rss_loaded_mb"),
+        flown: mb("peak_rss_mb"),
+        // Linux reports ru_maxrss in KiB.
+        whole: usage.ru_maxrss as f64 / 1024.0,
+    }
 }
 
 #[test]
@@ -146,8 +170,8 @@ fn flying_keeps_no_record_per_case() {
         eprintln!("skipped: no /proc (run.json records no peak RSS)");
         return;
     }
-    let (small_loaded, small) = run_peaks_mb(400);
-    let (large_loaded, large) = run_peaks_mb(4000);
+    let (s, l) = (run_peaks_mb(400), run_peaks_mb(4000));
+    let (small_loaded, small, large_loaded, large) = (s.loaded, s.flown, l.loaded, l.flown);
     let added = |loaded: f64, peak: f64| peak - loaded;
     let per_case_kb = (added(large_loaded, large) - added(small_loaded, small)) * 1024.0 / 3600.0;
     eprintln!(
@@ -251,5 +275,35 @@ fn the_reports_keep_no_record_per_case() {
         per_case < 650.0,
         "writing the reports holds {per_case:.0} bytes a case ({small} bytes at 1,000 cases, \
          {large} at 10,000): they keep something of every record"
+    );
+}
+
+#[test]
+fn a_whole_run_grows_by_less_than_the_goals_budget_per_case() {
+    // Issue 18's goal is 100,000 cases under 150 MB of peak RSS: above the ~10 MB any run
+    // holds (the binary, the allocator, a frame), that is 1.4 KB a case for everything that
+    // grows with the campaign, the loaded cases, the flying and the reports together. The
+    // whole run's peak (reports included) must grow by less than that from 1,000 to 4,000
+    // cases (both above report.html's 500 cases shown in full). Before the reporters read the cases a pass at a time and the selection stopped
+    // copying every case, the reports alone held ~2.5 KB a case and the loading ~1.9 KB.
+    if !std::path::Path::new("/proc/self/status").exists() {
+        eprintln!("skipped: no /proc (run.json records no peak RSS)");
+        return;
+    }
+    let (s, l) = (run_peaks_mb(1000), run_peaks_mb(4000));
+    let kb = |a: f64, b: f64| (b - a) * 1024.0 / 3000.0;
+    let (loaded, whole) = (kb(s.loaded, l.loaded), kb(s.whole, l.whole));
+    eprintln!(
+        "peak RSS loaded / flown / whole run: {:.1} / {:.1} / {:.1} MB at 1,000 cases, \
+         {:.1} / {:.1} / {:.1} MB at 4,000: {loaded:.2} KB a case loaded, {whole:.2} KB a case \
+         for the whole run",
+        s.loaded, s.flown, s.whole, l.loaded, l.flown, l.whole
+    );
+    assert!(
+        whole < 1.4,
+        "the whole run's peak grows by {whole:.2} KB a case ({:.1} MB at 1,000 cases, {:.1} MB \
+         at 4,000; loaded {loaded:.2} KB a case): 100,000 cases would not fit in 150 MB",
+        s.whole,
+        l.whole
     );
 }

@@ -127,14 +127,23 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         .map(Shard::parse)
         .transpose()
         .map_err(Failure::invalid)?;
-    let select = |c: &Campaign| -> Vec<Case> {
+    // The positions of the selected cases: the cases themselves are copied only for a
+    // filtered or sharded run (below), never for the usual run of every case.
+    let select = |c: &Campaign| -> Vec<usize> {
         c.cases
             .iter()
-            .filter(|c| filter.matches(c) && shard.is_none_or(|s| s.contains(c)))
-            .cloned()
+            .enumerate()
+            .filter(|(_, c)| filter.matches(c) && shard.is_none_or(|s| s.contains(c)))
+            .map(|(i, _)| i)
             .collect()
     };
     let mut selected = select(&campaign);
+    let picked = |c: &Campaign, at: &[usize]| -> Vec<Case> {
+        at.iter().filter_map(|&i| c.cases.get(i)).cloned().collect()
+    };
+    fn of<'a>(c: &'a Campaign, at: &[usize]) -> Vec<&'a Case> {
+        at.iter().filter_map(|&i| c.cases.get(i)).collect()
+    }
     if selected.is_empty() && shard.is_none() && campaign.searches.is_empty() {
         return Err(Failure::invalid(format!(
             "{}: the filter selects none of the campaign's {} cases",
@@ -143,11 +152,12 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         )));
     }
     if !req.twin {
-        check_rigs(&campaign, &selected)
+        check_rigs(&campaign, &of(&campaign, &selected))
             .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
     }
-    let hil_only =
-        !req.twin && !selected.is_empty() && selected.iter().all(|c| c.mode == Mode::Hil);
+    let hil_only = !req.twin
+        && !selected.is_empty()
+        && of(&campaign, &selected).iter().all(|c| c.mode == Mode::Hil);
     let jobs = req.jobs.unwrap_or_else(|| {
         if hil_only {
             // Each rig flies one case at a time: more workers would only wait.
@@ -166,7 +176,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         let inst = super::twin::TwinInstances::claim(jobs).map_err(Failure::infra)?;
         campaign = super::twin::twin_campaign(&campaign, inst.rigs());
         selected = select(&campaign);
-        check_rigs(&campaign, &selected)
+        check_rigs(&campaign, &of(&campaign, &selected))
             .map_err(|m| Failure::invalid(format!("{}: {m}", req.campaign.display())))?;
         Some(inst)
     } else {
@@ -179,7 +189,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         drop(selected);
         std::borrow::Cow::Borrowed(&campaign.cases)
     } else {
-        std::borrow::Cow::Owned(selected)
+        std::borrow::Cow::Owned(picked(&campaign, &selected))
     };
     let out = req
         .out
@@ -575,7 +585,7 @@ fn resume_plan(out: &Path, journal_key: &str, selected: &[Case]) -> Vec<String> 
 /// Plan-time checks of HIL cases against the rigs (exit 2 before anything flies): a pinned
 /// rig must exist and support the case's fault kinds; an unpinned case needs at least one
 /// rig that supports them (an empty `supports` list means every simulator-side kind).
-fn check_rigs(campaign: &Campaign, selected: &[Case]) -> Result<(), String> {
+fn check_rigs(campaign: &Campaign, selected: &[&Case]) -> Result<(), String> {
     let names = || {
         let n: Vec<&str> = campaign.rigs.iter().map(|r| r.name.as_str()).collect();
         if n.is_empty() {

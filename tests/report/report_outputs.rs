@@ -339,8 +339,9 @@ fn a_malformed_results_file_is_reported_with_its_position_and_exit_code_2() {
 
 #[test]
 fn reports_from_the_digest_of_the_results_just_written_equal_those_from_the_file() {
-    // `rflysat run` reports from the digest `write_to_dir` returns, without reading
-    // results.json back: the reports must be those `write_all` makes from the file.
+    // `rflysat run` reports from the digest `write_to_dir` returns, reading the cases back a
+    // pass at a time from the file: the reports must be those `write_all` makes from the
+    // results in memory.
     let results = report_fixture::results();
     let a = tempfile::tempdir().unwrap();
     let digest = results.write_to_dir(a.path()).unwrap();
@@ -349,7 +350,11 @@ fn reports_from_the_digest_of_the_results_just_written_equal_those_from_the_file
     assert_eq!(digest.bytes, on_disk.len());
     let b = tempfile::tempdir().unwrap();
     std::fs::write(b.path().join("results.json"), &on_disk).unwrap();
-    let from_digest = report::write_all_digested(&results, &digest, a.path()).unwrap();
+    let streamed = std::sync::Arc::new(
+        rflysat::results::stream::ResultsStream::open(&a.path().join("results.json")).unwrap(),
+    );
+    assert!(streamed.streams(), "the written file is read line by line");
+    let from_digest = report::write_all_digested(&streamed, &digest, a.path()).unwrap();
     report::write_all(&results, b.path()).unwrap();
     assert_eq!(from_digest.len(), 5);
     for p in &from_digest {
