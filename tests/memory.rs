@@ -106,6 +106,8 @@ fn run_peaks_mb(n: usize) -> Peaks {
     std::fs::write(&campaign, short_campaign(n)).unwrap();
     let out = dir.path().join("out");
     let stderr = dir.path().join("stderr.txt");
+    // Reaped by wait4 below (which `Child` does not know of).
+    #[allow(clippy::zombie_processes)]
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_rflysat"))
         .args(["run", campaign.to_str().unwrap(), "--jobs", "2", "--quiet"])
         .args([

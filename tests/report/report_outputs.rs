@@ -341,7 +341,7 @@ fn a_malformed_results_file_is_reported_with_its_position_and_exit_code_2() {
 fn reports_from_the_digest_of_the_results_just_written_equal_those_from_the_file() {
     // `rflysat run` reports from the digest `write_to_dir` returns, reading the cases back a
     // pass at a time from the file: the reports must be those `write_all` makes from the
-    // results in memory.
+    // same results read whole.
     let results = report_fixture::results();
     let a = tempfile::tempdir().unwrap();
     let digest = results.write_to_dir(a.path()).unwrap();
@@ -355,7 +355,9 @@ fn reports_from_the_digest_of_the_results_just_written_equal_those_from_the_file
     );
     assert!(streamed.streams(), "the written file is read line by line");
     let from_digest = report::write_all_digested(&streamed, &digest, a.path()).unwrap();
-    report::write_all(&results, b.path()).unwrap();
+    // What the file holds (event logs and plots live in the per-case files, not in it).
+    let read_back: rflysat::results::Results = serde_json::from_slice(&on_disk).unwrap();
+    report::write_all(&read_back, b.path()).unwrap();
     assert_eq!(from_digest.len(), 5);
     for p in &from_digest {
         let name = p.file_name().unwrap();
