@@ -736,16 +736,7 @@ impl TryFrom<ResultsFile> for Results {
                 Ok(c)
             })
             .collect::<Result<Vec<_>, String>>()?;
-        let monte_carlo = f
-            .monte_carlo
-            .into_iter()
-            .map(|mut m| {
-                if m.case_ids.is_empty() {
-                    m.case_ids = montecarlo::seed_ids(&m);
-                }
-                m
-            })
-            .collect();
+        let monte_carlo = montecarlo::with_seed_ids(f.monte_carlo);
         Ok(Results {
             campaign: f.campaign,
             cases,

@@ -40,6 +40,20 @@ pub fn seed_ids(f: &FamilyResult) -> Vec<String> {
         .collect()
 }
 
+/// The families as read from a results file, each with its members' ids: a `seeds:`
+/// family's are left out of the file ([`seed_ids`] gives them back).
+pub fn with_seed_ids(families: Vec<FamilyResult>) -> Vec<FamilyResult> {
+    families
+        .into_iter()
+        .map(|mut f| {
+            if f.case_ids.is_empty() {
+                f.case_ids = seed_ids(&f);
+            }
+            f
+        })
+        .collect()
+}
+
 /// Monte Carlo aggregate of one case family.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FamilyResult {

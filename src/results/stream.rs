@@ -217,16 +217,7 @@ impl ResultsStream {
         if sets_used.iter().any(|i| *i >= tail.fault_sets.len()) {
             return Ok(None);
         }
-        let monte_carlo = tail
-            .monte_carlo
-            .into_iter()
-            .map(|mut m| {
-                if m.case_ids.is_empty() {
-                    m.case_ids = montecarlo::seed_ids(&m);
-                }
-                m
-            })
-            .collect();
+        let monte_carlo = montecarlo::with_seed_ids(tail.monte_carlo);
         Ok(Some(ResultsStream {
             campaign,
             searches: tail.searches,
@@ -260,23 +251,13 @@ impl ResultsStream {
     /// the file, or copied from memory). A pass that fails (the file changed since it was
     /// opened) ends early and records why ([`ResultsStream::check`]).
     pub fn cases(&self) -> Cases<'_> {
-        Cases {
-            stream: self,
-            reader: None,
-            line: String::new(),
-            next: 0,
-        }
+        Pass::over(self)
     }
 
     /// [`ResultsStream::cases`] of a shared stream, owning what it needs (for template
     /// values, which outlive any borrow).
     pub fn cases_owned(self: &Arc<Self>) -> OwnedCases {
-        OwnedCases {
-            stream: self.clone(),
-            reader: None,
-            line: String::new(),
-            next: 0,
-        }
+        Pass::over(self.clone())
     }
 
     /// The error a pass met, if any.
@@ -352,15 +333,32 @@ impl ResultsStream {
     }
 }
 
-/// A pass over the cases ([`ResultsStream::cases`]).
-pub struct Cases<'a> {
-    stream: &'a ResultsStream,
+/// A pass over the cases of the stream `S` holds (a borrow or an `Arc`).
+pub struct Pass<S> {
+    stream: S,
     reader: Option<std::io::BufReader<std::fs::File>>,
     line: String,
     next: usize,
 }
 
-impl Iterator for Cases<'_> {
+/// A pass over the cases ([`ResultsStream::cases`]).
+pub type Cases<'a> = Pass<&'a ResultsStream>;
+
+/// A pass over the cases of a shared stream ([`ResultsStream::cases_owned`]).
+pub type OwnedCases = Pass<Arc<ResultsStream>>;
+
+impl<S: std::ops::Deref<Target = ResultsStream>> Pass<S> {
+    fn over(stream: S) -> Self {
+        Pass {
+            stream,
+            reader: None,
+            line: String::new(),
+            next: 0,
+        }
+    }
+}
+
+impl<S: std::ops::Deref<Target = ResultsStream>> Iterator for Pass<S> {
     type Item = CaseResult;
     fn next(&mut self) -> Option<CaseResult> {
         let c = self
@@ -370,29 +368,8 @@ impl Iterator for Cases<'_> {
         Some(c)
     }
     fn size_hint(&self) -> (usize, Option<usize>) {
-        (
-            0,
-            Some(self.stream.count - self.next.min(self.stream.count)),
-        )
-    }
-}
-
-/// A pass over the cases of a shared stream ([`ResultsStream::cases_owned`]).
-pub struct OwnedCases {
-    stream: Arc<ResultsStream>,
-    reader: Option<std::io::BufReader<std::fs::File>>,
-    line: String,
-    next: usize,
-}
-
-impl Iterator for OwnedCases {
-    type Item = CaseResult;
-    fn next(&mut self) -> Option<CaseResult> {
-        let c = self
-            .stream
-            .read(&mut self.reader, &mut self.line, self.next)?;
-        self.next += 1;
-        Some(c)
+        let count = self.stream.count;
+        (0, Some(count - self.next.min(count)))
     }
 }
 
