@@ -122,31 +122,62 @@ pub fn parse_all<T: serde::de::DeserializeOwned>(
     keep: &[&str],
     collections: &[&str],
 ) -> Result<T, Vec<Diagnostic>> {
+    split_errors::<T>(text, file, keep, collections).map_err(|s| s.errors)
+}
+
+/// What [`split_errors`] found in a file that does not parse.
+struct Split<'t> {
+    /// Every type error, one per failing item, in file order (or the syntax error alone).
+    errors: Vec<Diagnostic>,
+    /// The file's lines, its units (see [`item_units`]) and whether each unit failed alone;
+    /// `None` when the YAML is malformed or the file too large to split.
+    items: Option<(Vec<&'t str>, Vec<(usize, usize, usize)>, Vec<bool>)>,
+}
+
+/// [`parse_all`]'s work, keeping which units failed so [`parse_all_partial`] can leave them
+/// out without parsing each of them a second time.
+fn split_errors<'t, T: serde::de::DeserializeOwned>(
+    text: &'t str,
+    file: &Path,
+    keep: &[&str],
+    collections: &[&str],
+) -> Result<T, Split<'t>> {
     let first = match parse::<T>(text, file) {
         Ok(v) => return Ok(v),
         Err(d) => d,
     };
     let well_formed = serde_saphyr::from_str::<serde::de::IgnoredAny>(text).is_ok();
     if !well_formed || text.len() > MAX_SPLIT_BYTES {
-        return Err(vec![first]);
+        return Err(Split {
+            errors: vec![first],
+            items: None,
+        });
     }
+    let (lines, kept, units) = item_units(text, keep, collections);
     let mut all = vec![first];
-    for masked in item_texts(text, keep, collections) {
-        if let Err(d) = parse::<T>(&masked, file) {
-            let artefact = d.message.contains("alias")
-                || d.message.contains("anchor")
-                || keep
-                    .iter()
-                    .any(|k| d.message.starts_with(&format!("missing field `{k}`")));
-            if !artefact {
-                all.push(d);
-            }
+    let mut failed = Vec::with_capacity(units.len());
+    for unit in &units {
+        let Err(d) = parse::<T>(&unit_text(&lines, &kept, unit), file) else {
+            failed.push(false);
+            continue;
+        };
+        failed.push(true);
+        let artefact = d.message.contains("alias")
+            || d.message.contains("anchor")
+            || keep
+                .iter()
+                .any(|k| d.message.starts_with(&format!("missing field `{k}`")));
+        if !artefact {
+            all.push(d);
         }
     }
     let mut seen = std::collections::BTreeSet::new();
     all.retain(|d| seen.insert((d.line, d.col, d.message.clone())));
     all.sort_by_key(|d| (d.line, d.col));
-    Err(all)
+    Err(Split {
+        errors: all,
+        items: Some((lines, units, failed)),
+    })
 }
 
 /// What [`parse_all_partial`] could read of a file with type errors.
@@ -168,59 +199,54 @@ pub struct Partial<T> {
 
 /// [`parse_all`], and then the file again without every item that had a type error, so the
 /// caller can check the values of the rest (and leave out what depends on a removed item).
-/// `Ok` when the whole file parses.
+/// `Ok` when the whole file parses. Each item is parsed alone once, for both.
 pub fn parse_all_partial<T: serde::de::DeserializeOwned>(
     text: &str,
     file: &Path,
     keep: &[&str],
     collections: &[&str],
 ) -> Result<T, Partial<T>> {
-    let errors = match parse_all::<T>(text, file, keep, collections) {
+    let split = match split_errors::<T>(text, file, keep, collections) {
         Ok(v) => return Ok(v),
-        Err(e) => e,
+        Err(s) => s,
     };
     let mut partial = Partial {
         rest: None,
         rest_text: String::new(),
-        errors,
+        errors: split.errors,
         removed_sections: Vec::new(),
         removed_names: Vec::new(),
     };
-    let well_formed = serde_saphyr::from_str::<serde::de::IgnoredAny>(text).is_ok();
-    if !well_formed || text.len() > MAX_SPLIT_BYTES {
+    let Some((lines, units, failed)) = split.items else {
         return Err(partial);
-    }
-    let (lines, kept, units) = item_units(text, keep, collections);
+    };
     let mut blank = vec![false; lines.len()];
-    for (u, masked) in units.iter().zip(unit_texts(&lines, &kept, &units)) {
-        if parse::<T>(&masked, file).is_err() {
-            let &(h, a, b) = u;
-            let key = lines[h].split(':').next().unwrap_or("").trim().to_string();
-            if a == h {
-                partial.removed_sections.push(key);
-                blank[h..b].iter_mut().for_each(|x| *x = true);
-                continue;
-            }
-            blank[a..b].iter_mut().for_each(|x| *x = true);
-            let first = lines[a].trim_start().trim_start_matches('-').trim_start();
-            let name = if lines[a].trim_start().starts_with('-') {
-                // `- {id: X, …}` or `- id: X`.
-                let body = first.trim_start_matches('{');
-                body.split(',').find_map(|kv| {
-                    let (k, v) = kv.split_once(':')?;
-                    matches!(k.trim(), "id" | "name").then(|| {
-                        v.trim()
-                            .trim_end_matches('}')
-                            .trim()
-                            .trim_matches(|c| c == '"' || c == '\'')
-                            .to_string()
-                    })
-                })
-            } else {
-                first.split(':').next().map(|k| k.trim().to_string())
-            };
-            partial.removed_names.extend(name.filter(|n| !n.is_empty()));
+    for (&(h, a, b), _) in units.iter().zip(&failed).filter(|(_, f)| **f) {
+        let key = lines[h].split(':').next().unwrap_or("").trim().to_string();
+        if a == h {
+            partial.removed_sections.push(key);
+            blank[h..b].iter_mut().for_each(|x| *x = true);
+            continue;
         }
+        blank[a..b].iter_mut().for_each(|x| *x = true);
+        let first = lines[a].trim_start().trim_start_matches('-').trim_start();
+        let name = if lines[a].trim_start().starts_with('-') {
+            // `- {id: X, …}` or `- id: X`.
+            let body = first.trim_start_matches('{');
+            body.split(',').find_map(|kv| {
+                let (k, v) = kv.split_once(':')?;
+                matches!(k.trim(), "id" | "name").then(|| {
+                    v.trim()
+                        .trim_end_matches('}')
+                        .trim()
+                        .trim_matches(|c| c == '"' || c == '\'')
+                        .to_string()
+                })
+            })
+        } else {
+            first.split(':').next().map(|k| k.trim().to_string())
+        };
+        partial.removed_names.extend(name.filter(|n| !n.is_empty()));
     }
     // Nothing found to leave out: the errors are not in one item (or the file is too large
     // to split), so nothing else can be checked.
@@ -239,27 +265,17 @@ pub fn parse_all_partial<T: serde::de::DeserializeOwned>(
     Err(partial)
 }
 
-/// The texts [`parse_all`] parses: one per item, every other item's lines blanked.
-fn item_texts(text: &str, keep: &[&str], collections: &[&str]) -> Vec<String> {
-    let (lines, kept, units) = item_units(text, keep, collections);
-    unit_texts(&lines, &kept, &units)
-}
-
-/// One text per unit: the unit (with its section header) and the kept lines, the rest blank.
-fn unit_texts(lines: &[&str], kept: &[bool], units: &[(usize, usize, usize)]) -> Vec<String> {
-    units
-        .iter()
-        .map(|&(h, a, b)| {
-            let mut out = String::new();
-            for (i, l) in lines.iter().enumerate() {
-                if kept[i] || i == h || (a..b).contains(&i) {
-                    out.push_str(l);
-                }
-                out.push('\n');
-            }
-            out
-        })
-        .collect()
+/// The text one unit is parsed from: the unit (with its section header) and the kept lines,
+/// every other line blank.
+fn unit_text(lines: &[&str], kept: &[bool], &(h, a, b): &(usize, usize, usize)) -> String {
+    let mut out = String::new();
+    for (i, l) in lines.iter().enumerate() {
+        if kept[i] || i == h || (a..b).contains(&i) {
+            out.push_str(l);
+        }
+        out.push('\n');
+    }
+    out
 }
 
 /// The file's lines, which of them every text keeps, and its units: (section header line,
