@@ -150,6 +150,16 @@ impl Default for Rates {
     }
 }
 
+impl Rates {
+    /// The period of something run at `hz` in this simulation, µs: at least one physics step
+    /// and a whole number of them (the loop runs on physics steps).
+    pub fn period_us(&self, hz: f64) -> u64 {
+        let dt_us = (1e6 / self.physics_hz).round().max(1.0);
+        let want_us = (1e6 / hz).round().max(dt_us);
+        ((want_us / dt_us).round().max(1.0) * dt_us) as u64
+    }
+}
+
 /// The site the vehicle flies at (gravity, magnetic field, GPS origin).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]

@@ -1,6 +1,7 @@
 //! MAVLink HIL link input: the frame decoder fed in chunks (the first byte picks the chunk
 //! size), then the simulator side's handling of every decoded message: actuator decoding for
-//! SITL and HITL rigs, PX4 mode names, version and text fields. The same bytes in one piece
+//! SITL and HITL rigs, PX4 mode names, version and text fields, PX4's STATUSTEXT chunks
+//! joined into lines (one frame every 50 ms of simulated time). The same bytes in one piece
 //! must decode to the same frames (a chunk boundary never decides what is a frame; only the
 //! stream going quiet does).
 #![no_main]
@@ -38,7 +39,12 @@ fuzz_target!(|data: &[u8]| {
         whole.iter().map(|f| f.header.sequence).collect::<Vec<_>>(),
         "chunked and whole decoding differ"
     );
-    for f in &frames {
+    let mut joiner = messages::StatusTextJoiner::default();
+    let mut lines = Vec::new();
+    let mut chunk_bytes = 0;
+    for (i, f) in frames.iter().enumerate() {
+        let t_s = i as f64 * 0.05;
+        lines.extend(joiner.stale(t_s));
         match &f.msg {
             MavMessage::HIL_ACTUATOR_CONTROLS(m) => {
                 for kind in [RigKind::Sitl, RigKind::Hitl] {
@@ -57,8 +63,15 @@ fuzz_target!(|data: &[u8]| {
             }
             MavMessage::STATUSTEXT(t) => {
                 let _ = messages::char_text(&t.text[..]);
+                chunk_bytes += t.text.len();
+                lines.extend(joiner.push(t, t_s));
             }
             _ => {}
         }
     }
+    lines.extend(joiner.take());
+    // Every line is text the chunks carried, trimmed and not empty, in the order it began.
+    assert!(lines.iter().map(|l| l.text.len()).sum::<usize>() <= 3 * chunk_bytes);
+    assert!(lines.iter().all(|l| !l.text.is_empty() && l.text.trim() == l.text));
+    assert!(lines.windows(2).all(|w| w[0].t_s <= w[1].t_s));
 });

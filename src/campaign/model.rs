@@ -489,8 +489,9 @@ pub struct Rig {
     /// never hang a run). Default: connect_timeout_s + 60 + 20 × the case's max_time_s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub case_timeout_s: Option<f64>,
-    /// HIL_SENSOR rate, Hz, rounded to whole physics steps. Default: 250 for PX4 (the
-    /// IMU_INTEG_RATE PX4 sets for simulators), the case's rate loop for `builtin`.
+    /// HIL_SENSOR rate, Hz, rounded to whole physics steps. Default: for PX4 250 (the
+    /// IMU_INTEG_RATE PX4 sets for simulators) or the rate loop's rate if that is slower; the
+    /// rate loop's rate for `builtin`. A PX4 rig's may not exceed `rates.rate_loop_hz`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor_rate_hz: Option<f64>,
     /// `host:port` of the autopilot's ground-station UDP port, for commands,

@@ -227,11 +227,7 @@ pub fn rig_sensor_period_us(rig: &Rig, case: &Case) -> u64 {
     });
     match rate {
         None => sensor_period_us(case),
-        Some(hz) => {
-            let dt_us = (1e6 / case.rates.physics_hz).round().max(1.0);
-            let want_us = (1e6 / hz).round().max(dt_us);
-            ((want_us / dt_us).round().max(1.0) * dt_us) as u64
-        }
+        Some(hz) => case.rates.period_us(hz),
     }
 }
 
@@ -246,9 +242,7 @@ pub fn attempt_timeout(rig: &Rig, case: &Case) -> Duration {
 /// HIL_SENSOR period for a case: the rate loop's period, at least one physics step and a
 /// whole number of them, µs.
 pub fn sensor_period_us(case: &Case) -> u64 {
-    let dt_us = (1e6 / case.rates.physics_hz).round().max(1.0);
-    let want_us = (1e6 / case.rates.rate_loop_hz).round().max(dt_us);
-    ((want_us / dt_us).round().max(1.0) * dt_us) as u64
+    case.rates.period_us(case.rates.rate_loop_hz)
 }
 
 /// Fly `case` once on `rig`, an autopilot started outside rflysat: build the simulator,

@@ -385,6 +385,31 @@ fn unknown_traces_rigs_and_hil_without_rigs_are_errors() {
 }
 
 #[test]
+fn a_px4_rig_sending_sensors_faster_than_the_rate_loop_is_refused_at_its_line() {
+    let campaign = |rate_loop_hz: f64, autopilot: &str, sensor: &str| {
+        format!(
+            "name: t\nid: t\ndefaults: {{rates: {{rate_loop_hz: {rate_loop_hz}}}}}\nsequences:\n  s: [arm, {{wait: {{s: 1}}}}]\ncases:\n  - {{id: C1, frame: feisi-fs-x200, sequence: s, mode: hil}}\nrigs:\n  - {{name: px4, autopilot: {autopilot}, transport: tcp, address: 'localhost:4560'{sensor}}}\n"
+        )
+    };
+    // 250 Hz of HIL_SENSOR against a 66.7 Hz IMU: three frames in four without a gyro sample.
+    let e = errors(&campaign(66.7, "px4", ", sensor_rate_hz: 250"));
+    assert!(
+        e.iter().any(|m| m.contains(":9:")
+            && m.contains("rig `px4`: sensor_rate_hz 250 Hz is faster than the rate loop")
+            && m.contains("expected at most 66.7 Hz")),
+        "{e:?}"
+    );
+    // At the rate loop's rate, slower, or left to the default: accepted.
+    parse(&campaign(66.7, "px4", ", sensor_rate_hz: 66.7"));
+    parse(&campaign(500.0, "px4", ", sensor_rate_hz: 250"));
+    parse(&campaign(66.7, "px4", ""));
+    // Rounded to whole physics steps first: 67 Hz and 66.7 Hz are both 15 ms at 1 kHz.
+    parse(&campaign(66.7, "px4", ", sensor_rate_hz: 67"));
+    // The built-in autopilot on a rig takes every frame.
+    parse(&campaign(66.7, "builtin", ", sensor_rate_hz: 250"));
+}
+
+#[test]
 fn a_sequence_longer_than_max_time_is_an_error() {
     let e = errors(
         "name: t\nid: t\ndefaults: {max_time_s: 10}\nsequences:\n  s: [arm, {wait: {s: 11}}]\ncases:\n  - {id: C1, frame: feisi-fs-x200, sequence: s}\n",

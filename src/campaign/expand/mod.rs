@@ -201,7 +201,7 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
     }
 
     // Rigs.
-    let rigs = resolve_rigs(&mut cx, &file.rigs);
+    let rigs = resolve_rigs(&mut cx, &file.rigs, &rates);
     if let Some(p) = &d.params {
         cases::check_params(&mut cx, p, &p.value, "defaults");
     }

@@ -2,7 +2,10 @@
 
 use super::*;
 
-pub(super) fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>]) -> Vec<Rig> {
+/// `rates` are the campaign's: a PX4 rig may not send HIL_SENSOR faster than the rate loop
+/// samples the IMU (lockstep PX4 answers only a frame with a new gyro sample and would wait
+/// out the step time-out on every other one).
+pub(super) fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>], rates: &Rates) -> Vec<Rig> {
     let mut out: Vec<Rig> = Vec::new();
     for r in rigs {
         let v = &r.value;
@@ -84,6 +87,24 @@ pub(super) fn resolve_rigs(cx: &mut Ctx, rigs: &[At<Rig>]) -> Vec<Rig> {
             cx.err(
                 r,
                 format!("rig `{}`: sensor_rate_hz must be in (0, 10000] Hz", v.name),
+            );
+        }
+        if let Some(hz) = v.sensor_rate_hz
+            && hz.is_finite()
+            && hz > 0.0
+            && v.autopilot == Autopilot::Px4
+            && rates.period_us(hz) < rates.period_us(rates.rate_loop_hz)
+        {
+            cx.err(
+                r,
+                format!(
+                    "rig `{}`: sensor_rate_hz {hz} Hz is faster than the rate loop \
+                     (rates.rate_loop_hz {} Hz), which samples the IMU: PX4 in lockstep \
+                     answers only a HIL_SENSOR with a new gyro sample and would wait out the \
+                     step time-out on the others; expected at most {} Hz, or leave it out \
+                     (PX4 rigs default to 250 Hz or the rate loop's rate if slower)",
+                    v.name, rates.rate_loop_hz, rates.rate_loop_hz
+                ),
             );
         }
         if let Some(a) = &v.command_address
