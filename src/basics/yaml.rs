@@ -131,6 +131,7 @@ struct Split<'t> {
     errors: Vec<Diagnostic>,
     /// The file's lines, its units (see [`item_units`]) and whether each unit failed alone;
     /// `None` when the YAML is malformed or the file too large to split.
+    #[allow(clippy::type_complexity)]
     items: Option<(Vec<&'t str>, Vec<(usize, usize, usize)>, Vec<bool>)>,
 }
 
