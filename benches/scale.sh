@@ -6,7 +6,10 @@
 # its share of the flying time (goal < 10 %), the time `rflysat report` takes to regenerate the
 # reports alone, the sizes of results.json / report.html / junit.xml / flights/, and how long
 # headless Chromium takes to load report.html (when chromium is installed).
+# The Chromium figure is the page's own clock (performance.now() from navigation start) at the
+# load event and at the first frame after it, so the browser's start-up is not counted.
 # Usage: benches/scale.sh [N (default 100000, a multiple of 20)] [--no-ulog]
+# RFLYSAT_BIN=path measures that binary instead of building this checkout's.
 # Disk: each case's ULog is ~0.5-0.7 MB; use --no-ulog for 100,000 cases unless ~60 GB are free.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,8 +17,12 @@ n=${1:-100000}
 shift || true
 extra=("$@")
 if [ $((n % 20)) -ne 0 ]; then echo "N must be a multiple of 20" >&2; exit 2; fi
-cargo build --release --quiet
-bin=$PWD/target/release/rflysat
+if [ -n "${RFLYSAT_BIN:-}" ]; then
+  bin=$(realpath "$RFLYSAT_BIN")
+else
+  cargo build --release --quiet
+  bin=$PWD/target/release/rflysat
+fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 sed -e "s/count: 50, start: 1/count: $((n / 20)), start: 1/" -e "s/^id: bench-1000/id: bench-$n/" \
@@ -51,8 +58,24 @@ EOF
 echo "  peak RSS by phase (run.json): $phases; the rest is the reports"
 echo "  results.json $(size "$tmp/out/results.json"), report.html $(size "$tmp/out/report.html"), junit.xml $(size "$tmp/out/junit.xml"), flights/ $(size "$tmp/out/flights")"
 if command -v chromium >/dev/null 2>&1; then
-  t0=$(date +%s.%N)
-  timeout 120 chromium --headless --no-sandbox --disable-gpu --dump-dom "file://$tmp/out/report.html" > "$tmp/dom.html" 2>/dev/null || true
-  t1=$(date +%s.%N)
-  echo "  headless Chromium: report.html loaded and dumped in $(python3 -c "print(f'{$t1-$t0:.2f}')") s ($(wc -c < "$tmp/dom.html") bytes of DOM)"
+  # A copy of report.html with a few lines that note the page's clock at its load event and at
+  # the next frame (the rows and plots laid out) on the root element, read back from the DOM.
+  python3 - "$tmp/out/report.html" "$tmp/timed.html" <<'EOF'
+import sys
+s = open(sys.argv[1], encoding="utf-8").read()
+probe = ("<script>addEventListener('load',function(){var t=performance.now();"
+         "requestAnimationFrame(function(){var r=document.documentElement;"
+         "r.setAttribute('data-load-ms',t.toFixed(0));"
+         "r.setAttribute('data-frame-ms',performance.now().toFixed(0));});});</script>")
+i = s.rfind("</body>")
+open(sys.argv[2], "w", encoding="utf-8").write(s[:i] + probe + s[i:])
+EOF
+  for run in 1 2 3; do
+    t0=$(date +%s.%N)
+    timeout 120 chromium --headless --no-sandbox --disable-gpu --dump-dom "file://$tmp/timed.html" > "$tmp/dom.html" 2>/dev/null || true
+    t1=$(date +%s.%N)
+    load=$(grep -o 'data-load-ms="[0-9]*"' "$tmp/dom.html" | head -n 1 | tr -dc 0-9)
+    frame=$(grep -o 'data-frame-ms="[0-9]*"' "$tmp/dom.html" | head -n 1 | tr -dc 0-9)
+    echo "  headless Chromium, run $run: load event ${load:-?} ms, first frame after it ${frame:-?} ms (page clock); with the browser's start-up and the DOM dump $(python3 -c "print(f'{$t1-$t0:.2f}')") s ($(wc -c < "$tmp/dom.html") bytes of DOM)"
+  done
 fi
