@@ -201,6 +201,115 @@ mod shared_frame {
     }
 }
 
+/// A part of a case that other cases share: a matrix of 100,000 cases has a handful of fault
+/// lists, sequences, trace lists and parameter sets, and each case holds a pointer to its
+/// own instead of a copy. It behaves as the value it holds: reading goes through `Deref`;
+/// changing it through `DerefMut` changes this case's alone (the value is copied first when
+/// another case shares it, `Arc::make_mut`), so code that edits a case's faults or steps
+/// (searches, the twin's lead-in, tests) needs no care for the others. Serialised as the
+/// value itself: the JSON is that of the plain value.
+#[derive(Debug, Default, PartialEq)]
+pub struct Shared<T>(std::sync::Arc<T>);
+
+impl<T> Shared<T> {
+    pub fn new(value: T) -> Shared<T> {
+        Shared(std::sync::Arc::new(value))
+    }
+    /// Whether `a` and `b` hold the same instance (not merely equal values).
+    pub fn ptr_eq(a: &Shared<T>, b: &Shared<T>) -> bool {
+        std::sync::Arc::ptr_eq(&a.0, &b.0)
+    }
+}
+
+impl<T> Clone for Shared<T> {
+    fn clone(&self) -> Self {
+        Shared(self.0.clone())
+    }
+}
+
+impl<T> std::ops::Deref for Shared<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T: Clone> std::ops::DerefMut for Shared<T> {
+    fn deref_mut(&mut self) -> &mut T {
+        std::sync::Arc::make_mut(&mut self.0)
+    }
+}
+
+/// A shared list equals a list of the same elements (as `Vec`'s comparisons go).
+impl<E: PartialEq<F>, F> PartialEq<Vec<F>> for Shared<Vec<E>> {
+    fn eq(&self, other: &Vec<F>) -> bool {
+        self.0[..] == other[..]
+    }
+}
+
+impl<E: PartialEq<F>, F, const N: usize> PartialEq<[F; N]> for Shared<Vec<E>> {
+    fn eq(&self, other: &[F; N]) -> bool {
+        self.0[..] == other[..]
+    }
+}
+
+impl<T> From<T> for Shared<T> {
+    fn from(value: T) -> Self {
+        Shared::new(value)
+    }
+}
+
+impl<'a, E> IntoIterator for &'a Shared<Vec<E>> {
+    type Item = &'a E;
+    type IntoIter = std::slice::Iter<'a, E>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+impl<'a, E: Clone> IntoIterator for &'a mut Shared<Vec<E>> {
+    type Item = &'a mut E;
+    type IntoIter = std::slice::IterMut<'a, E>;
+    fn into_iter(self) -> Self::IntoIter {
+        std::ops::DerefMut::deref_mut(self).iter_mut()
+    }
+}
+
+impl<T: Serialize> Serialize for Shared<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        T::serialize(&self.0, s)
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Shared<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        T::deserialize(d).map(Shared::new)
+    }
+}
+
+impl<T: JsonSchema> JsonSchema for Shared<T> {
+    fn inline_schema() -> bool {
+        T::inline_schema()
+    }
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        T::schema_name()
+    }
+    fn schema_id() -> std::borrow::Cow<'static, str> {
+        T::schema_id()
+    }
+    fn json_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        T::json_schema(g)
+    }
+}
+
+fn is_empty_list<T>(v: &Shared<Vec<T>>) -> bool {
+    v.is_empty()
+}
+
+fn is_empty_map<K, V>(m: &Shared<std::collections::BTreeMap<K, V>>) -> bool {
+    m.is_empty()
+}
+
 /// One case: a frame, its faults, a control sequence, a seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -215,17 +324,20 @@ pub struct Case {
     #[serde(with = "shared_frame")]
     #[schemars(with = "Frame")]
     pub frame: std::sync::Arc<Frame>,
-    pub faults: Vec<CaseFault>,
-    pub sequence: Vec<Step>,
-    /// The legacy RflySim sequence string, when the case was written that way.
+    /// Shared by the cases of the campaign with the same fault list and sequence.
+    pub faults: Shared<Vec<CaseFault>>,
+    /// Shared by the cases of the campaign with the same fault list and sequence.
+    pub sequence: Shared<Vec<Step>>,
+    /// The legacy RflySim sequence string, when the case was written that way (shared by the
+    /// cases flying that sequence).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub legacy_sequence: Option<String>,
+    pub legacy_sequence: Option<Shared<String>>,
     pub seed: u64,
     pub rates: Rates,
     pub site: Site,
-    /// Requirement/hazard ids this case traces to.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub traces: Vec<String>,
+    /// Requirement/hazard ids this case traces to (shared by the cases with the same list).
+    #[serde(default, skip_serializing_if = "is_empty_list")]
+    pub traces: Shared<Vec<String>>,
     /// Rig name for HIL cases (or a rig pool tag), if pinned.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rig: Option<String>,
@@ -233,8 +345,9 @@ pub struct Case {
     pub max_time_s: f64,
     /// Autopilot parameters by their PX4 names: in SIL the built-in autopilot's
     /// ([`BUILTIN_AUTOPILOT_PARAMS`]); in HIL set on the PX4 rig before arming, over the rig's.
-    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
-    pub params: std::collections::BTreeMap<String, f64>,
+    /// Shared by the cases with the same parameters.
+    #[serde(default, skip_serializing_if = "is_empty_map")]
+    pub params: Shared<std::collections::BTreeMap<String, f64>>,
 }
 
 impl CaseFault {
@@ -267,13 +380,13 @@ impl Case {
                 hash: String::new(),
                 mode: Mode::Sil,
                 frame: frame.into(),
-                faults: vec![],
-                sequence: vec![],
+                faults: Shared::default(),
+                sequence: Shared::default(),
                 legacy_sequence: None,
                 seed: 1,
                 rates: Rates::default(),
                 site: Site::default(),
-                traces: vec![],
+                traces: Shared::default(),
                 rig: None,
                 max_time_s: 60.0,
                 params: Default::default(),
@@ -302,7 +415,7 @@ impl CaseBuilder {
         self
     }
     pub fn sequence(mut self, steps: Vec<Step>) -> Self {
-        self.case.sequence = steps;
+        self.case.sequence = steps.into();
         self
     }
     /// Adds a fault (its index is the next `Step::Inject { fault }` number).

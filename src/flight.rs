@@ -504,7 +504,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         case,
         plant,
         pilot,
-        mission: MissionExecutor::new(case.sequence.clone()),
+        mission: MissionExecutor::new(case.sequence.to_vec()),
         acc,
         sinks,
         slots: vec![SlotState::default(); case.faults.len()],

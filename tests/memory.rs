@@ -309,3 +309,60 @@ fn a_whole_run_grows_by_less_than_the_goals_budget_per_case() {
         l.whole
     );
 }
+
+/// Heap bytes of `n` short cases once loaded (live after the loading), and at the loading's
+/// peak, both above what was live before.
+fn loaded_heap(n: usize) -> (usize, usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.yaml");
+    let text = short_campaign(n);
+    std::fs::write(&path, &text).unwrap();
+    let base = LIVE.with(Cell::get);
+    let (campaign, peak) = peak_of(|| rflysat::campaign::parse_str(&text, &path).unwrap());
+    let live = (LIVE.with(Cell::get) - base).max(0) as usize;
+    assert_eq!(campaign.cases.len(), n);
+    drop(campaign);
+    (live, peak)
+}
+
+#[test]
+fn the_loaded_campaign_shares_what_its_cases_share() {
+    // A case holds its own id, hash, seed, rates and site, and pointers to what it shares
+    // with the other cases of its frame, fault list and sequence: the frame, the fault list,
+    // the steps, the traces and parameters, built once in the expansion. So the loaded
+    // campaign grows by the case's own size (`size_of::<Case>()`) and its id's and hash's
+    // text, under 400 bytes a case; before, each case owned its fault list and steps, which
+    // for these cases are more again (measured below, the test's allocator): a case holding
+    // a copy of them, or of anything else of that size, fails the bound.
+    let (live_s, peak_s) = loaded_heap(1_000);
+    let (live_l, peak_l) = loaded_heap(10_000);
+    let per = |s: usize, l: usize| (l as f64 - s as f64) / 9_000.0;
+    let (live, peak) = (per(live_s, live_l), per(peak_s, peak_l));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.yaml");
+    let one = rflysat::campaign::parse_str(&short_campaign(20), &path).unwrap();
+    let (_, owned) = peak_of(|| {
+        one.cases
+            .iter()
+            .map(|c| ((*c.faults).clone(), (*c.sequence).clone()))
+            .collect::<Vec<_>>()
+    });
+    let owned = owned as f64 / 20.0;
+    let inline = std::mem::size_of::<rflysat::case::Case>();
+    eprintln!(
+        "loaded campaign: {live:.0} bytes a case live, {peak:.0} at the loading's peak; a Case \
+         is {inline} bytes inline; a case's own copy of its fault list and steps would be \
+         {owned:.0} bytes more"
+    );
+    assert!(
+        live < 400.0,
+        "the loaded campaign holds {live:.0} bytes a case ({live_s} bytes at 1,000 cases, \
+         {live_l} at 10,000; a Case is {inline} bytes inline): its cases hold more than their \
+         own id and hash"
+    );
+    assert!(
+        owned > 400.0 - inline as f64,
+        "a case's fault list and steps are {owned:.0} bytes: too small for the bound to see a \
+         case that copies them"
+    );
+}

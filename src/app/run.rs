@@ -184,7 +184,8 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
     };
     let campaign = campaign;
     // Every case selected (no filter, no shard: the usual run): fly the campaign's own list
-    // rather than a copy of it (a case holds its frame, faults and steps: ~2 KB each).
+    // rather than a copy of it (a copied case shares its frame, faults and steps but holds
+    // its own id, hash, rates and site: ~0.3 KB each).
     let selected: std::borrow::Cow<'_, [Case]> = if selected.len() == campaign.cases.len() {
         drop(selected);
         std::borrow::Cow::Borrowed(&campaign.cases)
@@ -382,7 +383,7 @@ pub fn run(req: &RunRequest) -> Result<Outcome, Failure> {
         loaded_rss_mb,
     )
     .map_err(|e| Failure::infra(format!("writing run.json: {e}")))?;
-    // The flying is over: the expanded cases (frame, faults, steps: ~1-2 KB each) and the
+    // The flying is over: the expanded cases (~0.3 KB each, their shared parts once) and the
     // executors go before the reports are rendered, so their memory serves the reporters.
     drop(output);
     drop(exec);

@@ -219,7 +219,8 @@ mod tests {
                 condition: Condition::TimeAtLeast { t_s: 5.0 },
                 timeout_s: 10.0,
             },
-        ];
+        ]
+        .into();
         let (p, lead) = other_flight(&c);
         assert_eq!(lead, 7.0);
         assert_eq!(p.mode, Mode::Hil);

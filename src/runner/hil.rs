@@ -14,7 +14,7 @@
 
 use super::CaseExecutor;
 use super::sil::{
-    SilExecutor, assess_context, case_indices, flight_ulog_sink, keep_detail, result_shell,
+    CaseIndex, SilExecutor, assess_context, flight_ulog_sink, keep_detail, result_shell,
     summary_line, with_assessment, with_error,
 };
 use crate::assess::case::{AssessContext, assess};
@@ -29,7 +29,6 @@ use crate::hil::rig::{
 };
 use crate::results::{CaseResult, Verdict};
 use crate::trace::{Tee, TraceSink};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Attempts per case: the first flight and up to two retries.
@@ -38,7 +37,7 @@ pub const DEFAULT_MAX_ATTEMPTS: usize = 3;
 /// Flies HIL cases of one campaign on its rig pool.
 pub struct HilExecutor<'a> {
     pub campaign: &'a Campaign,
-    index_of: HashMap<String, usize>,
+    index_of: CaseIndex<'a>,
     pool: RigPool,
     pub plots: PlotPolicy,
     pub options: FlightOptions,
@@ -61,7 +60,7 @@ impl<'a> HilExecutor<'a> {
     pub fn new(campaign: &'a Campaign, selected_cases: usize) -> HilExecutor<'a> {
         HilExecutor {
             campaign,
-            index_of: case_indices(campaign),
+            index_of: CaseIndex::new(campaign),
             pool: RigPool::new(campaign.rigs.clone()),
             plots: PlotPolicy::auto(selected_cases),
             options: FlightOptions::for_campaign(campaign),
@@ -151,7 +150,7 @@ impl CaseExecutor for HilExecutor<'_> {
     type Record = CaseResult;
 
     fn execute(&self, case: &Case) -> CaseResult {
-        let index = self.index_of.get(&case.id).copied().unwrap_or(usize::MAX);
+        let index = self.index_of.of(&case.id).unwrap_or(usize::MAX);
         let mut shell = result_shell(index, case);
         let compatible = compatible_rigs(self.pool.rigs(), case);
         if compatible.is_empty() {

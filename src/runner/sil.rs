@@ -13,14 +13,13 @@ use crate::results::Verdict;
 use crate::results::gates;
 use crate::results::{CaseAssessment, CaseResult, FaultSummary};
 use crate::trace::{Tee, TraceSink};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Flies SIL cases of one campaign.
 pub struct SilExecutor<'a> {
     pub campaign: &'a Campaign,
     /// Case id → position in the campaign's expansion.
-    index_of: HashMap<String, usize>,
+    index_of: CaseIndex<'a>,
     pub plots: PlotPolicy,
     pub options: FlightOptions,
     /// Where each flown case's ULog goes (`OUT/flights/`); `None` writes none.
@@ -85,7 +84,7 @@ impl<'a> SilExecutor<'a> {
     pub fn new(campaign: &'a Campaign, selected_cases: usize) -> SilExecutor<'a> {
         SilExecutor {
             campaign,
-            index_of: case_indices(campaign),
+            index_of: CaseIndex::new(campaign),
             plots: PlotPolicy::auto(selected_cases),
             options: FlightOptions::for_campaign(campaign),
             flights_dir: None,
@@ -106,7 +105,7 @@ impl SilExecutor<'_> {
         case: &Case,
         extra: Option<&mut dyn TraceSink>,
     ) -> (CaseResult, Option<FlightOutcome>) {
-        let index = self.index_of.get(&case.id).copied().unwrap_or(usize::MAX);
+        let index = self.index_of.of(&case.id).unwrap_or(usize::MAX);
         let shell = result_shell(index, case);
         let mut sink = ReportSink::new(self.plots);
         // The flown track, only for cases compared with a real log (`credibility:`).
@@ -166,14 +165,35 @@ impl SilExecutor<'_> {
     }
 }
 
-/// Case id → position in the campaign's expansion (results keep campaign order).
-pub fn case_indices(campaign: &Campaign) -> HashMap<String, usize> {
-    campaign
-        .cases
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (c.id.clone(), i))
-        .collect()
+/// Case id → position in the campaign's expansion (results keep campaign order): the
+/// positions sorted by id, searched by halving (8 bytes a case, where a map of the ids held a
+/// copy of each), built when first asked (a run of SIL cases never asks its HIL executor).
+pub struct CaseIndex<'a> {
+    cases: &'a [Case],
+    by_id: std::sync::OnceLock<Vec<usize>>,
+}
+
+impl<'a> CaseIndex<'a> {
+    pub fn new(campaign: &'a Campaign) -> CaseIndex<'a> {
+        CaseIndex {
+            cases: &campaign.cases,
+            by_id: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The position of the case with this id (the last such, should two share it).
+    pub fn of(&self, id: &str) -> Option<usize> {
+        let cases = self.cases;
+        let by_id = self.by_id.get_or_init(|| {
+            let mut v: Vec<usize> = (0..cases.len()).collect();
+            // Stable: cases with the same id stay in campaign order.
+            v.sort_by(|&a, &b| cases[a].id.cmp(&cases[b].id));
+            v
+        });
+        let end = by_id.partition_point(|&i| cases[i].id.as_str() <= id);
+        let i = *by_id.get(end.checked_sub(1)?)?;
+        (cases[i].id == id).then_some(i)
+    }
 }
 
 /// What the assessment of any case of `campaign` needs from the campaign.
@@ -195,7 +215,7 @@ pub fn result_shell(index: usize, case: &Case) -> CaseResult {
         seed: case.seed,
         mode: case.mode,
         frame: case.frame.name.clone(),
-        traces: case.traces.clone(),
+        traces: case.traces.to_vec(),
         faults: case
             .faults
             .iter()
@@ -209,7 +229,7 @@ pub fn result_shell(index: usize, case: &Case) -> CaseResult {
                 penalty_k: f.penalty_k,
             })
             .collect(),
-        legacy_sequence: case.legacy_sequence.clone(),
+        legacy_sequence: case.legacy_sequence.as_deref().cloned(),
         verdict: Verdict::Error,
         gate_failures: vec![],
         error: None,

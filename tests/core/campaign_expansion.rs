@@ -174,7 +174,7 @@ fn the_dataset_campaign_expands_to_the_29_cases_with_their_legacy_sequences() {
     }
     let st001 = &c.cases[0];
     assert_eq!(
-        st001.legacy_sequence.as_deref(),
+        st001.legacy_sequence.as_deref().map(String::as_str),
         Some("2,1;1,1,5;2,3,0,0,-15;1,1,15;2,6,123450,1,0.8;1,1,10")
     );
     assert_eq!(
@@ -437,7 +437,7 @@ fn the_dataset_campaign_sequences_are_exactly_those_of_the_data_set_readme() {
     let ours: Vec<&str> = c
         .cases
         .iter()
-        .filter_map(|k| k.legacy_sequence.as_deref())
+        .filter_map(|k| k.legacy_sequence.as_deref().map(String::as_str))
         .collect();
     assert_eq!(ours.len(), 29);
     assert_eq!(from_readme, ours);
@@ -692,4 +692,112 @@ fn cases_naming_the_same_frame_share_it_and_each_hash_is_the_case_s_own() {
     }
     assert_ne!(c.cases[0].hash, c.cases[1].hash);
     assert_ne!(c.cases[0].hash, c.cases[2].hash);
+}
+
+const SHARING: &str = "
+name: t
+id: t
+defaults: {params: {MC_ROLL_P: 6.5}}
+requirements: [{id: R1, text: r}]
+faults:
+  weak: {kind: motor_efficiency, with: {efficiency: [0.7, 1, 1, 1]}, onset: {at_s: 4}, traces: [R1]}
+  noise: {id: 123544, params: [15], onset: {at_s: 2}}
+sequences:
+  hover: [arm, {takeoff: {alt_m: 3}}, {wait: {s: 6}}]
+  climb: [arm, {takeoff: {alt_m: 5}}, {wait: {s: 6}}]
+matrix:
+  frames: [rflysim-quadx-default, feisi-fs-x200]
+  faults: [weak, noise]
+  sequences: [hover, climb]
+  seeds: {count: 3, start: 1}
+";
+
+#[test]
+fn cases_with_the_same_faults_and_sequence_share_their_lists_and_each_keeps_its_hash() {
+    use rflysat::case::Shared;
+    let c = parse(SHARING);
+    assert_eq!(c.cases.len(), 2 * 2 * 2 * 3);
+    let faults_of = |k: &rflysat::case::Case| {
+        c.cases
+            .iter()
+            .filter(|o| Shared::ptr_eq(&o.faults, &k.faults))
+            .count()
+    };
+    for k in &c.cases {
+        // Same fault names and sequence, any frame and seed: one list in memory.
+        for o in &c.cases {
+            let same = k.faults == o.faults && k.sequence == o.sequence;
+            assert_eq!(
+                Shared::ptr_eq(&k.faults, &o.faults) && Shared::ptr_eq(&k.sequence, &o.sequence),
+                same,
+                "{} and {}",
+                k.id,
+                o.id
+            );
+        }
+        assert_eq!(faults_of(k), 2 * 3, "{}: 2 frames x 3 seeds", k.id);
+        // Traces and parameters: one list for every case that has them.
+        assert!(Shared::ptr_eq(&k.params, &c.cases[0].params));
+        assert_eq!(k.params.get("MC_ROLL_P"), Some(&6.5));
+        assert_eq!(k.traces.is_empty(), !k.id.contains("weak"), "{}", k.id);
+        // The hash is the case's own, from its shared parts.
+        assert_eq!(k.hash, campaign::case_hash(k), "{}", k.id);
+    }
+    // Serialised as the plain values (the JSON of `rflysat cases --json`, the case hash).
+    let k = &c.cases[0];
+    let json = serde_json::to_value(k).unwrap();
+    assert_eq!(json["faults"], serde_json::to_value(&*k.faults).unwrap());
+    assert_eq!(
+        json["sequence"],
+        serde_json::to_value(&*k.sequence).unwrap()
+    );
+    assert_eq!(json["traces"], serde_json::json!(["R1"]));
+    assert_eq!(json["params"], serde_json::json!({"MC_ROLL_P": 6.5}));
+    let back: rflysat::case::Case = serde_json::from_value(json).unwrap();
+    assert_eq!(&back, k);
+}
+
+#[test]
+fn changing_one_case_s_shared_faults_or_steps_leaves_the_others_alone() {
+    let c = parse(SHARING);
+    let (first, second) = (&c.cases[0], &c.cases[1]);
+    assert!(rflysat::case::Shared::ptr_eq(&first.faults, &second.faults));
+    let mut edited = first.clone();
+    edited.faults[0].onset = Trigger::AtTime { t_s: 1.0 };
+    edited.sequence.push(Step::Land);
+    assert_eq!(edited.faults[0].onset, Trigger::AtTime { t_s: 1.0 });
+    assert_eq!(edited.sequence.len(), first.sequence.len() + 1);
+    assert_eq!(first.faults[0].onset, Trigger::AtTime { t_s: 4.0 });
+    assert_eq!(second.faults[0].onset, Trigger::AtTime { t_s: 4.0 });
+    assert_eq!(second.sequence.last(), Some(&Step::Wait { s: 6.0 }));
+    assert_ne!(campaign::case_hash(&edited), first.hash);
+}
+
+#[test]
+fn a_case_sharing_another_s_faults_is_checked_against_its_own_length() {
+    // C1 builds the fault list and steps; C2 shares them but ends before the fault starts
+    // and before the sequence's waiting is over.
+    let text = "
+name: t
+id: t
+faults:
+  weak: {kind: motor_efficiency, with: {efficiency: [0.7, 1, 1, 1]}, onset: {at_s: 4}}
+sequences:
+  hover: [arm, {takeoff: {alt_m: 3}}, {wait: {s: 6}}]
+cases:
+  - {id: C1, frame: feisi-fs-x200, faults: [weak], sequence: hover, max_time_s: 10}
+  - {id: C2, frame: feisi-fs-x200, faults: [weak], sequence: hover, max_time_s: 3}
+";
+    let e = errors(text);
+    assert!(
+        e.iter()
+            .any(|m| m.contains("fault `weak` starts at 4 s, after case `C2` ends (3 s)")),
+        "{e:?}"
+    );
+    assert!(
+        e.iter()
+            .any(|m| m.contains("waits 6 s in total, longer than max_time_s 3 of case `C2`")),
+        "{e:?}"
+    );
+    assert!(!e.iter().any(|m| m.contains("`C1`")), "{e:?}");
 }

@@ -103,7 +103,8 @@ fn commands_wait_while_the_link_is_lost() {
             ned_m: [2.0, 0.0, -5.0],
         },
         Step::Wait { s: 5.0 },
-    ];
+    ]
+    .into();
     let mut sink = MemorySink::default();
     let o = fly(&c, &mut sink).expect("flies");
     assert!(!o.is_fall);

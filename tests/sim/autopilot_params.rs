@@ -50,7 +50,8 @@ fn case_with(params: &[(&str, f64)], rate_hz: f64, fault: FaultKind) -> Case {
     c.params = params
         .iter()
         .map(|(k, v)| (k.to_string(), *v))
-        .collect::<BTreeMap<_, _>>();
+        .collect::<BTreeMap<_, _>>()
+        .into();
     c
 }
 

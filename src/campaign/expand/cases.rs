@@ -118,6 +118,45 @@ pub(super) struct Shared<'a> {
     /// Each frame's canonical JSON for the case hash, computed once per frame. The list holds
     /// the frames themselves, so a pointer in it cannot be reused by another frame.
     pub(super) frame_json: std::cell::RefCell<Vec<(std::sync::Arc<Frame>, std::rc::Rc<str>)>>,
+    /// What the cases share, built once and handed to each case that has it.
+    pub(super) parts: std::cell::RefCell<SharedParts>,
+}
+
+/// The fault list and steps of the cases with the same fault names and sequence (built by
+/// the first of them that has no error), and the distinct trace lists and parameter sets.
+#[derive(Default)]
+pub(super) struct SharedParts {
+    assembled: BTreeMap<(Vec<String>, String), Assembled>,
+    traces: BTreeMap<Vec<String>, crate::case::Shared<Vec<String>>>,
+    /// By each parameter's name and the bits of its value (equal bits, equal value).
+    params: BTreeMap<Vec<(String, u64)>, crate::case::Shared<Params>>,
+}
+
+type Params = BTreeMap<String, f64>;
+
+#[derive(Clone)]
+struct Assembled {
+    faults: crate::case::Shared<Vec<CaseFault>>,
+    sequence: crate::case::Shared<Vec<Step>>,
+}
+
+impl SharedParts {
+    fn traces(&mut self, traces: Vec<String>) -> crate::case::Shared<Vec<String>> {
+        self.traces
+            .entry(traces)
+            .or_insert_with_key(|t| crate::case::Shared::new(t.clone()))
+            .clone()
+    }
+    fn params(&mut self, params: Params) -> crate::case::Shared<Params> {
+        let key = params
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_bits()))
+            .collect();
+        self.params
+            .entry(key)
+            .or_insert_with(|| crate::case::Shared::new(params))
+            .clone()
+    }
 }
 
 impl Shared<'_> {
@@ -262,7 +301,90 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
         return None;
     }
 
-    // Faults: the named ones in order, then those a legacy sequence injects.
+    // Faults and steps depend on the fault names and the sequence alone: once a case with
+    // them is built, the next shares its lists. What depends on the case's own length is
+    // checked for each (the onsets and the waiting against `max_time_s`, in the order the
+    // assembly below checks them; the assembly's other checks passed for the first).
+    let key = (
+        spec.faults
+            .iter()
+            .map(|f| f.value.clone())
+            .collect::<Vec<_>>(),
+        spec.sequence.value.clone(),
+    );
+    let known = sh.parts.borrow().assembled.get(&key).cloned();
+    let assembled = match known {
+        Some(a) => {
+            for (n, t) in &templates {
+                if let Some(OnsetDef::AtS(t_s)) = t.onset.as_ref().map(|o| &o.value)
+                    && *t_s > spec.max_time_s
+                {
+                    cx.err_at(
+                        t.line,
+                        t.col,
+                        format!(
+                            "fault `{n}` starts at {t_s} s, after case `{}` ends ({} s)",
+                            spec.id, spec.max_time_s
+                        ),
+                    );
+                }
+            }
+            a
+        }
+        None => assemble(cx, &spec, &templates, seq),
+    };
+    if seq.wait_s > spec.max_time_s {
+        cx.err(
+            spec.sequence,
+            format!(
+                "sequence `{}` waits {} s in total, longer than max_time_s {} of case `{}`",
+                spec.sequence.value, seq.wait_s, spec.max_time_s, spec.id
+            ),
+        );
+    }
+    let mut traces = spec.traces;
+    for (_, t) in &templates {
+        traces.extend(t.traces.iter().cloned());
+    }
+    let mut seen = BTreeSet::new();
+    traces.retain(|t| seen.insert(t.clone()));
+    if cx.errors.len() > start {
+        return None;
+    }
+    let mut parts = sh.parts.borrow_mut();
+    parts
+        .assembled
+        .entry(key)
+        .or_insert_with(|| assembled.clone());
+    let mut case = Case {
+        id: spec.id,
+        hash: String::new(),
+        mode: spec.mode,
+        frame,
+        faults: assembled.faults,
+        sequence: assembled.sequence,
+        legacy_sequence: seq.legacy.clone(),
+        seed: spec.seed,
+        rates: sh.rates.clone(),
+        site: sh.site.clone(),
+        traces: parts.traces(traces),
+        rig: spec.rig.map(|r| r.value.clone()),
+        max_time_s: spec.max_time_s,
+        params: parts.params(params),
+    };
+    drop(parts);
+    case.hash = hash::case_hash_with_frame(&case, &sh.frame_json(&case.frame));
+    Some(case)
+}
+
+/// The fault list (the named faults in order, then those a legacy sequence injects, each
+/// with its onset and clearing) and the steps of a case, every problem reported.
+fn assemble(
+    cx: &mut Ctx,
+    spec: &CaseSpec,
+    templates: &[(&str, &FaultTemplate)],
+    seq: &SequenceTemplate,
+) -> Assembled {
     let named: Vec<&str> = templates.iter().map(|(n, _)| *n).collect();
     let mut faults: Vec<CaseFault> = templates.iter().map(|(_, t)| t.fault.clone()).collect();
     let n_named = faults.len();
@@ -391,42 +513,10 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
             Some(ClearDef::AfterS(d)) => Trigger::AfterDuration { duration_s: *d },
         };
     }
-    if seq.wait_s > spec.max_time_s {
-        cx.err(
-            spec.sequence,
-            format!(
-                "sequence `{}` waits {} s in total, longer than max_time_s {} of case `{}`",
-                spec.sequence.value, seq.wait_s, spec.max_time_s, spec.id
-            ),
-        );
+    Assembled {
+        faults: faults.into(),
+        sequence: sequence.into(),
     }
-    let mut traces = spec.traces;
-    for (_, t) in &templates {
-        traces.extend(t.traces.iter().cloned());
-    }
-    let mut seen = BTreeSet::new();
-    traces.retain(|t| seen.insert(t.clone()));
-    if cx.errors.len() > start {
-        return None;
-    }
-    let mut case = Case {
-        id: spec.id,
-        hash: String::new(),
-        mode: spec.mode,
-        frame,
-        faults,
-        sequence,
-        legacy_sequence: seq.legacy.clone(),
-        seed: spec.seed,
-        rates: sh.rates.clone(),
-        site: sh.site.clone(),
-        traces,
-        rig: spec.rig.map(|r| r.value.clone()),
-        max_time_s: spec.max_time_s,
-        params,
-    };
-    case.hash = hash::case_hash_with_frame(&case, &sh.frame_json(&case.frame));
-    Some(case)
 }
 
 /// The case's autopilot parameters: `defaults.params` overridden per name by its own, checked.

@@ -222,6 +222,7 @@ pub fn resolve(file: CampaignFile, text: &str, path: &Path) -> Result<Campaign, 
         params: d.params.as_ref(),
         found_frames: Default::default(),
         frame_json: Default::default(),
+        parts: Default::default(),
     };
     let mut cases: Vec<Case> = Vec::new();
     let mut ids: BTreeSet<String> = BTreeSet::new();

@@ -15,7 +15,8 @@ pub(super) enum SeqStep {
 pub(super) struct SequenceTemplate {
     pub(super) steps: Vec<SeqStep>,
     pub(super) implicit: Vec<CaseFault>,
-    pub(super) legacy: Option<String>,
+    /// Shared by every case flying this sequence.
+    pub(super) legacy: Option<crate::case::Shared<String>>,
     pub(super) wait_s: f64,
 }
 
@@ -187,7 +188,7 @@ pub(super) fn resolve_sequence(
     (cx.errors.len() == start_errors).then_some(SequenceTemplate {
         steps,
         implicit,
-        legacy: legacy_text,
+        legacy: legacy_text.map(crate::case::Shared::new),
         wait_s,
     })
 }
