@@ -30,9 +30,10 @@ pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
     let cannot_read = |e: std::io::Error| {
         Failure::invalid(format!("{}: cannot read: {e}", req.results.display()))
     };
-    // The cases stay in the file: each reporter reads them a pass at a time.
-    let results = ResultsStream::open(&req.results)
-        .map(std::sync::Arc::new)
+    // The cases stay in the file: each reporter reads them a pass at a time. The reports
+    // cite the file's digest, hashed as the file is read for its check (never held whole).
+    let (results, digest) = ResultsStream::open_digested(&req.results)
+        .map(|(r, d)| (std::sync::Arc::new(r), d))
         .map_err(|e| match e {
             OpenError::Io(e) => cannot_read(e),
             OpenError::Invalid(e) => Failure::invalid(
@@ -45,9 +46,11 @@ pub fn report(req: &ReportRequest) -> Result<u8, Failure> {
                 .to_string(),
             ),
         })?;
-    // The reports cite the file's digest, hashed as it is read (never held whole).
-    let digest = report::certification::Digest::of_file(report::RESULTS_FILE, &req.results)
-        .map_err(cannot_read)?;
+    let digest = report::certification::Digest {
+        file: report::RESULTS_FILE.to_string(),
+        sha256: digest.sha256,
+        bytes: digest.bytes,
+    };
     let here = || {
         req.results
             .parent()

@@ -37,32 +37,6 @@ impl Digest {
             bytes: bytes.len(),
         }
     }
-
-    /// The digest of the file at `path` (named `file`), hashed as it is read.
-    pub fn of_file(file: &str, path: &std::path::Path) -> std::io::Result<Digest> {
-        use sha2::Digest as _;
-        let mut f = std::fs::File::open(path)?;
-        let mut hasher = sha2::Sha256::new();
-        let mut buf = vec![0u8; 1 << 16];
-        let mut bytes = 0;
-        loop {
-            let n = std::io::Read::read(&mut f, &mut buf)?;
-            if n == 0 {
-                break;
-            }
-            hasher.update(&buf[..n]);
-            bytes += n;
-        }
-        Ok(Digest {
-            file: file.to_string(),
-            sha256: hasher
-                .finalize()
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect(),
-            bytes,
-        })
-    }
 }
 
 /// One case reached from a requirement or hazard.

@@ -103,28 +103,78 @@ fn case_text(line: &str, last: bool) -> Option<&str> {
     }
 }
 
+/// A reader that hashes and counts the bytes read through it.
+struct HashingReader<R> {
+    inner: R,
+    hasher: sha2::Sha256,
+    bytes: usize,
+}
+
+impl<R: std::io::Read> std::io::Read for HashingReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        use sha2::Digest;
+        let n = self.inner.read(buf)?;
+        self.hasher.update(&buf[..n]);
+        self.bytes += n;
+        Ok(n)
+    }
+}
+
+impl<R> HashingReader<R> {
+    fn new(inner: R) -> HashingReader<R> {
+        use sha2::Digest;
+        HashingReader {
+            inner,
+            hasher: sha2::Sha256::new(),
+            bytes: 0,
+        }
+    }
+    fn digest(self) -> super::WrittenDigest {
+        use sha2::Digest;
+        super::WrittenDigest {
+            sha256: self
+                .hasher
+                .finalize()
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect(),
+            bytes: self.bytes,
+        }
+    }
+}
+
 impl ResultsStream {
     /// Opens the results file `path`: its cases stay in the file when it has the writer's
     /// layout (checked in full here), else the whole file is parsed into memory.
     pub fn open(path: &Path) -> Result<ResultsStream, OpenError> {
+        Self::open_digested(path).map(|(s, _)| s)
+    }
+
+    /// [`ResultsStream::open`], and the digest of the file's bytes, hashed as they are read
+    /// for the check (the file is read once for both).
+    pub fn open_digested(path: &Path) -> Result<(ResultsStream, super::WrittenDigest), OpenError> {
         match Self::open_lines(path) {
             Ok(Some(s)) => Ok(s),
             Err(e) if e.kind() != std::io::ErrorKind::InvalidData => Err(OpenError::Io(e)),
             _ => {
                 let bytes = std::fs::read(path).map_err(OpenError::Io)?;
                 let r: Results = serde_json::from_slice(&bytes).map_err(OpenError::Invalid)?;
-                Ok(ResultsStream::from(r))
+                let mut hashed = HashingReader::new(&bytes[..]);
+                std::io::copy(&mut hashed, &mut std::io::sink()).map_err(OpenError::Io)?;
+                Ok((ResultsStream::from(r), hashed.digest()))
             }
         }
     }
 
     /// The line reader: `Ok(None)` (or an `InvalidData` error) when the file is not in the
-    /// writer's layout or a line does not parse; the whole-text parser then decides.
-    fn open_lines(path: &Path) -> std::io::Result<Option<ResultsStream>> {
-        let mut r = std::io::BufReader::new(std::fs::File::open(path)?);
+    /// writer's layout or a line does not parse; the whole-text parser then decides. It reads
+    /// the whole file (a stream is returned only at its end), so its digest is the file's.
+    fn open_lines(path: &Path) -> std::io::Result<Option<(ResultsStream, super::WrittenDigest)>> {
+        type Reader = std::io::BufReader<HashingReader<std::fs::File>>;
+        let mut r: Reader = std::io::BufReader::new(HashingReader::new(std::fs::File::open(path)?));
         let mut line = String::new();
         let mut at: u64 = 0;
-        let mut next = |r: &mut std::io::BufReader<std::fs::File>, line: &mut String| {
+        let mut next = |r: &mut Reader, line: &mut String| {
             line.clear();
             let n = r.read_line(line)?;
             at += n as u64;
@@ -218,19 +268,24 @@ impl ResultsStream {
             return Ok(None);
         }
         let monte_carlo = montecarlo::with_seed_ids(tail.monte_carlo);
-        Ok(Some(ResultsStream {
-            campaign,
-            searches: tail.searches,
-            monte_carlo,
-            twin: tail.twin,
-            cases: Store::File {
-                path: path.to_path_buf(),
-                offset,
-                fault_sets: tail.fault_sets,
+        // At the end of the file (the tail was read to it): every byte went through the hash.
+        let digest = r.into_inner().digest();
+        Ok(Some((
+            ResultsStream {
+                campaign,
+                searches: tail.searches,
+                monte_carlo,
+                twin: tail.twin,
+                cases: Store::File {
+                    path: path.to_path_buf(),
+                    offset,
+                    fault_sets: tail.fault_sets,
+                },
+                count,
+                error: Mutex::new(None),
             },
-            count,
-            error: Mutex::new(None),
-        }))
+            digest,
+        )))
     }
 
     /// Cases in the results.
@@ -473,6 +528,29 @@ mod tests {
         let s = ResultsStream::open(&path).unwrap();
         assert!(!s.streams());
         assert_eq!(s.cases().collect::<Vec<_>>(), r.cases);
+    }
+
+    /// Opening a results file gives the digest of its bytes (what the certification report
+    /// cites), hashed as they are read for the check, in either layout.
+    #[test]
+    fn opening_hashes_the_file_it_reads() {
+        use sha2::Digest;
+        let d = dir("digest");
+        let r = results(5);
+        let written = write(&d, &r);
+        let pretty = d.join("pretty.json");
+        std::fs::write(&pretty, serde_json::to_string_pretty(&r).unwrap()).unwrap();
+        for (path, streams) in [(written, true), (pretty, false)] {
+            let bytes = std::fs::read(&path).unwrap();
+            let (s, digest) = ResultsStream::open_digested(&path).unwrap();
+            assert_eq!(s.streams(), streams);
+            let want: String = sha2::Sha256::digest(&bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            assert_eq!(digest.sha256, want, "{}", path.display());
+            assert_eq!(digest.bytes, bytes.len());
+        }
     }
 
     /// A bad file's error is the whole-text parser's, with its line and column, whether the
