@@ -352,6 +352,20 @@ pub fn outcome_text(c: &CaseResult) -> String {
     }
 }
 
+/// The firmware line of a HIL case whose rig reported its firmware (AUTOPILOT_VERSION).
+fn firmware_line(c: &CaseResult) -> Option<String> {
+    let (Some(rig), Some(run)) = (&c.rig, &c.rig_run) else {
+        return None;
+    };
+    let v = run.firmware_version.as_ref()?;
+    Some(match &run.firmware_git_hash {
+        Some(h) => {
+            format!("HIL: firmware {v} (git {h}) on rig {rig}, as the autopilot reported it")
+        }
+        None => format!("HIL: firmware {v} on rig {rig}, as the autopilot reported it"),
+    })
+}
+
 impl Certification {
     /// Assembles the report. `results_sha256` is the hex SHA-256 of the results file's bytes
     /// (the report id); `digests` are the artifacts' digests (results first).
@@ -367,10 +381,20 @@ impl Certification {
         let outcome = crate::results::outcome::Outcome::of_stream(results);
         let counts = outcome.counts;
 
+        // One pass for every tally of the cases this report keeps (modes, rigs, frames, the
+        // firmware of HIL rigs, the autopilot's files, deviations, effect checks, the cases'
+        // open items, each family's first case, the MTBF table's worst case per mode).
         let mut modes = Vec::new();
         let mut rigs: Vec<String> = Vec::new();
         let mut frames: Vec<String> = Vec::new();
         let mut untraced = 0;
+        let mut firmware: Vec<String> = Vec::new();
+        let mut autopilot_files = Vec::new();
+        let mut deviations = Vec::new();
+        let mut effects = EffectChecks::default();
+        let mut case_items = Vec::new();
+        let mut firsts = FamilyFirsts::of(results);
+        let mut mtbf = MtbfGroups::default();
         for c in results.cases() {
             let m = mode_name(c.mode);
             if !modes.contains(&m) {
@@ -385,6 +409,26 @@ impl Certification {
                 frames.push(c.frame.clone());
             }
             untraced += usize::from(c.traces.is_empty());
+            if let Some(line) = firmware_line(&c)
+                && !firmware.contains(&line)
+            {
+                firmware.push(line);
+            }
+            if let Some(run) = &c.rig_run
+                && !run.artifacts.is_empty()
+            {
+                autopilot_files.push(AutopilotFiles {
+                    case: c.id.clone(),
+                    files: run.artifacts.clone(),
+                });
+            }
+            case_deviations(&c, &mut deviations);
+            effects.add(&c);
+            if let Some(item) = case_open_item(&c) {
+                case_items.push(item);
+            }
+            firsts.add(&c);
+            mtbf.add(c);
         }
         let mut autopilot = Vec::new();
         if modes.contains(&"sil") {
@@ -395,24 +439,7 @@ impl Certification {
         }
         if modes.contains(&"hil") {
             // The firmware each rig reported (AUTOPILOT_VERSION), as recorded per case.
-            let mut seen: Vec<String> = Vec::new();
-            for c in results.cases() {
-                let (Some(rig), Some(run)) = (&c.rig, &c.rig_run) else {
-                    continue;
-                };
-                let Some(v) = &run.firmware_version else {
-                    continue;
-                };
-                let line = match &run.firmware_git_hash {
-                    Some(h) => format!(
-                        "HIL: firmware {v} (git {h}) on rig {rig}, as the autopilot reported it"
-                    ),
-                    None => format!("HIL: firmware {v} on rig {rig}, as the autopilot reported it"),
-                };
-                if !seen.contains(&line) {
-                    seen.push(line);
-                }
-            }
+            let seen = firmware;
             if seen.is_empty() {
                 autopilot.push(
                     "HIL: the autopilot on the rig(s) below; firmware identity: none recorded in the results"
@@ -467,11 +494,10 @@ impl Certification {
 
         let results_rows = PerCase::new(results, results.len(), |c| Some(result_row(c)));
 
-        let families = family_rows(results);
+        let families = family_rows(results, &firsts);
         let searches = search_rows(results);
-        let deviations = deviations(results);
-        let credibility = credibility(results);
-        let open_items = open_items(results, &outcome, fmea, &traceability);
+        let credibility = credibility(&effects);
+        let open_items = open_items(case_items, &outcome, fmea, &traceability);
 
         let seeds = PerCase::new(results, results.len(), |c| Some((c.id.clone(), c.seed)));
         let versions = vec![
@@ -503,7 +529,7 @@ impl Certification {
             ),
         ];
         let requirements = requirement_rows(results, &outcome);
-        let mtbf = mtbf_table(results);
+        let mtbf = mtbf.table(results);
         let conclusion = conclusion(&outcome, results);
         let failures = outcome.failures.iter().map(|f| f.line()).collect();
         let deferred = outcome
@@ -582,16 +608,7 @@ impl Certification {
             measured: meta.assessment.measured_text(),
             counts,
             results: results_rows,
-            autopilot_files: results
-                .cases()
-                .filter_map(|c| {
-                    let run = c.rig_run.as_ref()?;
-                    (!run.artifacts.is_empty()).then(|| AutopilotFiles {
-                        case: c.id.clone(),
-                        files: run.artifacts.clone(),
-                    })
-                })
-                .collect(),
+            autopilot_files,
             families,
             searches,
             passed: outcome.passed(),
@@ -693,65 +710,61 @@ fn requirement_rows(
         .collect()
 }
 
-/// The Eq. 6 table by fault: cases with the same faults are one row, shown by their worst
-/// case (the highest required MTBF in any column); rows worst first, so the table stays one
-/// line per failure mode however many cases (seeds, frames) the campaign flies.
-pub fn mtbf_table(results: &ResultsStream) -> Option<MtbfTable> {
-    use crate::basics::num::hours_text;
-    let meta = &results.campaign;
-    if meta.densities.is_empty() || meta.mitigations.is_empty() {
-        return None;
-    }
-    let mut columns = Vec::new();
-    let mut keys = Vec::new();
-    for d in &meta.densities {
-        for m in &meta.mitigations {
-            columns.push(format!("{} ({} /m²), P_mit {m}", d.name, d.people_per_m2));
-            keys.push((d.name.as_str(), *m));
-        }
-    }
-    let worst = |c: &CaseResult| {
-        c.assessment.as_ref().map_or(f64::NEG_INFINITY, |a| {
-            a.mtbf_required_h
-                .iter()
-                .map(|r| r.hours)
-                .fold(f64::NEG_INFINITY, f64::max)
-        })
-    };
-    // A failure mode is the faults with their effects (two faults of one kind with other
-    // parameters are two rows); the label adds the effects only where names alone are ambiguous.
-    let mode = |c: &CaseResult| -> String {
-        let e: Vec<_> = c
-            .faults
+/// The worst required MTBF of a case (any column).
+fn mtbf_worst(c: &CaseResult) -> f64 {
+    c.assessment.as_ref().map_or(f64::NEG_INFINITY, |a| {
+        a.mtbf_required_h
             .iter()
-            .map(|f| (&f.key, &f.name, &f.effects))
-            .collect();
-        serde_json::to_string(&e).unwrap_or_default()
-    };
-    // Per failure mode: its label, its first case's effects, how many cases, and its worst
-    // case (the last of equal ones, as `max_by` picks).
-    struct Group {
-        mode: String,
-        label: String,
-        effects: String,
-        cases: usize,
-        worst: CaseResult,
-    }
-    let mut groups: Vec<Group> = Vec::new();
-    for c in results.cases().filter(|c| {
-        c.assessment
+            .map(|r| r.hours)
+            .fold(f64::NEG_INFINITY, f64::max)
+    })
+}
+
+/// A failure mode is the faults with their effects (two faults of one kind with other
+/// parameters are two rows); the label adds the effects only where names alone are ambiguous.
+fn failure_mode(c: &CaseResult) -> String {
+    let e: Vec<_> = c
+        .faults
+        .iter()
+        .map(|f| (&f.key, &f.name, &f.effects))
+        .collect();
+    serde_json::to_string(&e).unwrap_or_default()
+}
+
+/// Per failure mode: its label, its first case's effects, how many cases, and its worst
+/// case (the last of equal ones, as `max_by` picks).
+struct MtbfGroup {
+    mode: String,
+    label: String,
+    effects: String,
+    cases: usize,
+    worst: CaseResult,
+}
+
+/// The MTBF table's failure modes, gathered a case at a time (one worst case per mode).
+#[derive(Default)]
+struct MtbfGroups {
+    groups: Vec<MtbfGroup>,
+}
+
+impl MtbfGroups {
+    /// Counts a case with a required MTBF in its failure mode; keeps it if it is the worst.
+    fn add(&mut self, c: CaseResult) {
+        if c.assessment
             .as_ref()
-            .is_some_and(|a| !a.mtbf_required_h.is_empty())
-    }) {
-        let m = mode(&c);
-        match groups.iter_mut().find(|g| g.mode == m) {
+            .is_none_or(|a| a.mtbf_required_h.is_empty())
+        {
+            return;
+        }
+        let m = failure_mode(&c);
+        match self.groups.iter_mut().find(|g| g.mode == m) {
             Some(g) => {
                 g.cases += 1;
-                if worst(&c).total_cmp(&worst(&g.worst)) != std::cmp::Ordering::Less {
+                if mtbf_worst(&c).total_cmp(&mtbf_worst(&g.worst)) != std::cmp::Ordering::Less {
                     g.worst = c;
                 }
             }
-            None => groups.push(Group {
+            None => self.groups.push(MtbfGroup {
                 mode: m,
                 label: fault_list(&c),
                 effects: c
@@ -766,69 +779,89 @@ pub fn mtbf_table(results: &ResultsStream) -> Option<MtbfTable> {
             }),
         }
     }
-    let labels: Vec<String> = groups
-        .iter()
-        .map(|g| {
-            let ambiguous = groups.iter().filter(|x| x.label == g.label).count() > 1;
-            if ambiguous {
-                format!("{} {}", g.label, g.effects)
-            } else {
-                g.label.clone()
+
+    /// The Eq. 6 table by fault: cases with the same faults are one row, shown by their
+    /// worst case (the highest required MTBF in any column); rows worst first, so the table
+    /// stays one line per failure mode however many cases (seeds, frames) the campaign flies.
+    fn table(self, results: &ResultsStream) -> Option<MtbfTable> {
+        use crate::basics::num::hours_text;
+        let meta = &results.campaign;
+        if meta.densities.is_empty() || meta.mitigations.is_empty() {
+            return None;
+        }
+        let mut columns = Vec::new();
+        let mut keys = Vec::new();
+        for d in &meta.densities {
+            for m in &meta.mitigations {
+                columns.push(format!("{} ({} /m²), P_mit {m}", d.name, d.people_per_m2));
+                keys.push((d.name.as_str(), *m));
             }
-        })
-        .collect();
-    if groups.is_empty() {
-        return None;
-    }
-    let mut rows: Vec<(f64, MtbfTableRow)> = groups
-        .into_iter()
-        .zip(labels)
-        .filter_map(|(g, faults)| {
-            let cases = g.cases;
-            let w = &g.worst;
-            let a = w.assessment.as_ref()?;
-            let mut hours = Vec::new();
-            let mut classes = Vec::new();
-            for (d, m) in &keys {
-                match a
-                    .mtbf_required_h
-                    .iter()
-                    .find(|r| r.district == *d && r.mitigation == *m)
-                {
-                    Some(r) => {
-                        hours.push(hours_text(r.hours));
-                        classes.push(match r.passed {
-                            Some(true) => "pass",
-                            Some(false) => "fail",
-                            None => "",
-                        });
-                    }
-                    None => {
-                        hours.push("–".into());
-                        classes.push("");
+        }
+        let groups = self.groups;
+        let labels: Vec<String> = groups
+            .iter()
+            .map(|g| {
+                let ambiguous = groups.iter().filter(|x| x.label == g.label).count() > 1;
+                if ambiguous {
+                    format!("{} {}", g.label, g.effects)
+                } else {
+                    g.label.clone()
+                }
+            })
+            .collect();
+        if groups.is_empty() {
+            return None;
+        }
+        let mut rows: Vec<(f64, MtbfTableRow)> = groups
+            .into_iter()
+            .zip(labels)
+            .filter_map(|(g, faults)| {
+                let cases = g.cases;
+                let w = &g.worst;
+                let a = w.assessment.as_ref()?;
+                let mut hours = Vec::new();
+                let mut classes = Vec::new();
+                for (d, m) in &keys {
+                    match a
+                        .mtbf_required_h
+                        .iter()
+                        .find(|r| r.district == *d && r.mitigation == *m)
+                    {
+                        Some(r) => {
+                            hours.push(hours_text(r.hours));
+                            classes.push(match r.passed {
+                                Some(true) => "pass",
+                                Some(false) => "fail",
+                                None => "",
+                            });
+                        }
+                        None => {
+                            hours.push("–".into());
+                            classes.push("");
+                        }
                     }
                 }
-            }
-            Some((
-                worst(w),
-                MtbfTableRow {
-                    faults,
-                    worst_case: w.id.clone(),
-                    cases,
-                    p_crash: percent(a.p_crash),
-                    k: a.penalty_k.to_string(),
-                    claimed: a.claimed_mtbf_h.map_or_else(|| "–".into(), hours_text),
-                    hours,
-                    classes,
-                },
-            ))
+                Some((
+                    mtbf_worst(w),
+                    MtbfTableRow {
+                        faults,
+                        worst_case: w.id.clone(),
+                        cases,
+                        p_crash: percent(a.p_crash),
+                        k: a.penalty_k.to_string(),
+                        claimed: a.claimed_mtbf_h.map_or_else(|| "–".into(), hours_text),
+                        hours,
+                        classes,
+                    },
+                ))
+            })
+            .collect();
+        rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+        Some(MtbfTable {
+            columns,
+            rows: rows.into_iter().map(|(_, r)| r).collect(),
         })
-        .collect();
-    rows.sort_by(|a, b| b.0.total_cmp(&a.0));
-    Some(MtbfTable {
-        columns,
-        rows: rows.into_iter().map(|(_, r)| r).collect(),
-    })
+    }
 }
 
 /// The overall conclusion, from the gate's outcome: what passed, and everything that did not.
@@ -891,22 +924,33 @@ fn conclusion(outcome: &crate::results::outcome::Outcome, results: &ResultsStrea
     format!("Not passed: {}.", parts.join("; "))
 }
 
-fn family_rows(results: &ResultsStream) -> Vec<FamilyRow> {
-    // The fault list of each family's first case, from one pass.
-    let mut firsts: std::collections::HashMap<&str, Option<String>> = results
-        .monte_carlo
-        .iter()
-        .filter_map(|f| Some((f.case_ids.first()?.as_str(), None)))
-        .collect();
-    if !firsts.is_empty() {
-        for c in results.cases() {
-            if let Some(slot) = firsts.get_mut(c.id.as_str())
-                && slot.is_none()
-            {
-                *slot = Some(fault_list(&c));
-            }
+/// The fault list of each Monte Carlo family's first case, filled case by case.
+struct FamilyFirsts<'a> {
+    firsts: std::collections::HashMap<&'a str, Option<String>>,
+}
+
+impl<'a> FamilyFirsts<'a> {
+    fn of(results: &'a ResultsStream) -> FamilyFirsts<'a> {
+        FamilyFirsts {
+            firsts: results
+                .monte_carlo
+                .iter()
+                .filter_map(|f| Some((f.case_ids.first()?.as_str(), None)))
+                .collect(),
         }
     }
+
+    fn add(&mut self, c: &CaseResult) {
+        if let Some(slot) = self.firsts.get_mut(c.id.as_str())
+            && slot.is_none()
+        {
+            *slot = Some(fault_list(c));
+        }
+    }
+}
+
+fn family_rows(results: &ResultsStream, firsts: &FamilyFirsts) -> Vec<FamilyRow> {
+    let firsts = &firsts.firsts;
     results
         .monte_carlo
         .iter()
@@ -1001,60 +1045,66 @@ fn trace_rows(results: &ResultsStream) -> Vec<TraceRow> {
         .collect()
 }
 
-fn deviations(results: &ResultsStream) -> Vec<Deviation> {
-    let mut out = Vec::new();
-    for c in results.cases() {
-        for a in &c.attempts {
-            out.push(Deviation {
-                case: c.id.clone(),
-                kind: "retry",
-                detail: format!("earlier attempt: {a}"),
-            });
-        }
-        match c.verdict {
-            Verdict::RigError => out.push(Deviation {
-                case: c.id.clone(),
-                kind: "rig error",
-                detail: c.error.clone().unwrap_or_default(),
-            }),
-            Verdict::Error => out.push(Deviation {
-                case: c.id.clone(),
-                kind: "error",
-                detail: c.error.clone().unwrap_or_default(),
-            }),
-            _ => {}
-        }
-        if let Some(a) = &c.assessment
-            && a.fault_effective == Some(false)
-        {
-            let which: Vec<String> = a
-                .effect_checks
-                .iter()
-                .filter(|e| !e.effective)
-                .map(|e| format!("{}: {}", e.kind, e.evidence))
-                .collect();
-            out.push(Deviation {
-                case: c.id.clone(),
-                kind: "ineffective fault",
-                detail: which.join("; "),
-            });
-        }
+/// A case's deviations (retries, errors, ineffective faults), appended to `out`.
+fn case_deviations(c: &CaseResult, out: &mut Vec<Deviation>) {
+    for a in &c.attempts {
+        out.push(Deviation {
+            case: c.id.clone(),
+            kind: "retry",
+            detail: format!("earlier attempt: {a}"),
+        });
     }
-    out
+    match c.verdict {
+        Verdict::RigError => out.push(Deviation {
+            case: c.id.clone(),
+            kind: "rig error",
+            detail: c.error.clone().unwrap_or_default(),
+        }),
+        Verdict::Error => out.push(Deviation {
+            case: c.id.clone(),
+            kind: "error",
+            detail: c.error.clone().unwrap_or_default(),
+        }),
+        _ => {}
+    }
+    if let Some(a) = &c.assessment
+        && a.fault_effective == Some(false)
+    {
+        let which: Vec<String> = a
+            .effect_checks
+            .iter()
+            .filter(|e| !e.effective)
+            .map(|e| format!("{}: {}", e.kind, e.evidence))
+            .collect();
+        out.push(Deviation {
+            case: c.id.clone(),
+            kind: "ineffective fault",
+            detail: which.join("; "),
+        });
+    }
 }
 
-fn credibility(results: &ResultsStream) -> Vec<String> {
+/// How many cases had their faults' effects checked, and in how many every fault acted.
+#[derive(Default)]
+struct EffectChecks {
+    injected: usize,
+    effective: usize,
+}
+
+impl EffectChecks {
+    fn add(&mut self, c: &CaseResult) {
+        if let Some(e) = c.assessment.as_ref().and_then(|a| a.fault_effective) {
+            self.injected += 1;
+            self.effective += usize::from(e);
+        }
+    }
+}
+
+fn credibility(checks: &EffectChecks) -> Vec<String> {
     let mut out = vec![
         "HIL/real-flight credibility (paper Eq. 7): none recorded — results.json carries no simulation-versus-real metrics (see `rflysat credibility`).".to_string(),
     ];
-    let (mut injected, mut effective) = (0, 0);
-    for e in results
-        .cases()
-        .filter_map(|c| c.assessment.and_then(|a| a.fault_effective))
-    {
-        injected += 1;
-        effective += usize::from(e);
-    }
+    let (injected, effective) = (checks.injected, checks.effective);
     if injected == 0 {
         out.push("Fault effect checks: none recorded.".into());
     } else {
@@ -1065,28 +1115,31 @@ fn credibility(results: &ResultsStream) -> Vec<String> {
     out
 }
 
+/// A case's open item: a failed gate, or an error that left no evidence.
+fn case_open_item(c: &CaseResult) -> Option<String> {
+    match c.verdict {
+        Verdict::Fail => {
+            let g: Vec<&str> = c.gate_failures.iter().map(|g| g.gate.as_str()).collect();
+            Some(format!("{}: failed gate(s) {}", c.id, g.join(", ")))
+        }
+        Verdict::Error | Verdict::RigError => Some(format!(
+            "{}: {} — no evidence; rerun after fixing: {}",
+            c.id,
+            c.verdict.as_str(),
+            c.error.as_deref().unwrap_or("(no message)")
+        )),
+        Verdict::Pass => None,
+    }
+}
+
+/// The open items: the cases' own (`case_items`, in campaign order), then the rest.
 fn open_items(
-    results: &ResultsStream,
+    case_items: Vec<String>,
     outcome: &crate::results::outcome::Outcome,
     fmea: &FmeaTable,
     trace: &[TraceRow],
 ) -> Vec<String> {
-    let mut out = Vec::new();
-    for c in results.cases() {
-        match c.verdict {
-            Verdict::Fail => {
-                let g: Vec<&str> = c.gate_failures.iter().map(|g| g.gate.as_str()).collect();
-                out.push(format!("{}: failed gate(s) {}", c.id, g.join(", ")));
-            }
-            Verdict::Error | Verdict::RigError => out.push(format!(
-                "{}: {} — no evidence; rerun after fixing: {}",
-                c.id,
-                c.verdict.as_str(),
-                c.error.as_deref().unwrap_or("(no message)")
-            )),
-            Verdict::Pass => {}
-        }
-    }
+    let mut out = case_items;
     for f in outcome
         .failures
         .iter()

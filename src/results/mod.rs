@@ -691,6 +691,32 @@ struct CaseLineIn {
     fault_set: Option<usize>,
 }
 
+impl CaseLineIn {
+    /// A case's line as [`CaseLineIn`] deserialises it, faster for the lines the writer
+    /// writes: `fault_set`, when given, is the last key (`,"fault_set":N}`), and the case is
+    /// parsed from the line directly (a `CaseResult` ignores the key it does not know), not
+    /// through serde's `flatten`, which buffers the whole line once more. Any other line
+    /// (the key elsewhere or more than once) goes through `flatten` as before.
+    fn parse(text: &str) -> serde_json::Result<CaseLineIn> {
+        const KEY: &str = "\"fault_set\":";
+        // In JSON text `"fault_set":` can only be a key: a quote inside a string is escaped.
+        let fault_set = match text.match_indices(KEY).map(|(i, _)| i).collect::<Vec<_>>()[..] {
+            [] => None,
+            [i] if i > 0 && text[..i].ends_with(',') && text.ends_with('}') => {
+                match serde_json::from_str::<usize>(&text[i + KEY.len()..text.len() - 1]) {
+                    Ok(n) => Some(n),
+                    Err(_) => return serde_json::from_str(text),
+                }
+            }
+            _ => return serde_json::from_str(text),
+        };
+        Ok(CaseLineIn {
+            case: serde_json::from_str(text)?,
+            fault_set,
+        })
+    }
+}
+
 /// results.json as written ([`Results::write_json`]) or as serde writes [`Results`].
 #[derive(Deserialize)]
 struct ResultsFile {

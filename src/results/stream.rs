@@ -208,7 +208,7 @@ impl ResultsStream {
                         None => return Ok(None),
                     },
                 };
-                let Ok(c) = serde_json::from_str::<CaseLineIn>(text) else {
+                let Ok(c) = CaseLineIn::parse(text) else {
                     return Ok(None);
                 };
                 if let Some(i) = c.fault_set {
@@ -361,7 +361,7 @@ impl ResultsStream {
                     r.read_line(line).map_err(|e| e.to_string())?;
                     let text = case_text(line, next + 1 == self.count)
                         .ok_or("a case line is missing or cut")?;
-                    let c: CaseLineIn = serde_json::from_str(text).map_err(|e| e.to_string())?;
+                    let c = CaseLineIn::parse(text).map_err(|e| e.to_string())?;
                     let mut case = c.case;
                     if let Some(i) = c.fault_set {
                         case.faults = fault_sets
@@ -528,6 +528,40 @@ mod tests {
         let s = ResultsStream::open(&path).unwrap();
         assert!(!s.streams());
         assert_eq!(s.cases().collect::<Vec<_>>(), r.cases);
+    }
+
+    /// A case line parses as `CaseLineIn` deserialises it, the writer's `fault_set` last or
+    /// the key anywhere else (then through serde's `flatten`), a bad value an error in both.
+    #[test]
+    fn a_case_line_parses_as_serde_reads_it_wherever_its_fault_set_is() {
+        let d = dir("lines");
+        let text = std::fs::read_to_string(write(&d, &results(5))).unwrap();
+        let lines: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("{\"index\":"))
+            .map(|l| l.strip_suffix(',').unwrap_or(l))
+            .collect();
+        assert!(lines.iter().any(|l| l.ends_with(",\"fault_set\":1}")));
+        let mut variants: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        for l in &lines {
+            if let Some(i) = l.find(",\"fault_set\":") {
+                // The key first, a leading zero, a negative number, the key twice.
+                let (body, set) = (&l[..i], &l[i + 1..l.len() - 1]);
+                variants.push(format!("{{{set},{}}}", &body[1..]));
+                variants.push(format!("{body},\"fault_set\":01}}"));
+                variants.push(format!("{body},\"fault_set\":-1}}"));
+                variants.push(format!("{body},{set},{set}}}"));
+            }
+        }
+        for v in &variants {
+            let fast = CaseLineIn::parse(v).map(|c| (c.case, c.fault_set));
+            let serde = serde_json::from_str::<CaseLineIn>(v).map(|c| (c.case, c.fault_set));
+            match (fast, serde) {
+                (Ok(a), Ok(b)) => assert_eq!(a, b, "{v}"),
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{v}"),
+                (a, b) => panic!("{v}: {a:?} against serde's {b:?}"),
+            }
+        }
     }
 
     /// Opening a results file gives the digest of its bytes (what the certification report
