@@ -579,6 +579,34 @@ pub const BUILTIN_AUTOPILOT_PARAMS: &[BuiltinParam] = &[
         max: 10.0,
         meaning: "accelerometer noise of the position filters, fixed (not raised with the measured variance)",
     },
+    BuiltinParam {
+        name: "EKF2_GPS_P_GATE",
+        unit: "SD",
+        min: 1.0,
+        max: 100.0,
+        meaning: "GPS horizontal position innovation gate (a fix failing it is not fused)",
+    },
+    BuiltinParam {
+        name: "EKF2_GPS_V_GATE",
+        unit: "SD",
+        min: 1.0,
+        max: 100.0,
+        meaning: "GPS velocity innovation gate (a fix failing it is not fused)",
+    },
+    BuiltinParam {
+        name: "EKF2_NOAID_TOUT",
+        unit: "us",
+        min: 500_000.0,
+        max: 10_000_000.0,
+        meaning: "time without GPS position or velocity fusion after which the horizontal estimate is invalid",
+    },
+    BuiltinParam {
+        name: "COM_POS_FS_EPH",
+        unit: "m",
+        min: -1.0,
+        max: 400.0,
+        meaning: "horizontal accuracy limit of a valid position (invalid above 2.5 times it; -1: no check)",
+    },
 ];
 
 /// The entry of `name` in [`BUILTIN_AUTOPILOT_PARAMS`].

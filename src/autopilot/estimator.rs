@@ -9,8 +9,16 @@
 //! * Position/velocity: one two-state Kalman filter per NED axis, driven by the rotated,
 //!   gravity-compensated accelerometer, corrected by GPS position/velocity and (down axis)
 //!   barometric height. Every measurement passes an innovation check (normalised innovation
-//!   squared ≤ gate²); a sensor whose samples keep failing it, stop arriving, freeze, or
-//!   grow noisy is flagged as faulty with the time of detection.
+//!   squared ≤ gate²). A barometer whose samples keep failing it, and any sensor whose samples
+//!   stop arriving, freeze, or grow noisy, is flagged as faulty with the time of detection.
+//! * GPS innovations as PX4's EKF2 treats them (docs/twin.md, "GPS innovation failure"): a fix
+//!   whose horizontal position (both axes together) or velocity (all three axes together)
+//!   fails its gate (`EKF2_GPS_P_GATE`, `EKF2_GPS_V_GATE`) is not fused, and GPS is never
+//!   flagged for it. When neither has been fused for `gps_reset_timeout_s` (EKF2's
+//!   `reset_timeout_max`, 7 s), or the position for twice that, the horizontal position and
+//!   the velocity are reset to the fix. The horizontal estimate is valid while position or
+//!   velocity was fused within `noaid_timeout_s` (`EKF2_NOAID_TOUT`); its accuracy `eph_m` is
+//!   √(σ²_N + σ²_E) of the filters.
 
 use super::filters::Butterworth2;
 use crate::basics::math;
@@ -41,10 +49,20 @@ pub struct EstimatorParams {
     /// accelerometer keeps the weight `accel_sigma_mps2` gives it, as PX4's EKF2 keeps
     /// `EKF2_ACC_NOISE`.
     pub accel_sigma_adaptive: bool,
-    /// Innovation gate in standard deviations.
+    /// Innovation gate of the barometer and the GPS height, in standard deviations.
     pub innovation_gate_sigma: f64,
-    /// Consecutive rejected samples after which a sensor is flagged.
-    pub reject_count_gps: u32,
+    /// GPS horizontal position innovation gate (standard deviations; PX4's
+    /// `EKF2_GPS_P_GATE`, used as at least 1).
+    pub gps_pos_gate_sigma: f64,
+    /// GPS velocity innovation gate (standard deviations; PX4's `EKF2_GPS_V_GATE`, at least 1).
+    pub gps_vel_gate_sigma: f64,
+    /// Time without horizontal position and velocity fusion after which both are reset to
+    /// the GPS fix (s; EKF2's `reset_timeout_max`, a constant 7 s in PX4, no parameter).
+    pub gps_reset_timeout_s: f64,
+    /// Time without horizontal position or velocity fusion after which the horizontal
+    /// estimate is no longer valid (s; PX4's `EKF2_NOAID_TOUT`, given there in µs).
+    pub noaid_timeout_s: f64,
+    /// Consecutive rejected barometer samples after which the barometer is flagged.
     pub reject_count_baro: u32,
     /// Noise-variance thresholds for flagging: accelerometer (m/s²)², gyroscope (rad/s)².
     pub accel_noise_var_limit: f64,
@@ -73,7 +91,10 @@ impl Default for EstimatorParams {
             accel_sigma_mps2: 0.35,
             accel_sigma_adaptive: true,
             innovation_gate_sigma: 5.0,
-            reject_count_gps: 5,
+            gps_pos_gate_sigma: 5.0,
+            gps_vel_gate_sigma: 5.0,
+            gps_reset_timeout_s: 7.0,
+            noaid_timeout_s: 5.0,
             reject_count_baro: 50,
             accel_noise_var_limit: 0.5,
             gyro_noise_var_limit: 0.02,
@@ -206,17 +227,30 @@ impl AxisKf {
     /// Fuses a measurement of state `k` (0 = position, 1 = velocity) with variance `r`.
     /// Returns false (and changes nothing) if the innovation fails the gate.
     fn update(&mut self, k: usize, z: f64, r: f64, gate: f64) -> bool {
-        let y = z - self.x[k];
-        let s = self.p[(k, k)] + r;
-        if y * y > gate * gate * s {
+        if !self.passes(k, z, r, gate) {
             return false;
         }
+        self.fuse(k, z, r);
+        true
+    }
+
+    /// Whether a measurement of state `k` with variance `r` passes the innovation gate
+    /// (normalised innovation squared ≤ gate²).
+    fn passes(&self, k: usize, z: f64, r: f64, gate: f64) -> bool {
+        let y = z - self.x[k];
+        let s = self.p[(k, k)] + r;
+        y * y <= gate * gate * s
+    }
+
+    /// Fuses a measurement of state `k` with variance `r` (no gate).
+    fn fuse(&mut self, k: usize, z: f64, r: f64) {
+        let y = z - self.x[k];
+        let s = self.p[(k, k)] + r;
         let kg = Vector3::new(self.p[(0, k)] / s, self.p[(1, k)] / s, self.p[(2, k)] / s);
         self.x += kg * y;
         self.x[2] = self.x[2].clamp(-BIAS_MAX_MPS2, BIAS_MAX_MPS2);
         let row = Vector3::new(self.p[(k, 0)], self.p[(k, 1)], self.p[(k, 2)]);
         self.p -= kg * row.transpose();
-        true
     }
 
     fn reset(&mut self, k: usize, z: f64, var: f64) {
@@ -237,8 +271,12 @@ pub struct Estimate {
     pub rates_radps: Vector3<f64>,
     pub pos_ned_m: Vector3<f64>,
     pub vel_ned_mps: Vector3<f64>,
-    /// Horizontal position/velocity usable (GPS fused and healthy).
+    /// Horizontal position/velocity usable: GPS not flagged, and its position or velocity
+    /// fused within `noaid_timeout_s` (PX4's `xy_valid`).
     pub horizontal_valid: bool,
+    /// Horizontal position accuracy (m, 1σ): √(σ²_N + σ²_E) of the position filters (PX4's
+    /// `eph`).
+    pub eph_m: f64,
     /// Attitude initialised.
     pub valid: bool,
 }
@@ -264,7 +302,6 @@ pub struct Estimator {
     baro_ref_n: u32,
     home_n: u32,
     on_ground: bool,
-    gps_rejects: u32,
     baro_rejects: u32,
     acc_axis: [Ewv; 3],
     gyro_diff: [Ewv; 3],
@@ -276,7 +313,14 @@ pub struct Estimator {
     last_mag: Vector3<f64>,
     last_gps: (f64, f64),
     flags: SensorFlags,
-    gps_fused_us: Option<u64>,
+    /// First usable fix processed in the air or on the ground (µs): the horizontal filters
+    /// have been started at a fix.
+    gps_started_us: Option<u64>,
+    /// Last fusion (or reset) of the GPS horizontal position and of the GPS velocity (µs).
+    hpos_fused_us: u64,
+    hvel_fused_us: u64,
+    /// Resets of the horizontal position and velocity to the fix after the time-out.
+    gps_resets: u32,
     gps_vel_prev: Option<(u64, Vector3<f64>)>,
     gps_acc_ned: Vector3<f64>,
     gps_acc_us: Option<u64>,
@@ -308,7 +352,6 @@ impl Estimator {
             baro_ref_n: 0,
             home_n: 0,
             on_ground: true,
-            gps_rejects: 0,
             baro_rejects: 0,
             acc_axis: [Ewv::default(); 3],
             gyro_diff: [Ewv::default(); 3],
@@ -320,7 +363,10 @@ impl Estimator {
             last_mag: Vector3::zeros(),
             last_gps: (f64::NAN, f64::NAN),
             flags: SensorFlags::default(),
-            gps_fused_us: None,
+            gps_started_us: None,
+            hpos_fused_us: 0,
+            hvel_fused_us: 0,
+            gps_resets: 0,
             gps_vel_prev: None,
             gps_acc_ned: Vector3::zeros(),
             gps_acc_us: None,
@@ -336,17 +382,25 @@ impl Estimator {
         &self.flags
     }
 
+    /// How many times the horizontal position and velocity were reset to the GPS fix after
+    /// the fusion time-out (`gps_reset_timeout_s`).
+    pub fn gps_resets(&self) -> u32 {
+        self.gps_resets
+    }
+
     pub fn estimate(&self) -> Estimate {
+        let noaid_us = (self.prm.noaid_timeout_s.max(0.0) * 1e6) as u64;
+        let last_aid_us = self.hpos_fused_us.max(self.hvel_fused_us);
         let gps_ok = !self.flags.is_flagged(Sensor::Gps)
-            && self
-                .gps_fused_us
-                .is_some_and(|t| self.now_us.saturating_sub(t) < 1_000_000);
+            && self.gps_started_us.is_some()
+            && self.now_us.saturating_sub(last_aid_us) <= noaid_us;
         Estimate {
             att: self.att,
             rates_radps: self.rates_f,
             pos_ned_m: Vector3::new(self.kf[0].x[0], self.kf[1].x[0], self.kf[2].x[0]),
             vel_ned_mps: Vector3::new(self.kf[0].x[1], self.kf[1].x[1], self.kf[2].x[1]),
             horizontal_valid: gps_ok,
+            eph_m: (self.kf[0].p[(0, 0)] + self.kf[1].p[(0, 0)]).max(0.0).sqrt(),
             valid: self.att_init,
         }
     }
@@ -599,16 +653,26 @@ impl Estimator {
         // The receiver's eph is a conservative (≈2σ) figure.
         let rp = s.eph_m.max(0.1).powi(2);
         let rv = 0.15f64.powi(2);
-        let mut ok = true;
-        ok &= self.kf[0].update(0, n, rp, gate);
-        ok &= self.kf[1].update(0, e, rp, gate);
-        for k in 0..3 {
-            ok &= self.kf[k].update(1, s.vel_ned_mps[k], rv, gate);
+        // As EKF2: the horizontal position is tested as one (both axes pass or neither is
+        // fused), so is the velocity (all three axes); a rejected fix is skipped, no more.
+        let pg = self.prm.gps_pos_gate_sigma.max(1.0);
+        let vg = self.prm.gps_vel_gate_sigma.max(1.0);
+        let pos_pass = self.kf[0].passes(0, n, rp, pg) && self.kf[1].passes(0, e, rp, pg);
+        let vel_pass = (0..3).all(|k| self.kf[k].passes(1, s.vel_ned_mps[k], rv, vg));
+        if pos_pass {
+            self.kf[0].fuse(0, n, rp);
+            self.kf[1].fuse(0, e, rp);
+            self.hpos_fused_us = t_us;
+        }
+        if vel_pass {
+            for k in 0..3 {
+                self.kf[k].fuse(1, s.vel_ned_mps[k], rv);
+            }
+            self.hvel_fused_us = t_us;
         }
         // GPS height: weak, it only bounds baro drift.
         self.kf[2].update(0, d, (3.0 * s.epv_m.max(0.4)).powi(2), gate);
-        if ok {
-            self.gps_rejects = 0;
+        if pos_pass && vel_pass {
             if let Some((tv, v0)) = self.gps_vel_prev {
                 let dt = (t_us.saturating_sub(tv)) as f64 * 1e-6;
                 if dt > 0.0 && dt <= 0.5 {
@@ -618,20 +682,31 @@ impl Estimator {
                 }
             }
             self.gps_vel_prev = Some((t_us, s.vel_ned_mps));
-            self.gps_fused_us = Some(t_us);
-        } else {
-            self.gps_rejects += 1;
-            if self.gps_rejects >= self.prm.reject_count_gps {
-                self.flags
-                    .raise(Sensor::Gps, t_us, FlagReason::Inconsistent);
-            }
         }
-        if self.gps_fused_us.is_none() {
+        if self.gps_started_us.is_none() {
             // First fix: start the horizontal filter at the fix.
             self.kf[0].reset(0, n, rp);
             self.kf[1].reset(0, e, rp);
-            self.gps_fused_us = Some(t_us);
+            self.hpos_fused_us = t_us;
+            self.hvel_fused_us = t_us;
+        } else {
+            // EKF2's reset after the fusion time-out: neither position nor velocity fused
+            // for the time-out, or the position for twice it.
+            let reset_us = (self.prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
+            let pos_out = t_us.saturating_sub(self.hpos_fused_us);
+            let vel_out = t_us.saturating_sub(self.hvel_fused_us);
+            if (pos_out > reset_us && vel_out > reset_us) || pos_out > 2 * reset_us {
+                self.kf[0].reset(0, n, rp);
+                self.kf[1].reset(0, e, rp);
+                for k in 0..3 {
+                    self.kf[k].reset(1, s.vel_ned_mps[k], rv);
+                }
+                self.hpos_fused_us = t_us;
+                self.hvel_fused_us = t_us;
+                self.gps_resets += 1;
+            }
         }
+        self.gps_started_us = Some(t_us);
     }
 }
 
@@ -698,6 +773,138 @@ mod tests {
         }
         assert!(e.flags().is_flagged(Sensor::Accel));
         assert_eq!(e.flags().reason(Sensor::Accel), Some(FlagReason::Noisy));
+    }
+
+    /// A vehicle at rest, 2 s on the ground then in the air: IMU at 500 Hz, GPS at 10 Hz from
+    /// `fix(t_s)` (north offset of the fix, m; north velocity of the fix, m/s).
+    /// Returns the estimator after `end_s` and, for every GPS sample in the air, (t_s,
+    /// horizontal_valid, north position estimate, GPS flagged).
+    fn hover_with_gps(
+        prm: EstimatorParams,
+        end_s: f64,
+        fix: impl Fn(f64) -> (f64, f64),
+    ) -> (Estimator, Vec<(f64, bool, f64, bool)>) {
+        let g = prm.gravity_mps2;
+        let mut e = Estimator::new(prm);
+        let mut seen = vec![];
+        let n = (end_s * 500.0) as u64;
+        for i in 0..=n {
+            let t_us = i * 2000;
+            let t_s = t_us as f64 * 1e-6;
+            e.set_on_ground(t_s < 2.0);
+            if i % 50 == 0 {
+                let (dn_m, vn_mps) = fix(t_s);
+                e.on_gps(
+                    t_us,
+                    &GpsSample {
+                        lat_deg: 30.0 + (dn_m / 6_378_137.0).to_degrees(),
+                        lon_deg: 114.0,
+                        alt_msl_m: 50.0,
+                        vel_ned_mps: Vector3::new(vn_mps, 0.0, 0.0),
+                        fix_type: 3,
+                        satellites: 10,
+                        eph_m: 0.5,
+                        epv_m: 0.8,
+                    },
+                );
+                if t_s >= 2.0 {
+                    let est = e.estimate();
+                    seen.push((
+                        t_s,
+                        est.horizontal_valid,
+                        est.pos_ned_m.x,
+                        e.flags().is_flagged(Sensor::Gps),
+                    ));
+                }
+            }
+            e.on_imu(t_us, &imu([0.0, 0.0, -g], [0.0; 3]));
+            e.check_timeouts(t_us);
+        }
+        (e, seen)
+    }
+
+    /// The fix jumps 50 m north at 5 s (position and velocity innovations fail: the fix
+    /// moves at 2 m/s from then on).
+    fn jump_at_5_s(t_s: f64) -> (f64, f64) {
+        if t_s < 5.0 {
+            (0.0, 0.0)
+        } else {
+            (50.0 + 2.0 * (t_s - 5.0), 2.0)
+        }
+    }
+
+    #[test]
+    fn fixes_failing_the_gate_are_not_fused_and_gps_stays_usable_until_the_time_out() {
+        // As PX4's EKF2: a rejected fix is skipped; GPS is never flagged for it; the estimate
+        // stays valid for EKF2_NOAID_TOUT (5 s) after the last fusion.
+        let (e, seen) = hover_with_gps(EstimatorParams::default(), 11.5, jump_at_5_s);
+        for &(t, valid, pn, flagged) in &seen {
+            assert!(!flagged, "GPS flagged at {t} s");
+            if (5.0..11.9).contains(&t) {
+                assert!(pn.abs() < 1.0, "{t} s: north {pn} m: a rejected fix was fused");
+            }
+            if t < 4.95 + 5.0 {
+                assert!(valid, "{t} s: invalid before the time-out");
+            }
+            if t > 4.95 + 5.0 + 0.01 {
+                assert!(!valid, "{t} s: still valid past EKF2_NOAID_TOUT");
+            }
+        }
+        assert_eq!(e.gps_resets(), 0, "no reset before 7 s without fusion");
+    }
+
+    #[test]
+    fn past_the_time_out_position_and_velocity_are_reset_to_the_fix() {
+        // Last fusion at 4.9 s; 7 s later (EKF2's reset_timeout_max) the filters are reset to
+        // the fix, the estimate is valid again and fuses the fixes that follow.
+        let (e, seen) = hover_with_gps(EstimatorParams::default(), 14.0, jump_at_5_s);
+        assert_eq!(e.gps_resets(), 1);
+        let after: Vec<_> = seen.iter().filter(|s| s.0 > 4.9 + 7.0 + 0.01).collect();
+        assert!(!after.is_empty());
+        for &&(t, valid, pn, flagged) in &after {
+            let fix = jump_at_5_s(t).0;
+            assert!(valid && !flagged, "{t} s");
+            assert!((pn - fix).abs() < 1.0, "{t} s: north {pn} m, fix {fix} m");
+        }
+        // Before the reset, the estimate had stayed where the fusion left it.
+        let before = seen.iter().rev().find(|s| s.0 < 4.9 + 7.0).unwrap();
+        assert!(before.2.abs() < 1.0, "{before:?}");
+        let est = e.estimate();
+        assert!((est.vel_ned_mps.x - 2.0).abs() < 0.1, "{}", est.vel_ned_mps);
+    }
+
+    #[test]
+    fn the_gps_gates_and_the_no_aid_time_out_are_parameters() {
+        // EKF2_GPS_P_GATE / EKF2_GPS_V_GATE wide enough: the jump is fused at once.
+        let wide = EstimatorParams {
+            gps_pos_gate_sigma: 1000.0,
+            gps_vel_gate_sigma: 1000.0,
+            ..Default::default()
+        };
+        let (_, seen) = hover_with_gps(wide, 6.0, jump_at_5_s);
+        let last = seen.last().unwrap();
+        assert!(last.2 > 10.0, "{last:?}");
+        // Only the velocity gate wide: the velocity is fused, so the horizontal estimate stays
+        // valid past EKF2_NOAID_TOUT and the position is reset after twice the reset time-out.
+        let vel_only = EstimatorParams {
+            gps_vel_gate_sigma: 1000.0,
+            ..Default::default()
+        };
+        let (e, seen) = hover_with_gps(vel_only, 19.5, jump_at_5_s);
+        assert!(seen.iter().all(|s| s.1), "valid while the velocity fuses");
+        assert_eq!(e.gps_resets(), 1);
+        let at = |t0: f64| seen.iter().find(|s| s.0 >= t0).unwrap().2;
+        assert!(at(18.0) < jump_at_5_s(18.0).0 - 20.0, "reset early: {}", at(18.0));
+        assert!((at(19.0) - jump_at_5_s(19.0).0).abs() < 1.0, "{}", at(19.0));
+        // EKF2_NOAID_TOUT 2 s: invalid 2 s after the last fusion instead of 5 s.
+        let short = EstimatorParams {
+            noaid_timeout_s: 2.0,
+            ..Default::default()
+        };
+        let (_, seen) = hover_with_gps(short, 8.0, jump_at_5_s);
+        for &(t, valid, _, _) in &seen {
+            assert_eq!(valid, t < 6.95, "{t} s");
+        }
     }
 
     #[test]

@@ -12,9 +12,11 @@
 //! `position_loop_hz`. No heap is touched per update.
 //!
 //! Failsafes (latched for the rest of the flight):
-//! * **GPS loss** — the GPS has no usable fix, stopped, froze, or keeps failing its
-//!   innovation check: altitude hold on the barometer with level attitude (landing, if
-//!   already landing, goes on level).
+//! * **GPS loss** (position no longer valid, as PX4's commander decides it) — the GPS has
+//!   no usable fix, stopped or froze; or the estimator has fused no GPS position or velocity
+//!   for `EKF2_NOAID_TOUT`; or the horizontal accuracy `eph` exceeds 2.5 × `COM_POS_FS_EPH`
+//!   (a rejected fix alone is no loss: docs/twin.md, "GPS innovation failure"): altitude hold
+//!   on the barometer with level attitude (landing, if already landing, goes on level).
 //! * **Low battery** — state of charge below `low_battery_soc` or cell voltage below
 //!   `low_battery_cell_v` for 1 s: land.
 //! * **Crash** — estimated tilt beyond `crash_tilt_rad` for 0.3 s, or an accelerometer impact
@@ -52,6 +54,10 @@ pub struct AutopilotParams {
     pub battery_cells: Option<u8>,
     pub crash_tilt_rad: f64,
     pub impact_accel_mps2: f64,
+    /// Horizontal accuracy limit of a valid position (m; PX4's `COM_POS_FS_EPH`): a valid
+    /// position becomes invalid above 2.5 times it, an invalid one valid again below it for
+    /// 1 s. Negative: no accuracy check.
+    pub pos_fs_eph_m: f64,
 }
 
 impl AutopilotParams {
@@ -85,6 +91,7 @@ impl AutopilotParams {
             battery_cells: cells,
             crash_tilt_rad: 75f64.to_radians(),
             impact_accel_mps2: 3.0 * gravity_mps2,
+            pos_fs_eph_m: 5.0,
         }
     }
 }
@@ -120,6 +127,10 @@ impl AutopilotParams {
                 "MC_PITCH_P" => c.att_p[1] = v,
                 "MC_YAW_P" => c.att_p[2] = v,
                 "MPC_TILTMAX_AIR" => c.tilt_max_rad = v.to_radians(),
+                "EKF2_GPS_P_GATE" => self.estimator.gps_pos_gate_sigma = v,
+                "EKF2_GPS_V_GATE" => self.estimator.gps_vel_gate_sigma = v,
+                "EKF2_NOAID_TOUT" => self.estimator.noaid_timeout_s = v * 1e-6,
+                "COM_POS_FS_EPH" => self.pos_fs_eph_m = v,
                 "EKF2_ACC_NOISE" => {
                     self.estimator.accel_sigma_mps2 = v;
                     self.estimator.accel_sigma_adaptive = false;
@@ -300,6 +311,11 @@ pub struct Autopilot {
     impact_count: u32,
     landed_since_us: Option<u64>,
     low_batt_since_us: Option<u64>,
+    /// Commander's position validity (`local_position_invalid` negated), whether it has been
+    /// valid since arming, and its last failed check (µs).
+    pos_valid: bool,
+    pos_was_valid: bool,
+    pos_last_fail_us: u64,
     battery: Option<(f64, f64)>,
     now_us: u64,
     hover_thrust_n: f64,
@@ -344,6 +360,9 @@ impl Autopilot {
             impact_count: 0,
             landed_since_us: None,
             low_batt_since_us: None,
+            pos_valid: false,
+            pos_was_valid: false,
+            pos_last_fail_us: 0,
             battery: None,
             now_us: 0,
             hover_thrust_n: frame.mass_kg * g,
@@ -420,6 +439,9 @@ impl Autopilot {
                 self.posvel.reset();
                 self.rate.reset();
                 self.sat = Saturation::default();
+                self.pos_valid = false;
+                self.pos_was_valid = false;
+                self.pos_last_fail_us = 0;
                 Ok(())
             }
             ApCommand::Disarm { force } => {
@@ -637,8 +659,29 @@ impl Autopilot {
                 self.low_batt_since_us = None;
             }
         }
+        // Position validity as PX4's commander checks it: valid estimate and accuracy below the
+        // limit (2.5 times it while valid); invalid at once, valid after 1 s of passing. A
+        // position that has not yet been valid is not lost (no fix yet: the position loop flies
+        // altitude only, as before a first fix); one that was valid and is no longer is.
+        let eph_limit = if self.prm.pos_fs_eph_m < 0.0 {
+            f64::INFINITY
+        } else if self.pos_valid {
+            2.5 * self.prm.pos_fs_eph_m
+        } else {
+            self.prm.pos_fs_eph_m
+        };
+        let gps_flagged = flags.is_flagged(Sensor::Gps);
+        if !gps_flagged && e.horizontal_valid && e.eph_m < eph_limit {
+            if !self.pos_valid && t > self.pos_last_fail_us + 1_000_000 {
+                self.pos_valid = true;
+                self.pos_was_valid = true;
+            }
+        } else {
+            self.pos_valid = false;
+            self.pos_last_fail_us = t;
+        }
         // GPS loss.
-        if flags.is_flagged(Sensor::Gps)
+        if (gps_flagged || (self.pos_was_valid && !self.pos_valid))
             && !self.landed
             && matches!(
                 self.mode,
@@ -782,6 +825,10 @@ mod tests {
             ("IMU_GYRO_CUTOFF", 80.0),
             ("MC_YAW_P", 2.0),
             ("MPC_TILTMAX_AIR", 45.0),
+            ("EKF2_GPS_P_GATE", 3.0),
+            ("EKF2_GPS_V_GATE", 4.0),
+            ("EKF2_NOAID_TOUT", 2_500_000.0),
+            ("COM_POS_FS_EPH", 8.0),
         ]
         .into_iter()
         .map(|(n, v)| (n.to_string(), v))
@@ -795,6 +842,16 @@ mod tests {
         assert_eq!(p.estimator.gyro_cutoff_hz, 80.0);
         assert_eq!(p.control.att_p, [6.5, 6.5, 2.0]);
         assert!((p.control.tilt_max_rad - 45f64.to_radians()).abs() < 1e-15);
+        assert_eq!(p.estimator.gps_pos_gate_sigma, 3.0);
+        assert_eq!(p.estimator.gps_vel_gate_sigma, 4.0);
+        assert!((p.estimator.noaid_timeout_s - 2.5).abs() < 1e-12, "µs to s");
+        assert_eq!(p.pos_fs_eph_m, 8.0);
+        // PX4's defaults are the built-in's.
+        assert_eq!(base.estimator.gps_pos_gate_sigma, 5.0);
+        assert_eq!(base.estimator.gps_vel_gate_sigma, 5.0);
+        assert_eq!(base.estimator.noaid_timeout_s, 5.0);
+        assert_eq!(base.estimator.gps_reset_timeout_s, 7.0);
+        assert_eq!(base.pos_fs_eph_m, 5.0);
         // The built-in's own defaults, in PX4's units on this frame (docs/sensor-faults.md).
         let px4 = |v: f64, k: f64| (v / k * 1e4).round() / 1e4;
         assert_eq!(px4(base.control.rate_p[0], k.x), 0.0702);

@@ -818,6 +818,8 @@ impl Pilot for RemotePilot {
                 pos_ned_m: pos,
                 vel_ned_mps: vel,
                 horizontal_valid: tel.local_position.is_some(),
+                // LOCAL_POSITION_NED carries no accuracy: not known here.
+                eph_m: f64::NAN,
                 valid: tel.euler_rad.is_some(),
             },
             sensors: SensorFlags::default(),

@@ -390,6 +390,7 @@ mod tests {
                 pos_ned_m: Vector3::new(0.0, 0.0, -alt),
                 vel_ned_mps: Vector3::zeros(),
                 horizontal_valid: true,
+                eph_m: 0.5,
                 valid: true,
             },
             sensors: SensorFlags::default(),

@@ -108,9 +108,13 @@ fn fly_case(c: &Case) -> Figures {
 }
 
 /// A value for each supported name, away from the built-in's default, and the axis whose
-/// body-rate RMS it must change (None: the tilt limit, checked on the largest tilt).
-fn test_value(name: &str) -> (f64, Option<usize>) {
-    match name {
+/// body-rate RMS it must change (None: the tilt limit, checked on the largest tilt). The GPS
+/// innovation and position-validity parameters have no effect on this flight (its fixes pass
+/// the gates): `None` here, their effects are the estimator's unit tests
+/// (`the_gps_gates_and_the_no_aid_time_out_are_parameters`) and
+/// `a_tight_position_accuracy_limit_takes_the_position_loss_failsafe` below.
+fn test_value(name: &str) -> Option<(f64, Option<usize>)> {
+    Some(match name {
         "MC_ROLLRATE_P" => (0.04, Some(0)),
         "MC_ROLLRATE_I" => (0.4, Some(0)),
         "MC_ROLLRATE_D" => (0.003, Some(0)),
@@ -127,8 +131,11 @@ fn test_value(name: &str) -> (f64, Option<usize>) {
         "MC_YAW_P" => (0.8, Some(2)),
         "MPC_TILTMAX_AIR" => (8.0, None),
         "EKF2_ACC_NOISE" => (2.0, Some(0)),
+        "EKF2_GPS_P_GATE" | "EKF2_GPS_V_GATE" | "EKF2_NOAID_TOUT" | "COM_POS_FS_EPH" => {
+            return None;
+        }
         other => panic!("no test value for the supported parameter {other}: add one"),
-    }
+    })
 }
 
 #[test]
@@ -136,7 +143,9 @@ fn every_supported_parameter_changes_the_flight() {
     let base = fly_figures(&[]);
     assert!(!base.fell);
     for p in BUILTIN_AUTOPILOT_PARAMS {
-        let (v, axis) = test_value(p.name);
+        let Some((v, axis)) = test_value(p.name) else {
+            continue;
+        };
         let f = fly_figures(&[(p.name, v)]);
         match axis {
             Some(k) => {
@@ -247,4 +256,32 @@ fn a_fixed_accelerometer_noise_keeps_weighting_a_noisy_accelerometer() {
         adaptive.vel_est_err_rms_mps, fixed.vel_est_err_rms_mps, adaptive.rate_rms, fixed.rate_rms
     );
     assert!(fixed.vel_est_err_rms_mps > adaptive.vel_est_err_rms_mps * 1.1);
+}
+
+#[test]
+fn a_tight_position_accuracy_limit_takes_the_position_loss_failsafe() {
+    // COM_POS_FS_EPH: a valid position becomes invalid when the estimate's horizontal accuracy
+    // (eph) exceeds 2.5 times it. GPS noise at gain 20 from 8 s makes the receiver report a
+    // 20-fold accuracy, so the position filters' eph grows. At PX4's 5 m (invalid above
+    // 12.5 m) this flight keeps its position; at 0.5 m (valid below 0.5 m before the fault,
+    // invalid above 1.25 m) the position-loss failsafe (`gps_loss`) follows the fault; -1
+    // (PX4's "no check") takes none either.
+    let flown = |params: &[(&str, f64)]| {
+        let mut sink = MemorySink::default();
+        let c = case_with(params, 500.0, FaultKind::GpsNoise { gain: 20.0 });
+        fly(&c, &mut sink).expect("flies")
+    };
+    let gps_loss = |o: &rflysat::flight::outcome::FlightOutcome| {
+        o.failsafes
+            .iter()
+            .find(|(n, _)| n == "gps_loss")
+            .map(|(_, t)| *t)
+    };
+    let base = flown(&[]);
+    assert_eq!(gps_loss(&base), None, "{:?}", base.failsafes);
+    let tight = flown(&[("COM_POS_FS_EPH", 0.5)]);
+    eprintln!("COM_POS_FS_EPH 0.5: {:?}", tight.failsafes);
+    assert!(gps_loss(&tight).is_some_and(|t| t >= 8.0), "{:?}", tight.failsafes);
+    let off = flown(&[("COM_POS_FS_EPH", -1.0)]);
+    assert_eq!(gps_loss(&off), None, "{:?}", off.failsafes);
 }
