@@ -400,7 +400,9 @@ impl Estimator {
             pos_ned_m: Vector3::new(self.kf[0].x[0], self.kf[1].x[0], self.kf[2].x[0]),
             vel_ned_mps: Vector3::new(self.kf[0].x[1], self.kf[1].x[1], self.kf[2].x[1]),
             horizontal_valid: gps_ok,
-            eph_m: (self.kf[0].p[(0, 0)] + self.kf[1].p[(0, 0)]).max(0.0).sqrt(),
+            eph_m: (self.kf[0].p[(0, 0)] + self.kf[1].p[(0, 0)])
+                .max(0.0)
+                .sqrt(),
             valid: self.att_init,
         }
     }
@@ -793,7 +795,9 @@ mod tests {
             let t_s = t_us as f64 * 1e-6;
             e.set_on_ground(t_s < 2.0);
             if i % 50 == 0 {
+                // A centimetre of receiver jitter, so that the fixes are not frozen.
                 let (dn_m, vn_mps) = fix(t_s);
+                let dn_m = dn_m + 0.01 * ((i / 50) % 3) as f64;
                 e.on_gps(
                     t_us,
                     &GpsSample {
@@ -841,7 +845,10 @@ mod tests {
         for &(t, valid, pn, flagged) in &seen {
             assert!(!flagged, "GPS flagged at {t} s");
             if (5.0..11.9).contains(&t) {
-                assert!(pn.abs() < 1.0, "{t} s: north {pn} m: a rejected fix was fused");
+                assert!(
+                    pn.abs() < 1.0,
+                    "{t} s: north {pn} m: a rejected fix was fused"
+                );
             }
             if t < 4.95 + 5.0 {
                 assert!(valid, "{t} s: invalid before the time-out");
@@ -894,7 +901,11 @@ mod tests {
         assert!(seen.iter().all(|s| s.1), "valid while the velocity fuses");
         assert_eq!(e.gps_resets(), 1);
         let at = |t0: f64| seen.iter().find(|s| s.0 >= t0).unwrap().2;
-        assert!(at(18.0) < jump_at_5_s(18.0).0 - 20.0, "reset early: {}", at(18.0));
+        assert!(
+            at(18.0) < jump_at_5_s(18.0).0 - 20.0,
+            "reset early: {}",
+            at(18.0)
+        );
         assert!((at(19.0) - jump_at_5_s(19.0).0).abs() < 1.0, "{}", at(19.0));
         // EKF2_NOAID_TOUT 2 s: invalid 2 s after the last fusion instead of 5 s.
         let short = EstimatorParams {

@@ -112,7 +112,7 @@ fn fly_case(c: &Case) -> Figures {
 /// innovation and position-validity parameters have no effect on this flight (its fixes pass
 /// the gates): `None` here, their effects are the estimator's unit tests
 /// (`the_gps_gates_and_the_no_aid_time_out_are_parameters`) and
-/// `a_tight_position_accuracy_limit_takes_the_position_loss_failsafe` below.
+/// `the_no_aid_time_out_and_the_accuracy_limit_decide_the_position_loss_failsafe` below.
 fn test_value(name: &str) -> Option<(f64, Option<usize>)> {
     Some(match name {
         "MC_ROLLRATE_P" => (0.04, Some(0)),
@@ -259,29 +259,33 @@ fn a_fixed_accelerometer_noise_keeps_weighting_a_noisy_accelerometer() {
 }
 
 #[test]
-fn a_tight_position_accuracy_limit_takes_the_position_loss_failsafe() {
-    // COM_POS_FS_EPH: a valid position becomes invalid when the estimate's horizontal accuracy
-    // (eph) exceeds 2.5 times it. GPS noise at gain 20 from 8 s makes the receiver report a
-    // 20-fold accuracy, so the position filters' eph grows. At PX4's 5 m (invalid above
-    // 12.5 m) this flight keeps its position; at 0.5 m (valid below 0.5 m before the fault,
-    // invalid above 1.25 m) the position-loss failsafe (`gps_loss`) follows the fault; -1
-    // (PX4's "no check") takes none either.
-    let flown = |params: &[(&str, f64)]| {
+fn the_no_aid_time_out_and_the_accuracy_limit_decide_the_position_loss_failsafe() {
+    // An accelerometer bias of 2 m/s² on x from 8 s: the position estimate drifts, the GPS
+    // fixes fail their gates and are not fused (GPS is not flagged). The position is invalid
+    // EKF2_NOAID_TOUT after the last fusion, and the position-loss failsafe (`gps_loss`)
+    // follows; at 1 s instead of PX4's 5 s it comes about 4 s sooner. COM_POS_FS_EPH 0.01 m:
+    // the estimate's accuracy (decimetres) never meets it, so the position is never valid and
+    // is never lost (a position that has not been valid takes no failsafe, as before a first
+    // fix); the failsafe is not taken.
+    let gps_loss = |params: &[(&str, f64)]| {
         let mut sink = MemorySink::default();
-        let c = case_with(params, 500.0, FaultKind::GpsNoise { gain: 20.0 });
-        fly(&c, &mut sink).expect("flies")
-    };
-    let gps_loss = |o: &rflysat::flight::outcome::FlightOutcome| {
+        let c = case_with(
+            params,
+            500.0,
+            FaultKind::AccelBias {
+                bias_mps2: [2.0, 0.0, 0.0],
+            },
+        );
+        let o = fly(&c, &mut sink).expect("flies");
+        eprintln!("{params:?}: failsafes {:?}", o.failsafes);
         o.failsafes
             .iter()
             .find(|(n, _)| n == "gps_loss")
             .map(|(_, t)| *t)
     };
-    let base = flown(&[]);
-    assert_eq!(gps_loss(&base), None, "{:?}", base.failsafes);
-    let tight = flown(&[("COM_POS_FS_EPH", 0.5)]);
-    eprintln!("COM_POS_FS_EPH 0.5: {:?}", tight.failsafes);
-    assert!(gps_loss(&tight).is_some_and(|t| t >= 8.0), "{:?}", tight.failsafes);
-    let off = flown(&[("COM_POS_FS_EPH", -1.0)]);
-    assert_eq!(gps_loss(&off), None, "{:?}", off.failsafes);
+    let px4 = gps_loss(&[]).expect("position lost with PX4's defaults");
+    assert!(px4 >= 8.0 + 5.0, "lost at {px4} s, fault at 8 s");
+    let short = gps_loss(&[("EKF2_NOAID_TOUT", 1_000_000.0)]).expect("lost");
+    assert!(short >= 8.0 && short < px4 - 3.0, "{short} vs {px4}");
+    assert_eq!(gps_loss(&[("COM_POS_FS_EPH", 0.01)]), None);
 }

@@ -1,7 +1,7 @@
 //! The paper's four HIL cases (Table VII, FS-X200) flown in SIL from the shipped campaign:
 //! RT001 (accelerometer x Gaussian noise) must not fall; RT002 (accelerometer x bias) and
-//! RT004 (motor 1 stop) must fall; RT003 (gyroscope Gaussian noise) is detected and ends in
-//! a failsafe (its paper fall is not reproduced by the built-in autopilot, see the test). The outcomes come
+//! RT004 (motor 1 stop) must fall; RT003 (gyroscope Gaussian noise) is detected and falls, as
+//! in the paper and as PX4 does (see the test). The outcomes come
 //! from physics + estimator + controller, not from the fault or case names.
 
 use rflysat::flight::fly;
@@ -54,17 +54,17 @@ fn rt002_accelerometer_bias_falls() {
     );
 }
 
-/// RT003: Table VII has a fall (a collision at 28 s, the end of the flight). PX4 SITL on
-/// rflysat's model falls on 10 of 10 seeds; the built-in autopilot, whose rate loop filters the
-/// gyroscope as PX4's does (second-order 40 Hz low-pass, D term on the filtered rates low-passed
-/// at 30 Hz), survives on every seed: it detects the noisy gyroscope at once, its position
-/// estimate then fails the GPS innovation check and it holds altitude level (docs/twin.md,
-/// "RT003"). The fall on main's shipped seed came from its first-order rate filter passing
-/// more noise, not from PX4's behaviour. This test pins what the built-in autopilot gives: the
-/// fault acts, is detected within 0.1 s, and the vehicle ends in a failsafe (severity 4), not
-/// in normal flight.
+/// RT003: Table VII has a fall (a collision at 28 s, the end of the flight), and PX4 SITL on
+/// rflysat's model falls on 10 of 10 seeds. The built-in autopilot detects the noisy
+/// gyroscope at once; its position estimate then fails the GPS innovation gates. Until
+/// 2026-12-18 that flagged GPS after 5 rejected fixes and the vehicle held altitude level and
+/// survived on every seed; as PX4's EKF2 does, rejected fixes are now only skipped and the
+/// position stays valid until `EKF2_NOAID_TOUT` (docs/twin.md, "GPS innovation failure"), so
+/// the vehicle keeps its position mode under the noise and, on the shipped seed, loses control
+/// 7.6 s after the injection (4 of seeds 1–10 fall, twin-paper-rt). This test pins that: the
+/// fault acts, is detected within 0.1 s, and the vehicle falls out of control.
 #[test]
-fn rt003_gyroscope_noise_is_detected_at_once_and_ends_in_a_failsafe() {
+fn rt003_gyroscope_noise_is_detected_at_once_and_the_vehicle_falls() {
     let o = fly_case("RT003");
     assert_eq!(o.fault_effective, Some(true));
     let inj = o.injection_t_s.expect("injected");
@@ -76,11 +76,17 @@ fn rt003_gyroscope_noise_is_detected_at_once_and_ends_in_a_failsafe() {
         o.detected,
         o.detection_time_s
     );
-    assert!(!o.failsafes.is_empty(), "no failsafe");
+    assert!(o.is_fall, "no fall");
+    assert_eq!(
+        o.status_after_fault,
+        Some(StatusAfterFault::LostControlCrashed)
+    );
+    // No position-loss failsafe before the fall: GPS was not flagged for its rejected fixes.
+    let fall = o.fall_time_s.expect("fall time");
     assert!(
-        o.status_after_fault.is_some_and(|s| s.severity() >= 4),
-        "{:?}",
-        o.status_after_fault
+        o.failsafes.iter().all(|(_, t)| *t >= fall),
+        "{:?} before the fall at {fall} s",
+        o.failsafes
     );
 }
 
