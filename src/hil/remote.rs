@@ -86,6 +86,9 @@ pub struct RemoteConfig {
     pub sensor_period_us: u64,
     /// Lockstep: longest wait for one reply; real time: longest gap between replies.
     pub reply_timeout: Duration,
+    /// Lockstep: longest wait for the reply to one HIL_SENSOR before the step is taken with
+    /// the previous outputs (a missed reply).
+    pub step_timeout: Duration,
     /// Wait for a COMMAND_ACK per transmission: unanswered once this has passed on both the
     /// wall clock and simulated time.
     pub ack_timeout: Duration,
@@ -114,6 +117,7 @@ impl Default for RemoteConfig {
             pacing: Pacing::Lockstep,
             sensor_period_us: 4000,
             reply_timeout: Duration::from_secs(2),
+            step_timeout: DriverConfig::default().step_timeout,
             ack_timeout: Duration::from_secs(1),
             ack_attempts: 3,
             heartbeat_timeout: Duration::from_secs(5),
@@ -381,6 +385,7 @@ impl RemotePilot {
                 pacing: cfg.pacing,
                 sensor_period_us: cfg.sensor_period_us,
                 reply_timeout: cfg.reply_timeout,
+                step_timeout: cfg.step_timeout,
                 heartbeat_timeout: cfg.heartbeat_timeout,
                 motor_count: cfg.motor_count,
                 origin: cfg.origin,

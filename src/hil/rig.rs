@@ -214,6 +214,11 @@ pub fn command_link_spec(rig: &Rig) -> Result<Option<LinkSpec>, String> {
 /// PX4's HIL_SENSOR rate for simulators (IMU_INTEG_RATE), Hz.
 pub const PX4_SENSOR_RATE_HZ: f64 = 250.0;
 
+/// Lockstep wait for PX4's reply to one HIL_SENSOR before the step goes on without it: long
+/// enough for a loaded 2-core machine (a 200 ms wait missed a reply there), well inside the
+/// 5 s watchdog that fails the attempt when PX4 stops answering.
+pub const PX4_STEP_TIMEOUT: Duration = Duration::from_secs(1);
+
 /// HIL_SENSOR period of `case` on `rig`, µs: the rig's `sensor_rate_hz`, else for PX4 250 Hz
 /// or the case's rate loop if that is slower, else the case's rate loop — in whole physics
 /// steps. The plant samples its IMU at the rate loop's rate; PX4 answers (in lockstep) only
@@ -426,6 +431,14 @@ fn fly_attempt_inner(
             Duration::from_secs(5)
         } else {
             RemoteConfig::default().reply_timeout
+        },
+        // PX4 answers every HIL_SENSOR (one per IMU sample, `rig_sensor_period_us`), so a late
+        // reply is a loaded machine, not a frame PX4 skips: wait for it rather than step on
+        // without it (a step taken without PX4's outputs makes the flight depend on the load).
+        step_timeout: if rig.autopilot == Autopilot::Px4 {
+            PX4_STEP_TIMEOUT
+        } else {
+            RemoteConfig::default().step_timeout
         },
         ..RemoteConfig::default()
     };
