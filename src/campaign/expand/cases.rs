@@ -316,17 +316,8 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
     let assembled = match known {
         Some(a) => {
             for (n, t) in &templates {
-                if let Some(OnsetDef::AtS(t_s)) = t.onset.as_ref().map(|o| &o.value)
-                    && *t_s > spec.max_time_s
-                {
-                    cx.err_at(
-                        t.line,
-                        t.col,
-                        format!(
-                            "fault `{n}` starts at {t_s} s, after case `{}` ends ({} s)",
-                            spec.id, spec.max_time_s
-                        ),
-                    );
+                if let Some(OnsetDef::AtS(t_s)) = t.onset.as_ref().map(|o| &o.value) {
+                    check_onset_in_flight(cx, &spec, n, t, *t_s);
                 }
             }
             a
@@ -379,6 +370,21 @@ pub(super) fn build_case(cx: &mut Ctx, sh: &Shared, spec: CaseSpec) -> Option<Ca
 
 /// The fault list (the named faults in order, then those a legacy sequence injects, each
 /// with its onset and clearing) and the steps of a case, every problem reported.
+/// A fault's timed onset must come before its case ends (`max_time_s`): the error is at the
+/// fault's definition.
+fn check_onset_in_flight(cx: &mut Ctx, spec: &CaseSpec, n: &str, t: &FaultTemplate, t_s: f64) {
+    if t_s > spec.max_time_s {
+        cx.err_at(
+            t.line,
+            t.col,
+            format!(
+                "fault `{n}` starts at {t_s} s, after case `{}` ends ({} s)",
+                spec.id, spec.max_time_s
+            ),
+        );
+    }
+}
+
 fn assemble(
     cx: &mut Ctx,
     spec: &CaseSpec,
@@ -481,16 +487,7 @@ fn assemble(
                 if injected[i] {
                     cx.err_at(t.line, t.col, format!("fault `{n}` has `onset: {{at_s: {t_s}}}` and is also injected by sequence `{}`: use one", spec.sequence.value));
                 }
-                if *t_s > spec.max_time_s {
-                    cx.err_at(
-                        t.line,
-                        t.col,
-                        format!(
-                            "fault `{n}` starts at {t_s} s, after case `{}` ends ({} s)",
-                            spec.id, spec.max_time_s
-                        ),
-                    );
-                }
+                check_onset_in_flight(cx, spec, n, t, *t_s);
                 Trigger::AtTime { t_s: *t_s }
             }
         };
