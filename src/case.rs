@@ -607,7 +607,45 @@ pub const BUILTIN_AUTOPILOT_PARAMS: &[BuiltinParam] = &[
         max: 400.0,
         meaning: "horizontal accuracy limit of a valid position (invalid above 2.5 times it; -1: no check)",
     },
+    BuiltinParam {
+        name: "EKF2_GPS_CHECK",
+        unit: "bitmask",
+        min: 0.0,
+        max: 511.0,
+        meaning: "GPS receiver checks applied to each fix (bit 0 satellites, 2 eph, 3 epv; PX4's other bits have no input in SIL)",
+    },
+    BuiltinParam {
+        name: "EKF2_REQ_NSATS",
+        unit: "satellites",
+        min: 4.0,
+        max: 12.0,
+        meaning: "least satellites of a usable GPS fix (check bit 0)",
+    },
+    BuiltinParam {
+        name: "EKF2_REQ_EPH",
+        unit: "m",
+        min: 2.0,
+        max: 100.0,
+        meaning: "largest reported horizontal accuracy of a usable GPS fix (check bit 2)",
+    },
+    BuiltinParam {
+        name: "EKF2_REQ_EPV",
+        unit: "m",
+        min: 2.0,
+        max: 100.0,
+        meaning: "largest reported vertical accuracy of a usable GPS fix (check bit 3)",
+    },
+    BuiltinParam {
+        name: "EKF2_REQ_GPS_H",
+        unit: "s",
+        min: 0.1,
+        max: 100.0,
+        meaning: "GPS health time: a passing fix is used once the last failing fix is half of it old",
+    },
 ];
+
+/// The parameters of [`BUILTIN_AUTOPILOT_PARAMS`] that PX4 declares as integers.
+const INTEGER_PARAMS: [&str; 2] = ["EKF2_GPS_CHECK", "EKF2_REQ_NSATS"];
 
 /// The entry of `name` in [`BUILTIN_AUTOPILOT_PARAMS`].
 pub fn builtin_param(name: &str) -> Option<&'static BuiltinParam> {
@@ -631,6 +669,12 @@ pub fn check_builtin_params(
             return Err(format!(
                 "parameter `{name}`: value {v} out of range: expected {} to {} {}",
                 p.min, p.max, p.unit
+            ));
+        }
+        if INTEGER_PARAMS.contains(&name.as_str()) && v.fract() != 0.0 {
+            return Err(format!(
+                "parameter `{name}`: value {v} is not an integer: expected a whole number from {} to {}",
+                p.min, p.max
             ));
         }
     }

@@ -373,10 +373,13 @@ impl<P: Plant, A: Pilot> Loop<'_, P, A> {
         if !prev.landed && st.landed {
             self.emit(EventKind::Landed);
         }
-        // Flags rarely change: compare the whole set before looking at each sensor.
+        // Flags rarely change: compare the whole set before looking at each sensor. A
+        // detection is a sensor's first flag or first failed check (GPS receiver checks
+        // record one without flagging).
         if st.sensors != prev.sensors {
             for s in Sensor::ALL {
-                if st.sensors.is_flagged(s) && !prev.sensors.is_flagged(s) {
+                if st.sensors.first_flag_us(s).is_some() && prev.sensors.first_flag_us(s).is_none()
+                {
                     let reason = match st.sensors.reason(s) {
                         Some(r) => flag_reason_name(r),
                         None => "unknown",
@@ -433,7 +436,7 @@ fn flag_reason_name(r: crate::autopilot::estimator::FlagReason) -> &'static str 
         Frozen => "frozen",
         Noisy => "noisy",
         Inconsistent => "inconsistent",
-        NoFix => "no_fix",
+        ReceiverChecks => "receiver_checks",
     }
 }
 
@@ -593,7 +596,7 @@ pub fn fly_with_pilot<P: Plant, A: Pilot>(
         // The motion truth at every step; the whole truth only for a trace row.
         let tr = lp.plant.motion_truth();
         lp.t_s = tr.t_s;
-        let landing = lp.mission.landing() || st.mode == ApMode::Land;
+        let landing = lp.mission.landing() || matches!(st.mode, ApMode::Land | ApMode::Descend);
         lp.acc.set_command(lp.mission.commanded());
         let fell = lp.acc.tick(&tr, lp.mission.position_setpoint(), landing);
         if let Some(row) = lp.acc.take_recorded_row() {

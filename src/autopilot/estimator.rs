@@ -19,6 +19,14 @@
 //!   the velocity are reset to the fix. The horizontal estimate is valid while position or
 //!   velocity was fused within `noaid_timeout_s` (`EKF2_NOAID_TOUT`); its accuracy `eph_m` is
 //!   √(σ²_N + σ²_E) of the filters.
+//! * GPS receiver checks as EKF2's (docs/twin.md, "GPS receiver checks and the position-loss
+//!   failsafe"): a fix below 3D, or — as `EKF2_GPS_CHECK` selects them — with fewer satellites
+//!   than `EKF2_REQ_NSATS`, an eph above `EKF2_REQ_EPH` or an epv above `EKF2_REQ_EPV`, is
+//!   not used at all (no position, velocity or height fusion); nor is a passing fix until the
+//!   last failing one is `EKF2_REQ_GPS_H` / 2 old. GPS is not flagged for it (the detection is
+//!   recorded): the estimate dead-reckons and goes invalid after `EKF2_NOAID_TOUT`. After
+//!   `gps_reset_timeout_s` without a passing fix GPS fusion stops; the next usable fix starts
+//!   it again with the position and velocity reset to the fix.
 
 use super::filters::Butterworth2;
 use crate::basics::math;
@@ -67,9 +75,18 @@ pub struct EstimatorParams {
     /// Noise-variance thresholds for flagging: accelerometer (m/s²)², gyroscope (rad/s)².
     pub accel_noise_var_limit: f64,
     pub gyro_noise_var_limit: f64,
-    /// Least usable GPS: fix type and satellites.
-    pub gps_min_fix: u8,
-    pub gps_min_sats: u8,
+    /// Which GPS receiver checks apply (PX4's `EKF2_GPS_CHECK` bitmask, [`GPS_CHECK_NSATS`],
+    /// [`GPS_CHECK_EPH`], [`GPS_CHECK_EPV`]; the fix type, 3D or better, is always checked).
+    pub gps_check_mask: u32,
+    /// Least satellites of a usable fix (PX4's `EKF2_REQ_NSATS`).
+    pub gps_req_nsats: u8,
+    /// Largest reported horizontal / vertical accuracy of a usable fix (m; PX4's
+    /// `EKF2_REQ_EPH`, `EKF2_REQ_EPV`).
+    pub gps_req_eph_m: f64,
+    pub gps_req_epv_m: f64,
+    /// GPS health time (s; PX4's `EKF2_REQ_GPS_H`): a passing fix is used only once the
+    /// last failing fix is half of it old.
+    pub gps_health_time_s: f64,
     /// The IMU's sample rate (Hz): the rate filter is designed for it.
     pub imu_rate_hz: f64,
     /// Low-pass cutoff of the body rates given to the controllers (Hz; PX4's
@@ -98,13 +115,25 @@ impl Default for EstimatorParams {
             reject_count_baro: 50,
             accel_noise_var_limit: 0.5,
             gyro_noise_var_limit: 0.02,
-            gps_min_fix: 3,
-            gps_min_sats: 6,
+            gps_check_mask: 245,
+            gps_req_nsats: 6,
+            gps_req_eph_m: 3.0,
+            gps_req_epv_m: 5.0,
+            gps_health_time_s: 10.0,
             imu_rate_hz: 500.0,
             gyro_cutoff_hz: 40.0,
         }
     }
 }
+
+/// `EKF2_GPS_CHECK` bits the built-in honours (PX4's bit positions): satellites, eph, epv.
+/// PX4's PDOP (bit 1) and speed-accuracy (bit 4) checks have no input here (the simulated
+/// receiver reports neither, and PX4 SITL's HIL_GPS bridge gives PX4 a PDOP of 0 and a fixed
+/// speed accuracy of 0.25 m/s, so they never fail there either); the drift checks (bits
+/// 5–8) are PX4's pre-flight checks on the ground at rest, or off by default (bit 8).
+pub const GPS_CHECK_NSATS: u32 = 1 << 0;
+pub const GPS_CHECK_EPH: u32 = 1 << 2;
+pub const GPS_CHECK_EPV: u32 = 1 << 3;
 
 /// Why a sensor was flagged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -117,14 +146,16 @@ pub enum FlagReason {
     Noisy,
     /// Measurements keep failing the innovation check (or the accelerometer norm check).
     Inconsistent,
-    /// GPS fix type or satellite count below the usable minimum.
-    NoFix,
+    /// GPS fixes failing the receiver checks (fix type, satellites, reported accuracy): a
+    /// detection only, the GPS is not flagged for it.
+    ReceiverChecks,
 }
 
 /// Per-sensor fault flags with the time each was first raised.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SensorFlags {
-    /// When each sensor (index = position in [`Sensor::ALL`]) was first flagged (µs).
+    /// When each sensor (index = position in [`Sensor::ALL`]) was first flagged or first
+    /// found failing its checks (µs): its detection.
     pub first_flag_us: [Option<u64>; 5],
     pub reason: [Option<FlagReason>; 5],
     /// Currently flagged.
@@ -158,6 +189,16 @@ impl SensorFlags {
         }
         if self.first_flag_us[i].is_none() {
             self.first_flag_us[i] = Some(t_us);
+        }
+    }
+    /// Records a detection (first time, reason) without flagging: the sensor stays in use.
+    fn note(&mut self, s: Sensor, t_us: u64, why: FlagReason) {
+        let i = Self::idx(s);
+        if self.first_flag_us[i].is_none() {
+            self.first_flag_us[i] = Some(t_us);
+        }
+        if self.reason[i].is_none() {
+            self.reason[i] = Some(why);
         }
     }
     /// Bit i set = sensor `Sensor::ALL[i]` flagged.
@@ -321,6 +362,12 @@ pub struct Estimator {
     hvel_fused_us: u64,
     /// Resets of the horizontal position and velocity to the fix after the time-out.
     gps_resets: u32,
+    /// GPS fusion on (EKF2's `control_status.flags.gps`): stopped after
+    /// `gps_reset_timeout_s` without a fix passing the receiver checks.
+    gps_fusing: bool,
+    /// Last fix failing / passing the receiver checks (µs).
+    gps_last_fail_us: Option<u64>,
+    gps_last_pass_us: u64,
     gps_vel_prev: Option<(u64, Vector3<f64>)>,
     gps_acc_ned: Vector3<f64>,
     gps_acc_us: Option<u64>,
@@ -367,6 +414,9 @@ impl Estimator {
             hpos_fused_us: 0,
             hvel_fused_us: 0,
             gps_resets: 0,
+            gps_fusing: false,
+            gps_last_fail_us: None,
+            gps_last_pass_us: 0,
             gps_vel_prev: None,
             gps_acc_ned: Vector3::zeros(),
             gps_acc_us: None,
@@ -386,6 +436,26 @@ impl Estimator {
     /// the fusion time-out (`gps_reset_timeout_s`).
     pub fn gps_resets(&self) -> u32 {
         self.gps_resets
+    }
+
+    /// Whether GPS fusion is on: it stops after `gps_reset_timeout_s` without a fix passing
+    /// the receiver checks and starts again at the next usable fix.
+    pub fn gps_fusing(&self) -> bool {
+        self.gps_fusing
+    }
+
+    /// Whether a fix passes the receiver checks EKF2 runs on each fix (`runGnssChecks`): at
+    /// least a 3D fix, and the satellites, eph and epv checks `gps_check_mask` selects.
+    pub fn gps_checks_pass(&self, s: &GpsSample) -> bool {
+        let m = self.prm.gps_check_mask;
+        let fails = |bit: u32, failed: bool| m & bit != 0 && failed;
+        // NaN accuracies fail (a comparison with NaN is false).
+        let eph_ok = s.eph_m <= self.prm.gps_req_eph_m;
+        let epv_ok = s.epv_m <= self.prm.gps_req_epv_m;
+        !(s.fix_type < 3
+            || fails(GPS_CHECK_NSATS, s.satellites < self.prm.gps_req_nsats)
+            || fails(GPS_CHECK_EPH, !eph_ok)
+            || fails(GPS_CHECK_EPV, !epv_ok))
     }
 
     pub fn estimate(&self) -> Estimate {
@@ -627,8 +697,25 @@ impl Estimator {
         let same = (s.lat_deg, s.lon_deg) == self.last_gps;
         self.last_gps = (s.lat_deg, s.lon_deg);
         self.note_sample(Sensor::Gps, t_us, same, 25);
-        if s.fix_type < self.prm.gps_min_fix || s.satellites < self.prm.gps_min_sats {
-            self.flags.raise(Sensor::Gps, t_us, FlagReason::NoFix);
+        // EKF2's receiver checks: a failing fix is skipped whole; a passing one is used only
+        // once the last failure is half the health time old.
+        if self.gps_checks_pass(s) {
+            self.gps_last_pass_us = t_us;
+        } else {
+            self.flags
+                .note(Sensor::Gps, t_us, FlagReason::ReceiverChecks);
+            self.gps_last_fail_us = Some(t_us);
+        }
+        let reset_us = (self.prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
+        let half_health_us = (self.prm.gps_health_time_s.max(0.0) * 0.5e6) as u64;
+        let healthy = self
+            .gps_last_fail_us
+            .is_none_or(|tf| t_us.saturating_sub(tf) > half_health_us);
+        if !healthy {
+            if self.gps_fusing && t_us.saturating_sub(self.gps_last_pass_us) > reset_us {
+                // "GPS quality poor - stopping use".
+                self.gps_fusing = false;
+            }
             return;
         }
         if !self.att_init {
@@ -655,6 +742,21 @@ impl Estimator {
         // The receiver's eph is a conservative (≈2σ) figure.
         let rp = s.eph_m.max(0.1).powi(2);
         let rv = 0.15f64.powi(2);
+        if self.gps_started_us.is_some() && !self.gps_fusing {
+            // GPS fusion starts again (EKF2's starting conditions): position and velocity
+            // reset to the fix.
+            self.kf[0].reset(0, n, rp);
+            self.kf[1].reset(0, e, rp);
+            for k in 0..3 {
+                self.kf[k].reset(1, s.vel_ned_mps[k], rv);
+            }
+            self.hpos_fused_us = t_us;
+            self.hvel_fused_us = t_us;
+            self.gps_vel_prev = None;
+            self.gps_fusing = true;
+            self.gps_started_us = Some(t_us);
+            return;
+        }
         // As EKF2: the horizontal position is tested as one (both axes pass or neither is
         // fused), so is the velocity (all three axes); a rejected fix is skipped, no more.
         let pg = self.prm.gps_pos_gate_sigma.max(1.0);
@@ -691,10 +793,10 @@ impl Estimator {
             self.kf[1].reset(0, e, rp);
             self.hpos_fused_us = t_us;
             self.hvel_fused_us = t_us;
+            self.gps_fusing = true;
         } else {
             // EKF2's reset after the fusion time-out: neither position nor velocity fused
             // for the time-out, or the position for twice it.
-            let reset_us = (self.prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
             let pos_out = t_us.saturating_sub(self.hpos_fused_us);
             let vel_out = t_us.saturating_sub(self.hvel_fused_us);
             if (pos_out > reset_us && vel_out > reset_us) || pos_out > 2 * reset_us {
@@ -786,6 +888,20 @@ mod tests {
         end_s: f64,
         fix: impl Fn(f64) -> (f64, f64),
     ) -> (Estimator, Vec<(f64, bool, f64, bool)>) {
+        hover_with_receiver(prm, end_s, fix, |_| GOOD)
+    }
+
+    /// What the receiver reports: fix type, satellites, eph (m), epv (m).
+    type Report = (u8, u8, f64, f64);
+    const GOOD: Report = (3, 10, 0.5, 0.8);
+
+    /// [`hover_with_gps`] with the receiver's report at each fix from `report(t_s)`.
+    fn hover_with_receiver(
+        prm: EstimatorParams,
+        end_s: f64,
+        fix: impl Fn(f64) -> (f64, f64),
+        report: impl Fn(f64) -> Report,
+    ) -> (Estimator, Vec<(f64, bool, f64, bool)>) {
         let g = prm.gravity_mps2;
         let mut e = Estimator::new(prm);
         let mut seen = vec![];
@@ -798,6 +914,7 @@ mod tests {
                 // A centimetre of receiver jitter, so that the fixes are not frozen.
                 let (dn_m, vn_mps) = fix(t_s);
                 let dn_m = dn_m + 0.01 * ((i / 50) % 3) as f64;
+                let (fix_type, satellites, eph_m, epv_m) = report(t_s);
                 e.on_gps(
                     t_us,
                     &GpsSample {
@@ -805,10 +922,10 @@ mod tests {
                         lon_deg: 114.0,
                         alt_msl_m: 50.0,
                         vel_ned_mps: Vector3::new(vn_mps, 0.0, 0.0),
-                        fix_type: 3,
-                        satellites: 10,
-                        eph_m: 0.5,
-                        epv_m: 0.8,
+                        fix_type,
+                        satellites,
+                        eph_m,
+                        epv_m,
                     },
                 );
                 if t_s >= 2.0 {
@@ -916,6 +1033,188 @@ mod tests {
         for &(t, valid, _, _) in &seen {
             assert_eq!(valid, t < 6.95, "{t} s");
         }
+    }
+
+    fn fix_report(fix_type: u8, satellites: u8, eph_m: f64, epv_m: f64) -> GpsSample {
+        GpsSample {
+            lat_deg: 30.0,
+            lon_deg: 114.0,
+            alt_msl_m: 50.0,
+            vel_ned_mps: Vector3::zeros(),
+            fix_type,
+            satellites,
+            eph_m,
+            epv_m,
+        }
+    }
+
+    #[test]
+    fn a_fix_passes_the_receiver_checks_as_ekf2_gps_check_selects_them() {
+        let px4 = Estimator::new(EstimatorParams::default());
+        assert!(px4.gps_checks_pass(&fix_report(3, 10, 0.3, 0.4)));
+        // The fix type is always checked: 3D or better.
+        assert!(!px4.gps_checks_pass(&fix_report(2, 10, 0.3, 0.4)));
+        assert!(!px4.gps_checks_pass(&fix_report(0, 10, 0.3, 0.4)));
+        // PX4's defaults: EKF2_REQ_NSATS 6, EKF2_REQ_EPH 3 m (bits 0 and 2 of 245).
+        assert!(!px4.gps_checks_pass(&fix_report(3, 5, 0.3, 0.4)));
+        assert!(px4.gps_checks_pass(&fix_report(3, 6, 3.0, 0.4)));
+        assert!(!px4.gps_checks_pass(&fix_report(3, 10, 3.01, 0.4)));
+        assert!(!px4.gps_checks_pass(&fix_report(3, 10, f64::NAN, 0.4)));
+        // EKF2_REQ_EPV (5 m) only with bit 3, which PX4's default 245 leaves off.
+        assert!(px4.gps_checks_pass(&fix_report(3, 10, 0.3, 19.0)));
+        let epv = Estimator::new(EstimatorParams {
+            gps_check_mask: 245 | GPS_CHECK_EPV,
+            ..Default::default()
+        });
+        assert!(!epv.gps_checks_pass(&fix_report(3, 10, 0.3, 5.01)));
+        assert!(epv.gps_checks_pass(&fix_report(3, 10, 0.3, 5.0)));
+        // No check bit: the fix type alone.
+        let none = Estimator::new(EstimatorParams {
+            gps_check_mask: 0,
+            ..Default::default()
+        });
+        assert!(none.gps_checks_pass(&fix_report(3, 0, 99.99, 99.99)));
+        assert!(!none.gps_checks_pass(&fix_report(2, 10, 0.3, 0.4)));
+        // The limits are parameters.
+        let loose = Estimator::new(EstimatorParams {
+            gps_req_nsats: 4,
+            gps_req_eph_m: 20.0,
+            ..Default::default()
+        });
+        assert!(loose.gps_checks_pass(&fix_report(3, 4, 14.3, 0.4)));
+        assert!(!loose.gps_checks_pass(&fix_report(3, 3, 14.3, 0.4)));
+    }
+
+    /// The fix moves 0.5 m north at 5 s (inside the innovation gates).
+    fn half_metre_at_5_s(t_s: f64) -> (f64, f64) {
+        (if t_s < 5.0 { 0.0 } else { 0.5 }, 0.0)
+    }
+
+    #[test]
+    fn fixes_failing_the_receiver_checks_are_not_fused_and_the_estimate_goes_invalid_after_the_no_aid_time_out()
+     {
+        // From 5 s the receiver reports eph 14.3 m (the simulated receiver under GPS noise
+        // gain 20): over EKF2_REQ_EPH, so nothing of those fixes is fused. GPS is not
+        // flagged, the detection is recorded, the estimate is valid until EKF2_NOAID_TOUT
+        // after the last fusion (4.9 s) and GPS fusion stops 7 s after the last passing fix.
+        let bad_from_5 = |t: f64| if t < 5.0 { GOOD } else { (3, 10, 14.3, 19.0) };
+        let (e, seen) = hover_with_receiver(
+            EstimatorParams::default(),
+            12.5,
+            half_metre_at_5_s,
+            bad_from_5,
+        );
+        for &(t, valid, pn, flagged) in &seen {
+            assert!(!flagged, "GPS flagged at {t} s");
+            if t >= 5.0 {
+                assert!(
+                    pn.abs() < 0.1,
+                    "{t} s: north {pn} m: a failing fix was fused"
+                );
+            }
+            assert_eq!(valid, t < 4.95 + 5.0, "{t} s");
+        }
+        assert_eq!(
+            e.flags().reason(Sensor::Gps),
+            Some(FlagReason::ReceiverChecks)
+        );
+        let detected = e.flags().first_flag_us(Sensor::Gps).unwrap();
+        assert_eq!(detected, 5_000_000);
+        assert!(
+            !e.gps_fusing(),
+            "fusion stopped after 7 s without a passing fix"
+        );
+        // The same fixes with the eph check off (EKF2_GPS_CHECK 0) or a looser
+        // EKF2_REQ_EPH are fused: the estimate stays valid and GPS fusion on.
+        for prm in [
+            EstimatorParams {
+                gps_check_mask: 0,
+                ..Default::default()
+            },
+            EstimatorParams {
+                gps_req_eph_m: 20.0,
+                ..Default::default()
+            },
+        ] {
+            let (e, seen) = hover_with_receiver(prm, 12.5, half_metre_at_5_s, bad_from_5);
+            assert!(seen.iter().all(|s| s.1), "valid while fusing");
+            assert!(e.gps_fusing());
+        }
+    }
+
+    #[test]
+    fn a_passing_fix_is_used_again_once_the_last_failure_is_half_the_health_time_old() {
+        // The receiver fails its checks from 5 s to 8 s (last failing fix 7.9 s). With PX4's
+        // EKF2_REQ_GPS_H of 10 s the fixes are used again after 12.9 s: the estimate is
+        // invalid from 9.9 s (EKF2_NOAID_TOUT after 4.9 s) until the first fix used (13 s),
+        // which passes its gates (the estimate's variance grew while dead-reckoning) and
+        // pulls it to the fix. With 2 s, fixes are used again after 8.9 s: valid throughout.
+        let bad_5_to_8 = |t: f64| {
+            if (5.0..8.0).contains(&t) {
+                (2, 5, 14.3, 19.0)
+            } else {
+                GOOD
+            }
+        };
+        let (e, seen) = hover_with_receiver(
+            EstimatorParams::default(),
+            14.0,
+            half_metre_at_5_s,
+            bad_5_to_8,
+        );
+        for &(t, valid, pn, _) in &seen {
+            let used_again = t > 7.95 + 5.0;
+            assert_eq!(valid, t < 4.95 + 5.0 || used_again, "{t} s");
+            if t >= 5.0 && !used_again {
+                assert!(pn.abs() < 0.1, "{t} s: north {pn} m");
+            }
+            if used_again {
+                assert!((pn - 0.5).abs() < 0.05, "{t} s: north {pn} m, at the fix");
+            }
+        }
+        assert_eq!(e.gps_resets(), 0);
+        assert!(
+            e.gps_fusing(),
+            "checks passed in between: fusion never stopped"
+        );
+        let short = EstimatorParams {
+            gps_health_time_s: 2.0,
+            ..Default::default()
+        };
+        let (e, seen) = hover_with_receiver(short, 14.0, half_metre_at_5_s, bad_5_to_8);
+        assert!(seen.iter().all(|s| s.1), "valid throughout");
+        assert_eq!(e.gps_resets(), 0);
+        let at_9 = seen.iter().find(|s| s.0 > 9.5).unwrap();
+        assert!(at_9.2 > 0.2, "fused again after 8.9 s: {at_9:?}");
+    }
+
+    #[test]
+    fn gps_fusion_stopped_by_failing_checks_starts_again_at_the_fix() {
+        // The receiver fails from 5 s to 13 s while the vehicle is carried 30 m north: GPS
+        // fusion stops at 11.9 s (7 s after the last passing fix), the fixes are usable again
+        // after 17.9 s, and the first one starts fusion with position and velocity at the
+        // fix (a start, not a time-out reset).
+        let moved = |t: f64| (if t < 5.0 { 0.0 } else { 30.0 }, 0.0);
+        let bad_5_to_13 = |t: f64| {
+            if (5.0..13.0).contains(&t) {
+                (0, 0, 99.99, 99.99)
+            } else {
+                GOOD
+            }
+        };
+        let (e, seen) = hover_with_receiver(EstimatorParams::default(), 19.0, moved, bad_5_to_13);
+        for &(t, valid, pn, flagged) in &seen {
+            assert!(!flagged, "{t} s");
+            let used_again = t > 12.95 + 5.0;
+            assert_eq!(valid, t < 4.95 + 5.0 || used_again, "{t} s");
+            if used_again {
+                assert!((pn - 30.0).abs() < 0.05, "{t} s: north {pn} m");
+            } else {
+                assert!(pn.abs() < 0.1, "{t} s: north {pn} m");
+            }
+        }
+        assert!(e.gps_fusing());
+        assert_eq!(e.gps_resets(), 0);
     }
 
     #[test]

@@ -11,12 +11,16 @@
 //! sample (up to `rate_loop_hz`), attitude at `attitude_loop_hz`, position/velocity at
 //! `position_loop_hz`. No heap is touched per update.
 //!
-//! Failsafes (latched for the rest of the flight):
-//! * **GPS loss** (position no longer valid, as PX4's commander decides it) — the GPS has
-//!   no usable fix, stopped or froze; or the estimator has fused no GPS position or velocity
-//!   for `EKF2_NOAID_TOUT`; or the horizontal accuracy `eph` exceeds 2.5 × `COM_POS_FS_EPH`
-//!   (a rejected fix alone is no loss: docs/twin.md, "GPS innovation failure"): altitude hold
-//!   on the barometer with level attitude (landing, if already landing, goes on level).
+//! Failsafes (latched for the rest of the flight, except the position loss):
+//! * **GPS loss** (position no longer valid, as PX4's commander decides it) — the GPS
+//!   stopped or froze; or the estimator has fused no GPS position or velocity for
+//!   `EKF2_NOAID_TOUT` (fixes failing the receiver checks or the innovation gates are not
+//!   fused); or the horizontal accuracy `eph` exceeds 2.5 × `COM_POS_FS_EPH` (docs/twin.md,
+//!   "GPS innovation failure", "GPS receiver checks and the position-loss failsafe"): PX4's
+//!   mode fallback without manual control, take-off / hold / mission → RTL → land →
+//!   **descend** (level attitude, `land_speed_mps` down, no horizontal control; landing, if
+//!   already landing, goes on level). It clears, as PX4's mode fallback does, once the
+//!   position is valid again: the mode flown before the loss resumes with its setpoints.
 //! * **Low battery** — state of charge below `low_battery_soc` or cell voltage below
 //!   `low_battery_cell_v` for 1 s: land.
 //! * **Crash** — estimated tilt beyond `crash_tilt_rad` for 0.3 s, or an accelerometer impact
@@ -131,6 +135,11 @@ impl AutopilotParams {
                 "EKF2_GPS_V_GATE" => self.estimator.gps_vel_gate_sigma = v,
                 "EKF2_NOAID_TOUT" => self.estimator.noaid_timeout_s = v * 1e-6,
                 "COM_POS_FS_EPH" => self.pos_fs_eph_m = v,
+                "EKF2_GPS_CHECK" => self.estimator.gps_check_mask = v as u32,
+                "EKF2_REQ_NSATS" => self.estimator.gps_req_nsats = v as u8,
+                "EKF2_REQ_EPH" => self.estimator.gps_req_eph_m = v,
+                "EKF2_REQ_EPV" => self.estimator.gps_req_epv_m = v,
+                "EKF2_REQ_GPS_H" => self.estimator.gps_health_time_s = v,
                 "EKF2_ACC_NOISE" => {
                     self.estimator.accel_sigma_mps2 = v;
                     self.estimator.accel_sigma_adaptive = false;
@@ -218,8 +227,9 @@ pub enum ApMode {
     Position,
     Velocity,
     Land,
-    /// Failsafe altitude hold (no horizontal aiding).
-    AltitudeHold,
+    /// Failsafe descent without horizontal aiding (PX4's Descend): level, at the landing
+    /// speed, on the barometer.
+    Descend,
 }
 
 impl ApMode {
@@ -232,7 +242,7 @@ impl ApMode {
             ApMode::Position => "position",
             ApMode::Velocity => "velocity",
             ApMode::Land => "land",
-            ApMode::AltitudeHold => "altitude_hold",
+            ApMode::Descend => "descend",
         }
     }
     /// Small integer code for traces.
@@ -294,7 +304,9 @@ pub struct Autopilot {
     vel_sp_cmd: Vector3<f64>,
     vel_sp_out: Vector3<f64>,
     yaw_sp: f64,
-    alt_hold_z: f64,
+    /// The mode and setpoints (position, velocity) flown when the position was lost: resumed
+    /// when it is valid again (PX4's user-intended mode).
+    fs_resume: Option<(ApMode, Vector3<f64>, Vector3<f64>)>,
     posvel: PosVelCtl,
     rate: RateCtl,
     /// The allocation's latest saturation report (read by the next rate-loop step).
@@ -344,7 +356,7 @@ impl Autopilot {
             vel_sp_cmd: Vector3::zeros(),
             vel_sp_out: Vector3::zeros(),
             yaw_sp: 0.0,
-            alt_hold_z: 0.0,
+            fs_resume: None,
             posvel: PosVelCtl::default(),
             rate: RateCtl::new(&prm.control, prm.estimator.imu_rate_hz),
             sat: Saturation::default(),
@@ -395,7 +407,6 @@ impl Autopilot {
         let pos_sp = match self.mode {
             ApMode::Takeoff | ApMode::Hold | ApMode::Position | ApMode::Idle => Some(self.pos_sp),
             ApMode::Land => Some(Vector3::new(self.pos_sp.x, self.pos_sp.y, 0.0)),
-            ApMode::AltitudeHold => Some(Vector3::new(f64::NAN, f64::NAN, self.alt_hold_z)),
             _ => None,
         };
         ApStatus {
@@ -680,7 +691,8 @@ impl Autopilot {
             self.pos_valid = false;
             self.pos_last_fail_us = t;
         }
-        // GPS loss.
+        // GPS loss: PX4's mode fallback. Take-off, hold and mission need the local position,
+        // so do RTL and land; without manual control the fallback ends in descend.
         if (gps_flagged || (self.pos_was_valid && !self.pos_valid))
             && !self.landed
             && matches!(
@@ -689,14 +701,27 @@ impl Autopilot {
             )
         {
             self.failsafe = Some(Failsafe::GpsLoss);
-            self.alt_hold_z = match self.mode {
-                ApMode::Takeoff | ApMode::Hold | ApMode::Position => self.pos_sp.z,
-                _ => e.pos_ned_m.z,
-            };
-            self.mode = ApMode::AltitudeHold;
+            self.fs_resume = Some((self.mode, self.pos_sp, self.vel_sp_cmd));
+            self.mode = ApMode::Descend;
+        } else if self.failsafe == Some(Failsafe::GpsLoss)
+            && !gps_flagged
+            && self.pos_valid
+            && self.armed
+            && !self.landed
+        {
+            // The fallback clears with its condition: the mode flown before resumes.
+            self.failsafe = None;
+            if self.mode == ApMode::Descend
+                && let Some((mode, pos_sp, vel_sp)) = self.fs_resume
+            {
+                self.mode = mode;
+                self.pos_sp = pos_sp;
+                self.vel_sp_cmd = vel_sp;
+            }
+            self.fs_resume = None;
         }
         // Landing detection.
-        if self.mode == ApMode::Land && !self.landed {
+        if matches!(self.mode, ApMode::Land | ApMode::Descend) && !self.landed {
             let still = e.vel_ned_mps.z.abs() < 0.25;
             let low_thrust = self.thrust_n < 0.7 * self.hover_thrust_n;
             if still && low_thrust {
@@ -729,7 +754,7 @@ impl Autopilot {
                     OuterSetpoint::DescendLevel(self.vel_sp_cmd.z)
                 }
             }
-            ApMode::AltitudeHold => OuterSetpoint::Altitude(self.alt_hold_z),
+            ApMode::Descend => OuterSetpoint::DescendLevel(p.land_speed_mps),
             ApMode::Land => {
                 if horizontal_ok && self.failsafe != Some(Failsafe::GpsLoss) {
                     OuterSetpoint::Velocity(Vector3::new(
@@ -750,7 +775,7 @@ impl Autopilot {
                 OuterSetpoint::Velocity(v) => v.z < -0.2,
                 OuterSetpoint::DescendLevel(vz) => vz < -0.2,
             };
-            if climb && self.mode != ApMode::Land {
+            if climb && !matches!(self.mode, ApMode::Land | ApMode::Descend) {
                 self.landed = false;
                 self.posvel.reset();
             } else {

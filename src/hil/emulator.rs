@@ -313,7 +313,8 @@ impl Emulator {
         }
         let (main, sub) = match st.mode {
             ApMode::Takeoff => (PX4_MAIN_AUTO, PX4_SUB_TAKEOFF),
-            ApMode::Land => (PX4_MAIN_AUTO, PX4_SUB_LAND),
+            // PX4 reports its Descend as auto-land.
+            ApMode::Land | ApMode::Descend => (PX4_MAIN_AUTO, PX4_SUB_LAND),
             _ if self.offboard => (PX4_MAIN_OFFBOARD, 0),
             ApMode::Hold => (PX4_MAIN_AUTO, PX4_SUB_LOITER),
             _ => (PX4_MAIN_POSCTL, 0),
@@ -577,7 +578,7 @@ impl Emulator {
         let landed_state = match st.mode {
             _ if st.landed => MavLandedState::MAV_LANDED_STATE_ON_GROUND,
             ApMode::Takeoff => MavLandedState::MAV_LANDED_STATE_TAKEOFF,
-            ApMode::Land => MavLandedState::MAV_LANDED_STATE_LANDING,
+            ApMode::Land | ApMode::Descend => MavLandedState::MAV_LANDED_STATE_LANDING,
             _ => MavLandedState::MAV_LANDED_STATE_IN_AIR,
         };
         self.send_gcs(

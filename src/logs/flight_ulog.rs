@@ -65,11 +65,11 @@ pub const BATTERY_HZ: f64 = 10.0;
 pub const ARMING_STATE_STANDBY: u8 = 1;
 pub const ARMING_STATE_ARMED: u8 = 2;
 /// PX4 `nav_state` values used here.
-pub const NAV_ALTCTL: u8 = 1;
 pub const NAV_AUTO_LOITER: u8 = 4;
 pub const NAV_OFFBOARD: u8 = 14;
 pub const NAV_AUTO_TAKEOFF: u8 = 17;
 pub const NAV_AUTO_LAND: u8 = 18;
+pub const NAV_DESCEND: u8 = 12;
 
 /// PX4 `nav_state` of an autopilot mode code ([`ApMode::code`]).
 pub fn nav_state_of(mode_code: u8) -> u8 {
@@ -81,7 +81,7 @@ pub fn nav_state_of(mode_code: u8) -> u8 {
         (ApMode::Position, NAV_OFFBOARD),
         (ApMode::Velocity, NAV_OFFBOARD),
         (ApMode::Land, NAV_AUTO_LAND),
-        (ApMode::AltitudeHold, NAV_ALTCTL),
+        (ApMode::Descend, NAV_DESCEND),
     ];
     MODES
         .iter()
@@ -605,6 +605,6 @@ mod tests {
         assert_eq!(nav_state_of(ApMode::Land.code()), NAV_AUTO_LAND);
         assert_eq!(nav_state_of(ApMode::Takeoff.code()), NAV_AUTO_TAKEOFF);
         assert_eq!(nav_state_of(ApMode::Position.code()), NAV_OFFBOARD);
-        assert_eq!(nav_state_of(ApMode::AltitudeHold.code()), NAV_ALTCTL);
+        assert_eq!(nav_state_of(ApMode::Descend.code()), NAV_DESCEND);
     }
 }

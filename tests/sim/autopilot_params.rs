@@ -109,10 +109,13 @@ fn fly_case(c: &Case) -> Figures {
 
 /// A value for each supported name, away from the built-in's default, and the axis whose
 /// body-rate RMS it must change (None: the tilt limit, checked on the largest tilt). The GPS
-/// innovation and position-validity parameters have no effect on this flight (its fixes pass
-/// the gates): `None` here, their effects are the estimator's unit tests
-/// (`the_gps_gates_and_the_no_aid_time_out_are_parameters`) and
-/// `the_no_aid_time_out_and_the_accuracy_limit_decide_the_position_loss_failsafe` below.
+/// innovation, receiver-check and position-validity parameters have no effect on this flight
+/// (its fixes pass the gates and the checks): `None` here, their effects are the estimator's
+/// unit tests (`the_gps_gates_and_the_no_aid_time_out_are_parameters`,
+/// `a_fix_passes_the_receiver_checks_as_ekf2_gps_check_selects_them`,
+/// `a_passing_fix_is_used_again_once_the_last_failure_is_half_the_health_time_old`),
+/// `the_no_aid_time_out_and_the_accuracy_limit_decide_the_position_loss_failsafe` and
+/// `the_receiver_check_parameters_decide_whether_a_degraded_receiver_takes_the_failsafe` below.
 fn test_value(name: &str) -> Option<(f64, Option<usize>)> {
     Some(match name {
         "MC_ROLLRATE_P" => (0.04, Some(0)),
@@ -131,7 +134,9 @@ fn test_value(name: &str) -> Option<(f64, Option<usize>)> {
         "MC_YAW_P" => (0.8, Some(2)),
         "MPC_TILTMAX_AIR" => (8.0, None),
         "EKF2_ACC_NOISE" => (2.0, Some(0)),
-        "EKF2_GPS_P_GATE" | "EKF2_GPS_V_GATE" | "EKF2_NOAID_TOUT" | "COM_POS_FS_EPH" => {
+        "EKF2_GPS_P_GATE" | "EKF2_GPS_V_GATE" | "EKF2_NOAID_TOUT" | "COM_POS_FS_EPH"
+        | "EKF2_GPS_CHECK" | "EKF2_REQ_NSATS" | "EKF2_REQ_EPH" | "EKF2_REQ_EPV"
+        | "EKF2_REQ_GPS_H" => {
             return None;
         }
         other => panic!("no test value for the supported parameter {other}: add one"),
@@ -288,4 +293,54 @@ fn the_no_aid_time_out_and_the_accuracy_limit_decide_the_position_loss_failsafe(
     let short = gps_loss(&[("EKF2_NOAID_TOUT", 1_000_000.0)]).expect("lost");
     assert!(short >= 8.0 && short < px4 - 3.0, "{short} vs {px4}");
     assert_eq!(gps_loss(&[("COM_POS_FS_EPH", 0.01)]), None);
+}
+
+#[test]
+fn the_receiver_check_parameters_decide_whether_a_degraded_receiver_takes_the_failsafe() {
+    // From 8 s the simulated receiver degrades: GPS noise gain 20 reports eph 14.3 m and epv
+    // 19.1 m; a degraded receiver with 5 satellites reports fewer than EKF2_REQ_NSATS. With
+    // PX4's defaults those fixes fail the receiver checks, are not fused, and the position
+    // is lost EKF2_NOAID_TOUT later (`gps_loss`). Each check's parameter lets them through:
+    // EKF2_REQ_EPH 20 m or EKF2_GPS_CHECK 0 for the noise, EKF2_REQ_NSATS 4 for the
+    // satellites; EKF2_REQ_EPV (5 m) fails the noisy fixes only with bit 3 of EKF2_GPS_CHECK.
+    let gps_loss = |fault: FaultKind, params: &[(&str, f64)]| {
+        let c = case_with(params, 500.0, fault);
+        let o = fly(&c, &mut MemorySink::default()).expect("flies");
+        eprintln!("{params:?}: failsafes {:?}", o.failsafes);
+        o.failsafes
+            .iter()
+            .find(|(n, _)| n == "gps_loss")
+            .map(|(_, t)| *t)
+    };
+    let noise = FaultKind::GpsNoise { gain: 20.0 };
+    let few = FaultKind::GpsDegraded {
+        fix_type: 3,
+        satellites: 5,
+    };
+    let lost = gps_loss(noise.clone(), &[]).expect("noisy receiver: position lost");
+    assert!(
+        (12.8..13.5).contains(&lost),
+        "lost at {lost} s, fault at 8 s"
+    );
+    assert_eq!(gps_loss(noise.clone(), &[("EKF2_REQ_EPH", 20.0)]), None);
+    assert_eq!(gps_loss(noise.clone(), &[("EKF2_GPS_CHECK", 0.0)]), None);
+    let epv = gps_loss(
+        noise.clone(),
+        &[("EKF2_REQ_EPH", 20.0), ("EKF2_GPS_CHECK", 253.0)],
+    );
+    assert!(epv.is_some_and(|t| (12.8..13.5).contains(&t)), "{epv:?}");
+    assert_eq!(
+        gps_loss(
+            noise,
+            &[
+                ("EKF2_REQ_EPH", 20.0),
+                ("EKF2_REQ_EPV", 20.0),
+                ("EKF2_GPS_CHECK", 253.0)
+            ]
+        ),
+        None
+    );
+    let t = gps_loss(few.clone(), &[]).expect("5 satellites: position lost");
+    assert!((12.8..13.5).contains(&t), "lost at {t} s");
+    assert_eq!(gps_loss(few, &[("EKF2_REQ_NSATS", 4.0)]), None);
 }
