@@ -44,11 +44,17 @@ defaults:
   # logs and at 65.7 Hz the built-in's 40 Hz gyro filter is off anyway. EKF2_ACC_NOISE (0.35 in
   # both) is left out: measured, the built-in estimator's fixed accelerometer weight does not
   # reproduce the HITL response (docs/sensor-faults.md).
+  # EKF2_GPS_CHECK 0 is not the firmware's value (245, as PX4 1.15's) but what its receiver
+  # checks did in flight: before PX4 commit a653073d4f (December 2023) EKF2 used them only to
+  # start GPS fusion and went on fusing every 3D fix in flight (the HITL ULogs of ST014/ST015:
+  # the satellite check fails from 23.9 s, xy_valid stays true to the landing). PX4 1.15 and the
+  # built-in apply the checks to each fix; with none selected both take every 3D fix, as the
+  # data set's firmware did (docs/twin.md, "GPS receiver checks and the position-loss failsafe").
   params: {MC_ROLLRATE_P: 0.15, MC_ROLLRATE_I: 0.2, MC_ROLLRATE_D: 0.003,
            MC_PITCHRATE_P: 0.15, MC_PITCHRATE_I: 0.2, MC_PITCHRATE_D: 0.003,
            MC_YAWRATE_P: 0.2, MC_YAWRATE_I: 0.1, MC_YAWRATE_D: 0,
            IMU_DGYRO_CUTOFF: 0, MC_ROLL_P: 6.5, MC_PITCH_P: 6.5, MC_YAW_P: 2.8,
-           MPC_TILTMAX_AIR: 45}
+           MPC_TILTMAX_AIR: 45, EKF2_GPS_CHECK: 0}
 
 frames: [rflysim-classic-f450]
 

@@ -644,7 +644,7 @@ pub const BUILTIN_AUTOPILOT_PARAMS: &[BuiltinParam] = &[
     },
 ];
 
-/// The parameters of [`BUILTIN_AUTOPILOT_PARAMS`] that PX4 declares as integers.
+/// The parameters of [`BUILTIN_AUTOPILOT_PARAMS`] that take whole numbers only.
 const INTEGER_PARAMS: [&str; 2] = ["EKF2_GPS_CHECK", "EKF2_REQ_NSATS"];
 
 /// The entry of `name` in [`BUILTIN_AUTOPILOT_PARAMS`].

@@ -302,7 +302,8 @@ fn the_receiver_check_parameters_decide_whether_a_degraded_receiver_takes_the_fa
     // PX4's defaults those fixes fail the receiver checks, are not fused, and the position
     // is lost EKF2_NOAID_TOUT later (`gps_loss`). Each check's parameter lets them through:
     // EKF2_REQ_EPH 20 m or EKF2_GPS_CHECK 0 for the noise, EKF2_REQ_NSATS 4 for the
-    // satellites; EKF2_REQ_EPV (5 m) fails the noisy fixes only with bit 3 of EKF2_GPS_CHECK.
+    // satellites (or EKF2_GPS_CHECK 0 for both); EKF2_REQ_EPV (5 m) fails the noisy fixes
+    // only with bit 3 of EKF2_GPS_CHECK.
     let gps_loss = |fault: FaultKind, params: &[(&str, f64)]| {
         let c = case_with(params, 500.0, fault);
         let o = fly(&c, &mut MemorySink::default()).expect("flies");
@@ -342,5 +343,6 @@ fn the_receiver_check_parameters_decide_whether_a_degraded_receiver_takes_the_fa
     );
     let t = gps_loss(few.clone(), &[]).expect("5 satellites: position lost");
     assert!((12.8..13.5).contains(&t), "lost at {t} s");
-    assert_eq!(gps_loss(few, &[("EKF2_REQ_NSATS", 4.0)]), None);
+    assert_eq!(gps_loss(few.clone(), &[("EKF2_REQ_NSATS", 4.0)]), None);
+    assert_eq!(gps_loss(few, &[("EKF2_GPS_CHECK", 0.0)]), None);
 }
