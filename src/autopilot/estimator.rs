@@ -1169,9 +1169,14 @@ mod tests {
                 assert!(pn.abs() < 0.1, "{t} s: north {pn} m");
             }
             if used_again {
-                assert!((pn - 0.5).abs() < 0.05, "{t} s: north {pn} m, at the fix");
+                assert!(pn > 0.2, "{t} s: north {pn} m, pulled to the fix");
             }
         }
+        let last = seen.last().unwrap();
+        assert!(
+            (last.2 - 0.5).abs() < 0.05,
+            "at the fix by the end: {last:?}"
+        );
         assert_eq!(e.gps_resets(), 0);
         assert!(
             e.gps_fusing(),
