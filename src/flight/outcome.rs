@@ -25,7 +25,7 @@
 //!   first, as the reference); `impact_energy_j` likewise from the impact speed.
 //! * **status_after_fault** over the window from the first injection to the end of the
 //!   flight, first match wins: `lost_control_crashed` (a fall); `failsafe_landing` (the
-//!   autopilot took a failsafe after the injection: altitude hold, landing or disarm);
+//!   autopilot took a failsafe after the injection: descend, landing or disarm);
 //!   `shakes` (RMS of the true body-rate jitter — rates minus their 0.5 s running mean, so
 //!   commanded manoeuvres do not count — > `shake_rms_radps` and > `shake_ratio` × the same
 //!   RMS over the last 5 s before the injection); `drifts_off_track` (true position ever more than

@@ -43,7 +43,7 @@
 //!
 //! `nav_state` follows PX4's numbering: take-off 17 (AUTO_TAKEOFF), hold and the idle/disarmed
 //! states 4 (AUTO_LOITER), position/velocity control by the mission 14 (OFFBOARD), land 18
-//! (AUTO_LAND), failsafe altitude hold 1 (ALTCTL).
+//! (AUTO_LAND), the position-loss failsafe's descend 12 (DESCEND).
 
 use super::ulog_write::{Level, Record, UlogWriter};
 use crate::autopilot::ApMode;
