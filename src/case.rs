@@ -642,10 +642,17 @@ pub const BUILTIN_AUTOPILOT_PARAMS: &[BuiltinParam] = &[
         max: 100.0,
         meaning: "GPS health time: a passing fix is used once the last failing fix is half of it old",
     },
+    BuiltinParam {
+        name: "SYS_MC_EST_GROUP",
+        unit: "",
+        min: 1.0,
+        max: 2.0,
+        meaning: "estimator: 1 the complementary attitude filter with per-axis position filters (the default), 2 the error-state Kalman filter (EKF2's formulation); integers only",
+    },
 ];
 
 /// The parameters of [`BUILTIN_AUTOPILOT_PARAMS`] that take whole numbers only.
-const INTEGER_PARAMS: [&str; 2] = ["EKF2_GPS_CHECK", "EKF2_REQ_NSATS"];
+const INTEGER_PARAMS: [&str; 3] = ["EKF2_GPS_CHECK", "EKF2_REQ_NSATS", "SYS_MC_EST_GROUP"];
 
 /// The entry of `name` in [`BUILTIN_AUTOPILOT_PARAMS`].
 pub fn builtin_param(name: &str) -> Option<&'static BuiltinParam> {

@@ -1,6 +1,9 @@
 //! The step loop allocates nothing: physics, sensors, winds, faults and their effect monitors
-//! run on fixed-size state (allocation happens only in `new`, `inject` and `effect_checks`).
+//! run on fixed-size state (allocation happens only in `new`, `inject` and `effect_checks`);
+//! so does the built-in autopilot's update with either estimator.
 
+use rflysat::autopilot::eskf::EstimatorGroup;
+use rflysat::autopilot::{ApCommand, Autopilot, AutopilotParams};
 use rflysat::case::{Rates, Site};
 use rflysat::fault::{FaultKind, NoiseModel, Sensor};
 use rflysat::signals::ActuatorCommand;
@@ -80,4 +83,51 @@ fn stepping_and_sampling_with_faults_active_does_not_allocate() {
     let after = ALLOCS.with(|c| c.get());
     assert_eq!(after - before, 0, "allocations in the step loop");
     assert_eq!(sim.effect_checks().len(), kinds.len());
+}
+
+#[test]
+fn the_built_in_autopilot_updates_without_allocating_with_either_estimator() {
+    for group in [EstimatorGroup::Complementary, EstimatorGroup::Eskf] {
+        let frame = rflysim_quadx();
+        let rates = Rates::default();
+        let mut sim = Simulator::new_at(
+            &frame,
+            &Site::default(),
+            &rates,
+            1,
+            InitialState::hovering_at(30.0),
+        )
+        .unwrap();
+        sim.inject(
+            0,
+            &FaultKind::AccelNoise {
+                noise: NoiseModel::Gain { gain: 5.0 },
+            },
+        );
+        let mut prm = AutopilotParams::for_frame(&frame, &rates, 9.80665);
+        prm.estimator_group = group;
+        let mut ap = Autopilot::new(&frame, prm);
+        let mut cmd = ActuatorCommand::disarmed(4);
+        for i in 0..2000 {
+            sim.step(&cmd);
+            cmd = ap.update(&sim.sensors());
+            if i == 1000 {
+                ap.command(ApCommand::Arm).expect("arms");
+                ap.command(ApCommand::Takeoff { alt_m: 5.0 })
+                    .expect("takes off");
+            }
+        }
+        let before = ALLOCS.with(|c| c.get());
+        for _ in 0..5000 {
+            sim.step(&cmd);
+            cmd = ap.update(&sim.sensors());
+        }
+        let after = ALLOCS.with(|c| c.get());
+        assert_eq!(
+            after - before,
+            0,
+            "{group:?}: allocations in the update loop"
+        );
+        assert!(ap.status().armed, "{group:?}");
+    }
 }

@@ -163,7 +163,7 @@ pub struct SensorFlags {
 }
 
 impl SensorFlags {
-    fn idx(s: Sensor) -> usize {
+    pub(super) fn idx(s: Sensor) -> usize {
         match s {
             Sensor::Accel => 0,
             Sensor::Gyro => 1,
@@ -181,7 +181,7 @@ impl SensorFlags {
     pub fn reason(&self, s: Sensor) -> Option<FlagReason> {
         self.reason[Self::idx(s)]
     }
-    fn raise(&mut self, s: Sensor, t_us: u64, why: FlagReason) {
+    pub(super) fn raise(&mut self, s: Sensor, t_us: u64, why: FlagReason) {
         let i = Self::idx(s);
         if !self.active[i] {
             self.active[i] = true;
@@ -212,14 +212,14 @@ impl SensorFlags {
 
 /// Exponentially weighted mean/variance (cheap noise monitor).
 #[derive(Debug, Clone, Copy, Default)]
-struct Ewv {
+pub(super) struct Ewv {
     mean: f64,
-    var: f64,
+    pub(super) var: f64,
     init: bool,
 }
 
 impl Ewv {
-    fn push(&mut self, x: f64, alpha: f64) {
+    pub(super) fn push(&mut self, x: f64, alpha: f64) {
         if !self.init {
             self.mean = x;
             self.var = 0.0;

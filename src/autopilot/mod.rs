@@ -30,6 +30,7 @@
 //!   disarm.
 
 pub mod control;
+pub mod eskf;
 pub mod estimator;
 pub mod filters;
 pub mod mixer;
@@ -40,7 +41,8 @@ use crate::fault::Sensor;
 use crate::frame::{BatteryModel, Frame, MotorModel};
 use crate::signals::{ActuatorCommand, MAX_MOTORS, SensorFrame};
 use control::{ControlParams, OuterSetpoint, PosVelCtl, RateCtl};
-use estimator::{Estimate, Estimator, EstimatorParams, SensorFlags};
+use eskf::{EskfParams, EstimatorGroup, Navigator};
+use estimator::{Estimate, EstimatorParams, SensorFlags};
 use mixer::{Mixer, Saturation};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -48,6 +50,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 #[derive(Debug, Clone, PartialEq)]
 pub struct AutopilotParams {
     pub estimator: EstimatorParams,
+    /// Which estimator flies (PX4's `SYS_MC_EST_GROUP`; the complementary filter by default).
+    pub estimator_group: EstimatorGroup,
+    /// The error-state filter's noise parameters (used when it is selected).
+    pub eskf: EskfParams,
     pub control: ControlParams,
     pub rate_loop_hz: f64,
     pub attitude_loop_hz: f64,
@@ -86,6 +92,8 @@ impl AutopilotParams {
                 imu_rate_hz: rates.rate_loop_hz,
                 ..EstimatorParams::default()
             },
+            estimator_group: EstimatorGroup::default(),
+            eskf: EskfParams::default(),
             control: ControlParams::for_motor_lag(tau),
             rate_loop_hz: rates.rate_loop_hz.max(250.0),
             attitude_loop_hz: rates.attitude_loop_hz,
@@ -143,6 +151,12 @@ impl AutopilotParams {
                 "EKF2_ACC_NOISE" => {
                     self.estimator.accel_sigma_mps2 = v;
                     self.estimator.accel_sigma_adaptive = false;
+                    self.eskf.acc_noise_mps2 = v;
+                }
+                "SYS_MC_EST_GROUP" => {
+                    if let Some(g) = EstimatorGroup::from_px4(v) {
+                        self.estimator_group = g;
+                    }
                 }
                 n => {
                     let Some((ax, term)) =
@@ -292,7 +306,7 @@ pub struct ApStatus {
 #[derive(Debug, Clone)]
 pub struct Autopilot {
     prm: AutopilotParams,
-    est: Estimator,
+    est: Navigator,
     mixer: Mixer,
     mass_kg: f64,
     inertia: Vector3<f64>,
@@ -342,7 +356,7 @@ impl Autopilot {
         let mixer = Mixer::new(frame);
         let n = mixer.motor_count();
         let g = prm.estimator.gravity_mps2;
-        let est = Estimator::new(prm.estimator.clone());
+        let est = Navigator::new(prm.estimator_group, prm.estimator.clone(), prm.eskf.clone());
         Autopilot {
             est,
             mixer,

@@ -61,6 +61,8 @@ struct Figures {
     rate_rms: [f64; 3],
     /// RMS of the velocity estimate's error in hover with the noise (m/s).
     vel_est_err_rms_mps: f64,
+    /// Standard deviation of the estimated roll in hover with the noise (deg).
+    est_roll_std_deg: f64,
     tilt_max_deg: f64,
     fell: bool,
 }
@@ -90,6 +92,15 @@ fn fly_case(c: &Case) -> Figures {
         tilt_max = tilt_max
             .max(math::acos((math::cos(roll) * math::cos(pitch)).clamp(-1.0, 1.0)).to_degrees());
     }
+    let hover: Vec<f64> = sink
+        .rows
+        .iter()
+        .filter(|r| (8.5..14.0).contains(&r.t_s))
+        .map(|r| r.est_euler_rad[0].to_degrees())
+        .collect();
+    let mean = hover.iter().sum::<f64>() / hover.len() as f64;
+    let est_roll_std_deg =
+        (hover.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / hover.len() as f64).sqrt();
     let mut v = 0.0;
     let mut m = 0.0;
     for r in sink.rows.iter().filter(|r| (8.5..14.0).contains(&r.t_s)) {
@@ -102,6 +113,7 @@ fn fly_case(c: &Case) -> Figures {
     Figures {
         rate_rms: sq.map(|s| (s / n).sqrt()),
         vel_est_err_rms_mps: (v / m).sqrt(),
+        est_roll_std_deg,
         tilt_max_deg: tilt_max,
         fell: o.is_fall,
     }
@@ -134,9 +146,11 @@ fn test_value(name: &str) -> Option<(f64, Option<usize>)> {
         "MC_YAW_P" => (0.8, Some(2)),
         "MPC_TILTMAX_AIR" => (8.0, None),
         "EKF2_ACC_NOISE" => (2.0, Some(0)),
+        // The estimator's choice: its effect is
+        // `sys_mc_est_group_2_flies_the_error_state_filter_whose_tilt_follows_the_accelerometer`.
         "EKF2_GPS_P_GATE" | "EKF2_GPS_V_GATE" | "EKF2_NOAID_TOUT" | "COM_POS_FS_EPH"
         | "EKF2_GPS_CHECK" | "EKF2_REQ_NSATS" | "EKF2_REQ_EPH" | "EKF2_REQ_EPV"
-        | "EKF2_REQ_GPS_H" => {
+        | "EKF2_REQ_GPS_H" | "SYS_MC_EST_GROUP" => {
             return None;
         }
         other => panic!("no test value for the supported parameter {other}: add one"),
@@ -243,6 +257,16 @@ fn a_sil_case_with_an_unknown_parameter_is_refused_before_flying() {
 }
 
 #[test]
+fn an_estimator_group_other_than_1_or_2_is_refused_before_flying() {
+    for v in [1.5, 3.0, 0.0] {
+        let mut c = case(&[], 500.0);
+        c.params.insert("SYS_MC_EST_GROUP".into(), v);
+        let e = fly(&c, &mut MemorySink::default()).unwrap_err().to_string();
+        assert!(e.contains("SYS_MC_EST_GROUP"), "{v}: {e}");
+    }
+}
+
+#[test]
 fn a_fixed_accelerometer_noise_keeps_weighting_a_noisy_accelerometer() {
     // Accelerometer noise at RflySim gain 30 (as ST024), the data set's 65.7 Hz.
     let noisy = |params: &[(&str, f64)]| {
@@ -261,6 +285,41 @@ fn a_fixed_accelerometer_noise_keeps_weighting_a_noisy_accelerometer() {
         adaptive.vel_est_err_rms_mps, fixed.vel_est_err_rms_mps, adaptive.rate_rms, fixed.rate_rms
     );
     assert!(fixed.vel_est_err_rms_mps > adaptive.vel_est_err_rms_mps * 1.1);
+}
+
+#[test]
+fn sys_mc_est_group_2_flies_the_error_state_filter_whose_tilt_follows_the_accelerometer() {
+    // ST024's accelerometer noise (RflySim gain 30) at the data set's 65.7 Hz. The
+    // complementary filter (default, and SYS_MC_EST_GROUP 1) keeps its tilt out of the noise;
+    // the error-state filter (2, EKF2's formulation) moves the tilt with every GPS velocity
+    // correction of the noisy velocity (docs/sensor-faults.md).
+    let noisy = |params: &[(&str, f64)]| {
+        fly_case(&case_with(
+            params,
+            65.7,
+            FaultKind::AccelNoise {
+                noise: NoiseModel::Gain { gain: 30.0 },
+            },
+        ))
+    };
+    let default = noisy(&[]);
+    let one = noisy(&[("SYS_MC_EST_GROUP", 1.0)]);
+    let eskf = noisy(&[("SYS_MC_EST_GROUP", 2.0)]);
+    eprintln!(
+        "estimated roll std {:.2}° (default) {:.2}° (1) {:.2}° (2); rate RMS {:?} / {:?}",
+        default.est_roll_std_deg,
+        one.est_roll_std_deg,
+        eskf.est_roll_std_deg,
+        default.rate_rms,
+        eskf.rate_rms
+    );
+    assert_eq!(
+        default.rate_rms.map(f64::to_bits),
+        one.rate_rms.map(f64::to_bits),
+        "1 is the default estimator"
+    );
+    assert!(!eskf.fell);
+    assert!(eskf.est_roll_std_deg > 1.5 * default.est_roll_std_deg);
 }
 
 #[test]
