@@ -1049,42 +1049,50 @@ mod tests {
         );
     }
 
-    /// The fix jumps 50 m north at 5 s and moves at 4 m/s from then on: both the position and
-    /// the velocity innovations are far beyond 5 standard deviations (`EKF2_GPS_V_NOISE` 0.3
-    /// m/s alone makes 4 m/s 13 of them).
-    fn jump_at_5_s(t_s: f64) -> (f64, f64) {
-        if t_s < 5.0 {
+    /// When the fix jumps (s): late enough for the gyroscope biases to be learnt (their
+    /// initial uncertainty, 0.1 rad/s, would otherwise grow the velocity's variance within
+    /// seconds of dead reckoning until a 4 m/s innovation passes).
+    const JUMP_S: f64 = 20.0;
+
+    /// The fix jumps 50 m north at `JUMP_S` and moves at 4 m/s from then on: both the position
+    /// and the velocity innovations are far beyond 5 standard deviations (`EKF2_GPS_V_NOISE`
+    /// 0.3 m/s alone makes 4 m/s 13 of them).
+    fn jump(t_s: f64) -> (f64, f64) {
+        if t_s < JUMP_S {
             (0.0, 0.0)
         } else {
-            (50.0 + 4.0 * (t_s - 5.0), 4.0)
+            (50.0 + 4.0 * (t_s - JUMP_S), 4.0)
         }
     }
 
     #[test]
     fn a_gps_jump_fails_the_gates_is_not_fused_and_resets_after_the_time_out() {
+        // Last fusion at JUMP_S − 0.1 s: invalid EKF2_NOAID_TOUT (5 s) later, reset to the fix
+        // 7 s later (reset_timeout_max), then valid again at the fix.
+        let last = JUMP_S - 0.1;
         let r = hover(&Setup {
-            fix: jump_at_5_s,
-            end_s: 14.0,
-            stats_from_s: 14.0,
+            fix: jump,
+            end_s: JUMP_S + 9.0,
+            stats_from_s: JUMP_S + 9.0,
             ..Setup::default()
         });
         for &(t, valid, pn, flagged) in &r.gps_seen {
             assert!(!flagged, "GPS flagged at {t} s");
-            if (5.0..11.85).contains(&t) {
+            if (JUMP_S..last + 6.95).contains(&t) {
                 assert!(
                     pn.abs() < 1.0,
                     "{t} s: north {pn} m: a rejected fix was fused"
                 );
             }
-            if t < 4.95 + 5.0 {
+            if t < last + 4.95 {
                 assert!(valid, "{t} s: invalid before EKF2_NOAID_TOUT");
             }
-            if (4.95 + 5.0 + 0.05..11.85).contains(&t) {
+            if (last + 5.05..last + 6.95).contains(&t) {
                 assert!(!valid, "{t} s: valid past EKF2_NOAID_TOUT");
             }
-            if t > 4.9 + 7.0 + 0.15 {
+            if t > last + 7.15 {
                 assert!(valid, "{t} s: not valid after the reset");
-                assert!((pn - jump_at_5_s(t).0).abs() < 1.0, "{t} s: {pn} m");
+                assert!((pn - jump(t).0).abs() < 1.0, "{t} s: {pn} m");
             }
         }
         assert_eq!(r.filter.gps_resets(), 1);
