@@ -914,7 +914,10 @@ mod tests {
                 ps += p;
                 ps2 += p * p;
                 m += 1.0;
-                att_max = att_max.max(e.att.angle().to_degrees());
+                // The rotation angle of the estimate (truth: level, north).
+                let q = e.att.quaternion();
+                let angle = 2.0 * math::atan2(q.imag().norm(), q.w.abs());
+                att_max = att_max.max(angle.to_degrees());
                 pos_max = pos_max.max(math::hypot(e.pos_ned_m.x - (s.fix)(t_s).0, e.pos_ned_m.y));
                 vel_max = vel_max.max(e.vel_ned_mps.norm());
             }
