@@ -34,7 +34,8 @@
 //! Fixed-size matrices only: nothing is allocated per sample.
 
 use super::estimator::{
-    Estimate, Estimator, EstimatorParams, Ewv, FlagReason, SensorFlags, wrap_pi,
+    Estimate, Estimator, EstimatorParams, Ewv, FlagReason, SensorFlags, gps_receiver_checks_pass,
+    wrap_pi,
 };
 use super::filters::Butterworth2;
 use crate::basics::math;
@@ -148,6 +149,11 @@ pub struct Eskf {
     last_gps: (f64, f64),
     flags: SensorFlags,
     gps_started_us: Option<u64>,
+    /// GPS fusion on (see the complementary estimator's field of the same name).
+    gps_fusing: bool,
+    /// The last fix failing / passing the receiver checks.
+    gps_last_fail_us: Option<u64>,
+    gps_last_pass_us: u64,
     hpos_fused_us: u64,
     hvel_fused_us: u64,
     gps_resets: u32,
@@ -212,6 +218,9 @@ impl Eskf {
             last_gps: (f64::NAN, f64::NAN),
             flags: SensorFlags::default(),
             gps_started_us: None,
+            gps_fusing: false,
+            gps_last_fail_us: None,
+            gps_last_pass_us: 0,
             hpos_fused_us: 0,
             hvel_fused_us: 0,
             gps_resets: 0,
@@ -584,8 +593,26 @@ impl Eskf {
         let same = (s.lat_deg, s.lon_deg) == self.last_gps;
         self.last_gps = (s.lat_deg, s.lon_deg);
         self.note_sample(Sensor::Gps, t_us, same, 25);
-        if s.fix_type < self.prm.gps_min_fix || s.satellites < self.prm.gps_min_sats {
-            self.flags.raise(Sensor::Gps, t_us, FlagReason::NoFix);
+        // EKF2's receiver checks, as the complementary estimator applies them: a failing fix
+        // is skipped whole; a passing one is used once the last failure is half the health
+        // time old; after the reset time-out without a passing fix GPS fusion stops, and it
+        // starts again at the next usable fix with position and velocity reset to it.
+        if gps_receiver_checks_pass(&self.prm, s) {
+            self.gps_last_pass_us = t_us;
+        } else {
+            self.flags
+                .note(Sensor::Gps, t_us, FlagReason::ReceiverChecks);
+            self.gps_last_fail_us = Some(t_us);
+        }
+        let half_health_us = (self.prm.gps_health_time_s.max(0.0) * 0.5e6) as u64;
+        let healthy = self
+            .gps_last_fail_us
+            .is_none_or(|tf| t_us.saturating_sub(tf) > half_health_us);
+        if !healthy {
+            let reset_us = (self.prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
+            if self.gps_fusing && t_us.saturating_sub(self.gps_last_pass_us) > reset_us {
+                self.gps_fusing = false;
+            }
             return;
         }
         if !self.att_init {
@@ -615,6 +642,20 @@ impl Eskf {
             self.hpos_fused_us = t_us;
             self.hvel_fused_us = t_us;
             self.gps_started_us = Some(t_us);
+            self.gps_fusing = true;
+            return;
+        }
+        if !self.gps_fusing {
+            // GPS fusion starts again: position and velocity reset to the fix.
+            self.reset_state(POS, n, rp);
+            self.reset_state(POS + 1, e, rp);
+            for k in 0..3 {
+                self.reset_state(VEL + k, s.vel_ned_mps[k], rv);
+            }
+            self.hpos_fused_us = t_us;
+            self.hvel_fused_us = t_us;
+            self.gps_started_us = Some(t_us);
+            self.gps_fusing = true;
             return;
         }
         let pg = self.prm.gps_pos_gate_sigma.max(1.0);

@@ -192,7 +192,7 @@ impl SensorFlags {
         }
     }
     /// Records a detection (first time, reason) without flagging: the sensor stays in use.
-    fn note(&mut self, s: Sensor, t_us: u64, why: FlagReason) {
+    pub(super) fn note(&mut self, s: Sensor, t_us: u64, why: FlagReason) {
         let i = Self::idx(s);
         if self.first_flag_us[i].is_none() {
             self.first_flag_us[i] = Some(t_us);
@@ -447,15 +447,7 @@ impl Estimator {
     /// Whether a fix passes the receiver checks EKF2 runs on each fix (`runGnssChecks`): at
     /// least a 3D fix, and the satellites, eph and epv checks `gps_check_mask` selects.
     pub fn gps_checks_pass(&self, s: &GpsSample) -> bool {
-        let m = self.prm.gps_check_mask;
-        let fails = |bit: u32, failed: bool| m & bit != 0 && failed;
-        // NaN accuracies fail (a comparison with NaN is false).
-        let eph_ok = s.eph_m <= self.prm.gps_req_eph_m;
-        let epv_ok = s.epv_m <= self.prm.gps_req_epv_m;
-        !(s.fix_type < 3
-            || fails(GPS_CHECK_NSATS, s.satellites < self.prm.gps_req_nsats)
-            || fails(GPS_CHECK_EPH, !eph_ok)
-            || fails(GPS_CHECK_EPV, !epv_ok))
+        gps_receiver_checks_pass(&self.prm, s)
     }
 
     pub fn estimate(&self) -> Estimate {
@@ -823,6 +815,21 @@ pub fn wrap_pi(a: f64) -> f64 {
         x += std::f64::consts::TAU;
     }
     x
+}
+
+/// Whether a fix passes the receiver checks EKF2 runs on each fix (`runGnssChecks`): at least
+/// a 3D fix, and the satellites, eph and epv checks `gps_check_mask` selects. Shared by both
+/// estimators.
+pub(super) fn gps_receiver_checks_pass(prm: &EstimatorParams, s: &GpsSample) -> bool {
+    let m = prm.gps_check_mask;
+    let fails = |bit: u32, failed: bool| m & bit != 0 && failed;
+    // NaN accuracies fail (a comparison with NaN is false).
+    let eph_ok = s.eph_m <= prm.gps_req_eph_m;
+    let epv_ok = s.epv_m <= prm.gps_req_epv_m;
+    !(s.fix_type < 3
+        || fails(GPS_CHECK_NSATS, s.satellites < prm.gps_req_nsats)
+        || fails(GPS_CHECK_EPH, !eph_ok)
+        || fails(GPS_CHECK_EPV, !epv_ok))
 }
 
 #[cfg(test)]
