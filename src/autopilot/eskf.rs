@@ -839,8 +839,10 @@ mod tests {
         gyro_bias_radps: [f64; 3],
         /// The fix's north offset (m) and north velocity (m/s) at a time.
         fix: fn(f64) -> (f64, f64),
-        /// The receiver loses its fix from this time on (s).
+        /// The receiver loses its fix from this time on (s) …
         fix_lost_from_s: f64,
+        /// … and has it again from this time on (s).
+        fix_back_from_s: f64,
         seed: u64,
     }
 
@@ -856,6 +858,7 @@ mod tests {
                 gyro_bias_radps: [0.0; 3],
                 fix: |_| (0.0, 0.0),
                 fix_lost_from_s: f64::INFINITY,
+                fix_back_from_s: f64::INFINITY,
                 seed: 1,
             }
         }
@@ -911,7 +914,11 @@ mod tests {
                         lon_deg: 114.0,
                         alt_msl_m: 50.0,
                         vel_ned_mps: Vector3::new(vn_mps + 0.02 * rng.next(), 0.0, 0.0),
-                        fix_type: if t_s < s.fix_lost_from_s { 3 } else { 0 },
+                        fix_type: if t_s < s.fix_lost_from_s || t_s >= s.fix_back_from_s {
+                            3
+                        } else {
+                            0
+                        },
                         satellites: 10,
                         eph_m: 0.5,
                         epv_m: 0.8,
@@ -1140,6 +1147,48 @@ mod tests {
             }
         }
         assert_eq!(r.filter.gps_resets(), 1);
+    }
+
+    #[test]
+    fn both_estimators_skip_fixes_failing_the_receiver_checks_and_use_them_again_after_the_health_time()
+     {
+        // No 3D fix from 20 s to 30 s: the fixes are skipped (GPS noted, not flagged), the
+        // position is invalid EKF2_NOAID_TOUT (5 s) after the last fused fix; passing fixes are
+        // used again once the last failing one is half of EKF2_REQ_GPS_H (10 s) old, at 35 s,
+        // with position and velocity reset to the fix.
+        for group in [EstimatorGroup::Complementary, EstimatorGroup::Eskf] {
+            let r = hover(&Setup {
+                group,
+                fix_lost_from_s: 20.0,
+                fix_back_from_s: 30.0,
+                end_s: 40.0,
+                stats_from_s: 40.0,
+                ..Setup::default()
+            });
+            for &(t, valid, _, flagged) in &r.gps_seen {
+                assert!(!flagged, "{group:?}: GPS flagged at {t} s");
+                if (3.0..24.85).contains(&t) {
+                    assert!(
+                        valid,
+                        "{group:?}: invalid at {t} s, before the no-aid time-out"
+                    );
+                }
+                if (25.05..34.85).contains(&t) {
+                    assert!(
+                        !valid,
+                        "{group:?}: valid at {t} s, before the health time passed"
+                    );
+                }
+                if t > 35.05 {
+                    assert!(valid, "{group:?}: not valid again at {t} s");
+                }
+            }
+            assert_eq!(
+                r.filter.flags().first_flag_us(Sensor::Gps),
+                Some(20_000_000),
+                "{group:?}: the first failing fix is recorded"
+            );
+        }
     }
 
     #[test]
