@@ -34,8 +34,7 @@
 //! Fixed-size matrices only: nothing is allocated per sample.
 
 use super::estimator::{
-    Estimate, Estimator, EstimatorParams, Ewv, FlagReason, SensorFlags, gps_receiver_checks_pass,
-    wrap_pi,
+    Estimate, Estimator, EstimatorParams, Ewv, FlagReason, GnssGate, SensorFlags, wrap_pi,
 };
 use super::filters::Butterworth2;
 use crate::basics::math;
@@ -149,11 +148,8 @@ pub struct Eskf {
     last_gps: (f64, f64),
     flags: SensorFlags,
     gps_started_us: Option<u64>,
-    /// GPS fusion on (see the complementary estimator's field of the same name).
-    gps_fusing: bool,
-    /// The last fix failing / passing the receiver checks.
-    gps_last_fail_us: Option<u64>,
-    gps_last_pass_us: u64,
+    /// Which fixes the receiver checks let through, and whether GPS fusion is on.
+    gnss: GnssGate,
     hpos_fused_us: u64,
     hvel_fused_us: u64,
     gps_resets: u32,
@@ -218,9 +214,7 @@ impl Eskf {
             last_gps: (f64::NAN, f64::NAN),
             flags: SensorFlags::default(),
             gps_started_us: None,
-            gps_fusing: false,
-            gps_last_fail_us: None,
-            gps_last_pass_us: 0,
+            gnss: GnssGate::default(),
             hpos_fused_us: 0,
             hvel_fused_us: 0,
             gps_resets: 0,
@@ -597,22 +591,7 @@ impl Eskf {
         // is skipped whole; a passing one is used once the last failure is half the health
         // time old; after the reset time-out without a passing fix GPS fusion stops, and it
         // starts again at the next usable fix with position and velocity reset to it.
-        if gps_receiver_checks_pass(&self.prm, s) {
-            self.gps_last_pass_us = t_us;
-        } else {
-            self.flags
-                .note(Sensor::Gps, t_us, FlagReason::ReceiverChecks);
-            self.gps_last_fail_us = Some(t_us);
-        }
-        let half_health_us = (self.prm.gps_health_time_s.max(0.0) * 0.5e6) as u64;
-        let healthy = self
-            .gps_last_fail_us
-            .is_none_or(|tf| t_us.saturating_sub(tf) > half_health_us);
-        if !healthy {
-            let reset_us = (self.prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
-            if self.gps_fusing && t_us.saturating_sub(self.gps_last_pass_us) > reset_us {
-                self.gps_fusing = false;
-            }
+        if !self.gnss.admit(&self.prm, &mut self.flags, t_us, s) {
             return;
         }
         if !self.att_init {
@@ -642,10 +621,10 @@ impl Eskf {
             self.hpos_fused_us = t_us;
             self.hvel_fused_us = t_us;
             self.gps_started_us = Some(t_us);
-            self.gps_fusing = true;
+            self.gnss.fusing = true;
             return;
         }
-        if !self.gps_fusing {
+        if !self.gnss.fusing {
             // GPS fusion starts again: position and velocity reset to the fix.
             self.reset_state(POS, n, rp);
             self.reset_state(POS + 1, e, rp);
@@ -655,7 +634,7 @@ impl Eskf {
             self.hpos_fused_us = t_us;
             self.hvel_fused_us = t_us;
             self.gps_started_us = Some(t_us);
-            self.gps_fusing = true;
+            self.gnss.fusing = true;
             return;
         }
         let pg = self.prm.gps_pos_gate_sigma.max(1.0);

@@ -192,7 +192,7 @@ impl SensorFlags {
         }
     }
     /// Records a detection (first time, reason) without flagging: the sensor stays in use.
-    pub(super) fn note(&mut self, s: Sensor, t_us: u64, why: FlagReason) {
+    fn note(&mut self, s: Sensor, t_us: u64, why: FlagReason) {
         let i = Self::idx(s);
         if self.first_flag_us[i].is_none() {
             self.first_flag_us[i] = Some(t_us);
@@ -362,12 +362,8 @@ pub struct Estimator {
     hvel_fused_us: u64,
     /// Resets of the horizontal position and velocity to the fix after the time-out.
     gps_resets: u32,
-    /// GPS fusion on (EKF2's `control_status.flags.gps`): stopped after
-    /// `gps_reset_timeout_s` without a fix passing the receiver checks.
-    gps_fusing: bool,
-    /// Last fix failing / passing the receiver checks (µs).
-    gps_last_fail_us: Option<u64>,
-    gps_last_pass_us: u64,
+    /// Which fixes the receiver checks let through, and whether GPS fusion is on.
+    gnss: GnssGate,
     gps_vel_prev: Option<(u64, Vector3<f64>)>,
     gps_acc_ned: Vector3<f64>,
     gps_acc_us: Option<u64>,
@@ -414,9 +410,7 @@ impl Estimator {
             hpos_fused_us: 0,
             hvel_fused_us: 0,
             gps_resets: 0,
-            gps_fusing: false,
-            gps_last_fail_us: None,
-            gps_last_pass_us: 0,
+            gnss: GnssGate::default(),
             gps_vel_prev: None,
             gps_acc_ned: Vector3::zeros(),
             gps_acc_us: None,
@@ -441,7 +435,7 @@ impl Estimator {
     /// Whether GPS fusion is on: it stops after `gps_reset_timeout_s` without a fix passing
     /// the receiver checks and starts again at the next usable fix.
     pub fn gps_fusing(&self) -> bool {
-        self.gps_fusing
+        self.gnss.fusing
     }
 
     /// Whether a fix passes the receiver checks EKF2 runs on each fix (`runGnssChecks`): at
@@ -689,27 +683,10 @@ impl Estimator {
         let same = (s.lat_deg, s.lon_deg) == self.last_gps;
         self.last_gps = (s.lat_deg, s.lon_deg);
         self.note_sample(Sensor::Gps, t_us, same, 25);
-        // EKF2's receiver checks: a failing fix is skipped whole; a passing one is used only
-        // once the last failure is half the health time old.
-        if self.gps_checks_pass(s) {
-            self.gps_last_pass_us = t_us;
-        } else {
-            self.flags
-                .note(Sensor::Gps, t_us, FlagReason::ReceiverChecks);
-            self.gps_last_fail_us = Some(t_us);
-        }
-        let reset_us = (self.prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
-        let half_health_us = (self.prm.gps_health_time_s.max(0.0) * 0.5e6) as u64;
-        let healthy = self
-            .gps_last_fail_us
-            .is_none_or(|tf| t_us.saturating_sub(tf) > half_health_us);
-        if !healthy {
-            if self.gps_fusing && t_us.saturating_sub(self.gps_last_pass_us) > reset_us {
-                // "GPS quality poor - stopping use".
-                self.gps_fusing = false;
-            }
+        if !self.gnss.admit(&self.prm, &mut self.flags, t_us, s) {
             return;
         }
+        let reset_us = (self.prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
         if !self.att_init {
             return;
         }
@@ -734,7 +711,7 @@ impl Estimator {
         // The receiver's eph is a conservative (≈2σ) figure.
         let rp = s.eph_m.max(0.1).powi(2);
         let rv = 0.15f64.powi(2);
-        if self.gps_started_us.is_some() && !self.gps_fusing {
+        if self.gps_started_us.is_some() && !self.gnss.fusing {
             // GPS fusion starts again (EKF2's starting conditions): position and velocity
             // reset to the fix.
             self.kf[0].reset(0, n, rp);
@@ -745,7 +722,7 @@ impl Estimator {
             self.hpos_fused_us = t_us;
             self.hvel_fused_us = t_us;
             self.gps_vel_prev = None;
-            self.gps_fusing = true;
+            self.gnss.fusing = true;
             self.gps_started_us = Some(t_us);
             return;
         }
@@ -785,7 +762,7 @@ impl Estimator {
             self.kf[1].reset(0, e, rp);
             self.hpos_fused_us = t_us;
             self.hvel_fused_us = t_us;
-            self.gps_fusing = true;
+            self.gnss.fusing = true;
         } else {
             // EKF2's reset after the fusion time-out: neither position nor velocity fused
             // for the time-out, or the position for twice it.
@@ -815,6 +792,49 @@ pub fn wrap_pi(a: f64) -> f64 {
         x += std::f64::consts::TAU;
     }
     x
+}
+
+/// EKF2's use of its receiver checks, shared by both estimators: a fix failing them is skipped
+/// whole (noted, GPS not flagged); passing fixes are used again once the last failure is half
+/// of `gps_health_time_s` old; after `gps_reset_timeout_s` without a passing fix GPS fusion
+/// stops (EKF2's "GPS quality poor - stopping use"), to start again, reset to the fix, at the
+/// next usable one (the estimator does the reset).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct GnssGate {
+    /// GPS fusion on (EKF2's `control_status.flags.gps`).
+    pub(super) fusing: bool,
+    /// The last fix failing / passing the receiver checks (µs).
+    last_fail_us: Option<u64>,
+    last_pass_us: u64,
+}
+
+impl GnssGate {
+    /// The receiver checks on the fix `s` at `t_us`: whether it may be used.
+    pub(super) fn admit(
+        &mut self,
+        prm: &EstimatorParams,
+        flags: &mut SensorFlags,
+        t_us: u64,
+        s: &GpsSample,
+    ) -> bool {
+        if gps_receiver_checks_pass(prm, s) {
+            self.last_pass_us = t_us;
+        } else {
+            flags.note(Sensor::Gps, t_us, FlagReason::ReceiverChecks);
+            self.last_fail_us = Some(t_us);
+        }
+        let half_health_us = (prm.gps_health_time_s.max(0.0) * 0.5e6) as u64;
+        let healthy = self
+            .last_fail_us
+            .is_none_or(|tf| t_us.saturating_sub(tf) > half_health_us);
+        if !healthy {
+            let reset_us = (prm.gps_reset_timeout_s.max(0.0) * 1e6) as u64;
+            if self.fusing && t_us.saturating_sub(self.last_pass_us) > reset_us {
+                self.fusing = false;
+            }
+        }
+        healthy
+    }
 }
 
 /// Whether a fix passes the receiver checks EKF2 runs on each fix (`runGnssChecks`): at least
