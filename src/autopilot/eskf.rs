@@ -34,7 +34,8 @@
 //! Fixed-size matrices only: nothing is allocated per sample.
 
 use super::estimator::{
-    Estimate, Estimator, EstimatorParams, Ewv, FlagReason, GnssGate, SensorFlags, wrap_pi,
+    Estimate, Estimator, EstimatorParams, Ewv, FlagReason, GnssGate, SampleWatch, SensorFlags,
+    wrap_pi,
 };
 use super::filters::Butterworth2;
 use crate::basics::math;
@@ -141,8 +142,7 @@ pub struct Eskf {
     baro_rejects: u32,
     acc_axis: [Ewv; 3],
     gyro_diff: [Ewv; 3],
-    last_sample_us: [u64; 5],
-    same_count: [u32; 5],
+    watch: SampleWatch,
     last_baro_m: f64,
     last_mag: Vector3<f64>,
     last_gps: (f64, f64),
@@ -207,8 +207,7 @@ impl Eskf {
             baro_rejects: 0,
             acc_axis: [Ewv::default(); 3],
             gyro_diff: [Ewv::default(); 3],
-            last_sample_us: [0; 5],
-            same_count: [0; 5],
+            watch: SampleWatch::default(),
             last_baro_m: f64::NAN,
             last_mag: Vector3::zeros(),
             last_gps: (f64::NAN, f64::NAN),
@@ -278,25 +277,11 @@ impl Eskf {
     /// Checks sensor time-outs at `t_us` (the complementary estimator's limits).
     pub fn check_timeouts(&mut self, t_us: u64) {
         self.now_us = t_us;
-        let limits = [50_000u64, 50_000, 500_000, 500_000, 1_000_000];
-        for (i, s) in Sensor::ALL.iter().enumerate() {
-            if t_us > 1_000_000 && t_us.saturating_sub(self.last_sample_us[i]) > limits[i] {
-                self.flags.raise(*s, t_us, FlagReason::Dropout);
-            }
-        }
+        self.watch.check_timeouts(&mut self.flags, t_us);
     }
 
     fn note_sample(&mut self, s: Sensor, t_us: u64, same: bool, limit: u32) {
-        let i = SensorFlags::idx(s);
-        self.last_sample_us[i] = t_us;
-        if same {
-            self.same_count[i] += 1;
-            if self.same_count[i] >= limit {
-                self.flags.raise(s, t_us, FlagReason::Frozen);
-            }
-        } else {
-            self.same_count[i] = 0;
-        }
+        self.watch.note(&mut self.flags, s, t_us, same, limit);
     }
 
     /// Innovation variance of the observation `h·δx` with noise variance `r`.

@@ -348,8 +348,7 @@ pub struct Estimator {
     gyro_diff: [Ewv; 3],
     last_gyro: Vector3<f64>,
     accel_var_est: f64,
-    last_sample_us: [u64; 5],
-    same_count: [u32; 5],
+    watch: SampleWatch,
     last_baro_m: f64,
     last_mag: Vector3<f64>,
     last_gps: (f64, f64),
@@ -400,8 +399,7 @@ impl Estimator {
             gyro_diff: [Ewv::default(); 3],
             last_gyro: Vector3::zeros(),
             accel_var_est: 0.0,
-            last_sample_us: [0; 5],
-            same_count: [0; 5],
+            watch: SampleWatch::default(),
             last_baro_m: f64::NAN,
             last_mag: Vector3::zeros(),
             last_gps: (f64::NAN, f64::NAN),
@@ -477,27 +475,11 @@ impl Estimator {
     /// Checks sensor time-outs at `t_us` (call once per update).
     pub fn check_timeouts(&mut self, t_us: u64) {
         self.now_us = t_us;
-        // IMU 50 ms, mag 0.5 s, baro 0.5 s, GPS 1 s.
-        let limits = [50_000u64, 50_000, 500_000, 500_000, 1_000_000];
-        for (i, s) in Sensor::ALL.iter().enumerate() {
-            let last = self.last_sample_us[i];
-            if t_us > 1_000_000 && t_us.saturating_sub(last) > limits[i] {
-                self.flags.raise(*s, t_us, FlagReason::Dropout);
-            }
-        }
+        self.watch.check_timeouts(&mut self.flags, t_us);
     }
 
     fn note_sample(&mut self, s: Sensor, t_us: u64, same: bool, limit: u32) {
-        let i = SensorFlags::idx(s);
-        self.last_sample_us[i] = t_us;
-        if same {
-            self.same_count[i] += 1;
-            if self.same_count[i] >= limit {
-                self.flags.raise(s, t_us, FlagReason::Frozen);
-            }
-        } else {
-            self.same_count[i] = 0;
-        }
+        self.watch.note(&mut self.flags, s, t_us, same, limit);
     }
 
     /// Magnetometer sample: kept and fused with the next IMU step.
@@ -792,6 +774,49 @@ pub fn wrap_pi(a: f64) -> f64 {
         x += std::f64::consts::TAU;
     }
     x
+}
+
+/// When each sensor last sent a sample and how many in a row repeated the previous one: the
+/// dropout and frozen-sensor checks, shared by both estimators.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct SampleWatch {
+    last_sample_us: [u64; 5],
+    same_count: [u32; 5],
+}
+
+impl SampleWatch {
+    /// Records a sample of `s` at `t_us`; `limit` samples in a row equal to the previous one
+    /// flag it frozen.
+    pub(super) fn note(
+        &mut self,
+        flags: &mut SensorFlags,
+        s: Sensor,
+        t_us: u64,
+        same: bool,
+        limit: u32,
+    ) {
+        let i = SensorFlags::idx(s);
+        self.last_sample_us[i] = t_us;
+        if same {
+            self.same_count[i] += 1;
+            if self.same_count[i] >= limit {
+                flags.raise(s, t_us, FlagReason::Frozen);
+            }
+        } else {
+            self.same_count[i] = 0;
+        }
+    }
+
+    /// Flags each sensor silent past its limit at `t_us` (after the first second): IMU 50 ms,
+    /// mag 0.5 s, baro 0.5 s, GPS 1 s.
+    pub(super) fn check_timeouts(&self, flags: &mut SensorFlags, t_us: u64) {
+        let limits = [50_000u64, 50_000, 500_000, 500_000, 1_000_000];
+        for (i, s) in Sensor::ALL.iter().enumerate() {
+            if t_us > 1_000_000 && t_us.saturating_sub(self.last_sample_us[i]) > limits[i] {
+                flags.raise(*s, t_us, FlagReason::Dropout);
+            }
+        }
+    }
 }
 
 /// EKF2's use of its receiver checks, shared by both estimators: a fix failing them is skipped
