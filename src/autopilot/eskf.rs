@@ -34,8 +34,8 @@
 //! Fixed-size matrices only: nothing is allocated per sample.
 
 use super::estimator::{
-    Estimate, Estimator, EstimatorParams, Ewv, FlagReason, GnssGate, SampleWatch, SensorFlags,
-    wrap_pi,
+    Estimate, Estimator, EstimatorParams, FlagReason, GnssGate, NoiseWatch, SampleWatch,
+    SensorFlags, wrap_pi,
 };
 use super::filters::Butterworth2;
 use crate::basics::math;
@@ -140,8 +140,7 @@ pub struct Eskf {
     baro_ref_n: u32,
     on_ground: bool,
     baro_rejects: u32,
-    acc_axis: [Ewv; 3],
-    gyro_diff: [Ewv; 3],
+    noise: NoiseWatch,
     watch: SampleWatch,
     last_baro_m: f64,
     last_mag: Vector3<f64>,
@@ -205,8 +204,7 @@ impl Eskf {
             baro_ref_n: 0,
             on_ground: true,
             baro_rejects: 0,
-            acc_axis: [Ewv::default(); 3],
-            gyro_diff: [Ewv::default(); 3],
+            noise: NoiseWatch::default(),
             watch: SampleWatch::default(),
             last_baro_m: f64::NAN,
             last_mag: Vector3::zeros(),
@@ -390,20 +388,13 @@ impl Eskf {
         }
         // Noise monitors, as the complementary estimator's (flags only: the filter itself
         // keeps the accelerometer at its nominal noise).
-        let mut avar: f64 = 0.0;
-        let mut gvar: f64 = 0.0;
-        for k in 0..3 {
-            self.acc_axis[k].push(a_m[k] - self.last_accel_prev[k], 0.01);
-            avar = avar.max(self.acc_axis[k].var);
-            self.gyro_diff[k].push(w_m[k] - gyro_prev[k], 0.01);
-            gvar = gvar.max(self.gyro_diff[k].var);
-        }
-        if avar > self.prm.accel_noise_var_limit {
-            self.flags.raise(Sensor::Accel, t_us, FlagReason::Noisy);
-        }
-        if gvar > self.prm.gyro_noise_var_limit {
-            self.flags.raise(Sensor::Gyro, t_us, FlagReason::Noisy);
-        }
+        self.noise.note(
+            &mut self.flags,
+            &self.prm,
+            t_us,
+            &(a_m - self.last_accel_prev),
+            &(w_m - gyro_prev),
+        );
 
         // Nominal state.
         let w = w_m - self.bg;

@@ -344,8 +344,7 @@ pub struct Estimator {
     home_n: u32,
     on_ground: bool,
     baro_rejects: u32,
-    acc_axis: [Ewv; 3],
-    gyro_diff: [Ewv; 3],
+    noise: NoiseWatch,
     last_gyro: Vector3<f64>,
     accel_var_est: f64,
     watch: SampleWatch,
@@ -395,8 +394,7 @@ impl Estimator {
             home_n: 0,
             on_ground: true,
             baro_rejects: 0,
-            acc_axis: [Ewv::default(); 3],
-            gyro_diff: [Ewv::default(); 3],
+            noise: NoiseWatch::default(),
             last_gyro: Vector3::zeros(),
             accel_var_est: 0.0,
             watch: SampleWatch::default(),
@@ -521,24 +519,14 @@ impl Estimator {
             return;
         }
 
-        // Noise monitors: variance of the sample-to-sample difference of each axis
-        // (manoeuvres are smooth at the IMU rate, noise is not).
         let an = a.norm();
-        let mut avar: f64 = 0.0;
-        let mut gvar: f64 = 0.0;
-        for k in 0..3 {
-            self.acc_axis[k].push(a[k] - self.last_accel_prev[k], 0.01);
-            avar = avar.max(self.acc_axis[k].var);
-            self.gyro_diff[k].push(w[k] - gyro_prev[k], 0.01);
-            gvar = gvar.max(self.gyro_diff[k].var);
-        }
-        self.accel_var_est = avar;
-        if avar > self.prm.accel_noise_var_limit {
-            self.flags.raise(Sensor::Accel, t_us, FlagReason::Noisy);
-        }
-        if gvar > self.prm.gyro_noise_var_limit {
-            self.flags.raise(Sensor::Gyro, t_us, FlagReason::Noisy);
-        }
+        self.accel_var_est = self.noise.note(
+            &mut self.flags,
+            &self.prm,
+            t_us,
+            &(a - self.last_accel_prev),
+            &(w - gyro_prev),
+        );
 
         // Mahony correction terms in the body frame.
         let mut corr = Vector3::zeros();
@@ -816,6 +804,44 @@ impl SampleWatch {
                 flags.raise(*s, t_us, FlagReason::Dropout);
             }
         }
+    }
+}
+
+/// The accelerometer and gyro noise monitors, shared by both estimators: the variance of each
+/// axis's sample-to-sample difference (manoeuvres are smooth at the IMU rate, noise is not).
+/// Past `accel_noise_var_limit` / `gyro_noise_var_limit` the sensor is flagged noisy.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct NoiseWatch {
+    accel: [Ewv; 3],
+    gyro: [Ewv; 3],
+}
+
+impl NoiseWatch {
+    /// Takes one IMU sample's change from the previous sample (accelerometer m/s², gyro rad/s)
+    /// and returns the largest accelerometer axis variance, (m/s²)².
+    pub(super) fn note(
+        &mut self,
+        flags: &mut SensorFlags,
+        prm: &EstimatorParams,
+        t_us: u64,
+        d_accel: &Vector3<f64>,
+        d_gyro: &Vector3<f64>,
+    ) -> f64 {
+        let mut avar: f64 = 0.0;
+        let mut gvar: f64 = 0.0;
+        for k in 0..3 {
+            self.accel[k].push(d_accel[k], 0.01);
+            avar = avar.max(self.accel[k].var);
+            self.gyro[k].push(d_gyro[k], 0.01);
+            gvar = gvar.max(self.gyro[k].var);
+        }
+        if avar > prm.accel_noise_var_limit {
+            flags.raise(Sensor::Accel, t_us, FlagReason::Noisy);
+        }
+        if gvar > prm.gyro_noise_var_limit {
+            flags.raise(Sensor::Gyro, t_us, FlagReason::Noisy);
+        }
+        avar
     }
 }
 
