@@ -50,11 +50,21 @@ defaults:
   # the satellite check fails from 23.9 s, xy_valid stays true to the landing). PX4 1.15 and the
   # built-in apply the checks to each fix; with none selected both take every 3D fix, as the
   # data set's firmware did (docs/twin.md, "GPS receiver checks and the position-loss failsafe").
+  # The horizontal velocity gains are the firmware's MPC_XY_VEL_P / _I / _D (0.09, 0.02, 0.01,
+  # PX4 1.10's normalised thrust per m/s, per m and per m/s²) in PX4 1.15's acceleration units
+  # on this vehicle: PX4 1.10 tilts by thrust_NE / thrust_D, and the HITL vehicle hovered at
+  # thrust 0.627 (median of the 29 HITL ULogs' actuator_controls_0 over the 5 s before the
+  # injection), so one unit is 9.80665 / 0.627 = 15.6 m/s² (docs/sensor-faults.md, "The
+  # velocity controller's D term"). MPC_XY_P and MPC_VELD_LP are the firmware's and the
+  # built-in's alike; the vertical gains are not converted (that needs the motor law's slope)
+  # and stay the built-in's.
   params: {MC_ROLLRATE_P: 0.15, MC_ROLLRATE_I: 0.2, MC_ROLLRATE_D: 0.003,
            MC_PITCHRATE_P: 0.15, MC_PITCHRATE_I: 0.2, MC_PITCHRATE_D: 0.003,
            MC_YAWRATE_P: 0.2, MC_YAWRATE_I: 0.1, MC_YAWRATE_D: 0,
            IMU_DGYRO_CUTOFF: 0, MC_ROLL_P: 6.5, MC_PITCH_P: 6.5, MC_YAW_P: 2.8,
-           MPC_TILTMAX_AIR: 45, EKF2_GPS_CHECK: 0}
+           MPC_TILTMAX_AIR: 45, EKF2_GPS_CHECK: 0,
+           MPC_XY_P: 0.95, MPC_XY_VEL_P_ACC: 1.41, MPC_XY_VEL_I_ACC: 0.31, MPC_XY_VEL_D_ACC: 0.156,
+           MPC_VELD_LP: 5}
 
 frames: [rflysim-classic-f450]
 

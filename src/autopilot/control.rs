@@ -13,12 +13,16 @@ pub struct ControlParams {
     /// Position P (1/s): horizontal, vertical.
     pub pos_p_xy: f64,
     pub pos_p_z: f64,
-    /// Velocity PID (acceleration per velocity error): P (1/s), I (1/s²), D (–).
+    /// Velocity PID (acceleration per velocity error): P (1/s), I (1/s²), D (–; acceleration
+    /// per unit of the velocity estimate's low-passed derivative, PX4's `MPC_XY_VEL_D_ACC`).
     pub vel_p_xy: f64,
     pub vel_i_xy: f64,
     pub vel_d_xy: f64,
     pub vel_p_z: f64,
     pub vel_i_z: f64,
+    /// Low-pass cutoff of the velocity derivative the D term uses (Hz; PX4's `MPC_VELD_LP`,
+    /// first order, its coefficient from each step's dt as PX4's `BlockDerivative`).
+    pub vel_deriv_cutoff_hz: f64,
     /// Velocity limits (m/s).
     pub vel_max_xy_mps: f64,
     pub vel_max_up_mps: f64,
@@ -59,6 +63,7 @@ impl ControlParams {
             vel_d_xy: 0.0,
             vel_p_z: 4.0,
             vel_i_z: 2.0,
+            vel_deriv_cutoff_hz: 5.0,
             vel_max_xy_mps: 5.0,
             vel_max_up_mps: 3.0,
             vel_max_down_mps: 1.5,
@@ -84,6 +89,8 @@ pub struct PosVelCtl {
     vel_int: Vector3<f64>,
     prev_vel: Option<Vector3<f64>>,
     v_sp_prev: Option<Vector3<f64>>,
+    /// The velocity estimate's derivative after the `vel_deriv_cutoff_hz` low-pass (m/s²).
+    vel_dot: Vector3<f64>,
 }
 
 /// What the outer loop asks for.
@@ -104,6 +111,7 @@ impl PosVelCtl {
         self.vel_int = Vector3::zeros();
         self.prev_vel = None;
         self.v_sp_prev = None;
+        self.vel_dot = Vector3::zeros();
     }
 
     /// Desired NED acceleration (m/s², gravity not included) from the setpoint and the
@@ -151,8 +159,17 @@ impl PosVelCtl {
         v_sp.z = prev.z + dz;
         self.v_sp_prev = Some(v_sp);
         let e = v_sp - vel;
+        // The D term's derivative: the velocity estimate differenced and low-passed, as
+        // PX4's position controller takes it (a noisy accelerometer reaches the tilt
+        // setpoint through here as well as through the velocity error). The first step has
+        // no derivative.
         let dv = match self.prev_vel {
-            Some(pv) if dt > 0.0 => (vel - pv) / dt,
+            Some(pv) if dt > 0.0 => {
+                let raw = (vel - pv) / dt;
+                self.vel_dot +=
+                    (raw - self.vel_dot) * lowpass_coefficient(dt, p.vel_deriv_cutoff_hz);
+                self.vel_dot
+            }
             _ => Vector3::zeros(),
         };
         self.prev_vel = Some(*vel);
@@ -170,6 +187,16 @@ impl PosVelCtl {
         // Wide enough to absorb a mass anywhere from near zero to about twice nominal.
         self.vel_int.z = (self.vel_int.z + p.vel_i_z * e.z * dt).clamp(-9.5, 9.5);
         (a, v_sp)
+    }
+}
+
+/// The coefficient of a first-order low-pass at `cutoff_hz` for a step of `dt` s (1: the
+/// input passes unchanged when the cutoff is not positive).
+fn lowpass_coefficient(dt: f64, cutoff_hz: f64) -> f64 {
+    if cutoff_hz > 0.0 {
+        dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * cutoff_hz))
+    } else {
+        1.0
     }
 }
 

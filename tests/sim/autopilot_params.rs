@@ -146,6 +146,11 @@ fn test_value(name: &str) -> Option<(f64, Option<usize>)> {
         "MC_YAW_P" => (0.8, Some(2)),
         "MPC_TILTMAX_AIR" => (8.0, None),
         "EKF2_ACC_NOISE" => (2.0, Some(0)),
+        // The position controller's gains and the velocity-derivative filter: their effects
+        // are `the_position_controller_gains_act_as_px4_s` and the two accelerometer-noise
+        // tests below (the D term is 0 by default, so its filter alone changes nothing).
+        "MPC_XY_P" | "MPC_Z_P" | "MPC_XY_VEL_P_ACC" | "MPC_XY_VEL_I_ACC" | "MPC_XY_VEL_D_ACC"
+        | "MPC_Z_VEL_P_ACC" | "MPC_Z_VEL_I_ACC" | "MPC_VELD_LP" => return None,
         // The estimator's choice: its effect is
         // `sys_mc_est_group_2_flies_the_error_state_filter_whose_tilt_follows_the_accelerometer`.
         "EKF2_GPS_P_GATE" | "EKF2_GPS_V_GATE" | "EKF2_NOAID_TOUT" | "COM_POS_FS_EPH"
@@ -414,4 +419,130 @@ fn the_receiver_check_parameters_decide_whether_a_degraded_receiver_takes_the_fa
     assert!((12.8..13.5).contains(&t), "lost at {t} s");
     assert_eq!(gps_loss(few.clone(), &[("EKF2_REQ_NSATS", 4.0)]), None);
     assert_eq!(gps_loss(few, &[("EKF2_GPS_CHECK", 0.0)]), None);
+}
+
+/// The flight of `case` recorded row by row.
+fn fly_rows(c: &Case) -> Vec<rflysat::trace::TraceRow> {
+    let mut sink = MemorySink::default();
+    fly(c, &mut sink).expect("flies");
+    sink.rows
+}
+
+/// The first row at or after `t_s`.
+fn at(rows: &[rflysat::trace::TraceRow], t_s: f64) -> &rflysat::trace::TraceRow {
+    rows.iter()
+        .find(|r| r.t_s >= t_s)
+        .expect("the flight reaches t_s")
+}
+
+#[test]
+fn the_position_controller_gains_act_as_px4_s() {
+    // No fault: the same hover and 20 m move north (goto at 14 s), each gain changed alone.
+    let quiet = |params: &[(&str, f64)]| {
+        let mut c = case(params, 500.0);
+        c.faults.clear();
+        c.sequence.retain(|s| !matches!(s, Step::Inject { .. }));
+        fly_rows(&c)
+    };
+    let base = quiet(&[]);
+    // Position P: velocity setpoint per position error. A lower one approaches the target
+    // more slowly (north position 3 s after the goto) and climbs more slowly (height 2.5 s
+    // after the take-off command at 1 s).
+    let xy = quiet(&[("MPC_XY_P", 0.1)]);
+    let (n_base, n_xy) = (at(&base, 17.0).pos_ned_m[0], at(&xy, 17.0).pos_ned_m[0]);
+    eprintln!("MPC_XY_P 0.1: north at 17 s {n_base:.2} -> {n_xy:.2} m");
+    assert!(n_xy < n_base - 1.0, "{n_xy} vs {n_base}");
+    let z = quiet(&[("MPC_Z_P", 0.3)]);
+    let (h_base, h_z) = (-at(&base, 3.5).pos_ned_m[2], -at(&z, 3.5).pos_ned_m[2]);
+    eprintln!("MPC_Z_P 0.3: height at 3.5 s {h_base:.2} -> {h_z:.2} m");
+    assert!(h_z < h_base - 0.3, "{h_z} vs {h_base}");
+    // Velocity P, I and D: acceleration per velocity error, integrated error and (low-passed)
+    // derivative. Each one changes the move.
+    let track_err = |rows: &[rflysat::trace::TraceRow]| {
+        let w: Vec<_> = rows
+            .iter()
+            .filter(|r| (14.0..20.0).contains(&r.t_s))
+            .collect();
+        (w.iter()
+            .map(|r| (r.pos_ned_m[0] - at(&base, r.t_s).pos_ned_m[0]).powi(2))
+            .sum::<f64>()
+            / w.len() as f64)
+            .sqrt()
+    };
+    for (name, v) in [
+        ("MPC_XY_VEL_P_ACC", 1.2),
+        ("MPC_XY_VEL_I_ACC", 3.0),
+        ("MPC_XY_VEL_D_ACC", 0.5),
+    ] {
+        let f = quiet(&[(name, v)]);
+        let d = track_err(&f);
+        eprintln!("{name} {v}: north position differs from the default's by {d:.3} m RMS");
+        assert!(d > 0.02, "{name}: {d}");
+    }
+    // Vertical velocity P and I: the climb of the take-off.
+    for (name, v) in [("MPC_Z_VEL_P_ACC", 2.0), ("MPC_Z_VEL_I_ACC", 0.2)] {
+        let f = quiet(&[(name, v)]);
+        let d: f64 = (10..60)
+            .map(|k| {
+                let t = f64::from(k) * 0.1;
+                (at(&f, t).pos_ned_m[2] - at(&base, t).pos_ned_m[2]).abs()
+            })
+            .fold(0.0, f64::max);
+        eprintln!("{name} {v}: height differs from the default's by up to {d:.3} m in the climb");
+        assert!(d > 0.02, "{name}: {d}");
+    }
+}
+
+/// ST022's accelerometer noise (RflySim gain 5) at the data set's 65.7 Hz.
+fn accel_noise_st022(params: &[(&str, f64)]) -> Figures {
+    fly_case(&case_with(
+        params,
+        65.7,
+        FaultKind::AccelNoise {
+            noise: NoiseModel::Gain { gain: 5.0 },
+        },
+    ))
+}
+
+#[test]
+fn the_velocity_d_term_turns_accelerometer_noise_into_shaking() {
+    // The velocity estimate's derivative carries the accelerometer's noise; PX4's D term on it
+    // (MPC_XY_VEL_D_ACC, 0.2 by default in PX4, 0.156 in the data set's firmware on its
+    // vehicle) tilts the vehicle with it (docs/sensor-faults.md, "The velocity controller's D
+    // term").
+    let without = accel_noise_st022(&[]);
+    let with = accel_noise_st022(&[("MPC_XY_VEL_D_ACC", 0.2)]);
+    eprintln!(
+        "rate RMS without the D term {:?}, with 0.2 {:?}",
+        without.rate_rms, with.rate_rms
+    );
+    for k in 0..2 {
+        assert!(
+            with.rate_rms[k] > 1.3 * without.rate_rms[k],
+            "axis {k}: {} vs {}",
+            with.rate_rms[k],
+            without.rate_rms[k]
+        );
+    }
+}
+
+#[test]
+fn a_lower_velocity_derivative_cutoff_passes_less_accelerometer_noise() {
+    let d = ("MPC_XY_VEL_D_ACC", 0.2);
+    let low = accel_noise_st022(&[d, ("MPC_VELD_LP", 1.0)]);
+    let default = accel_noise_st022(&[d]);
+    let high = accel_noise_st022(&[d, ("MPC_VELD_LP", 10.0)]);
+    eprintln!(
+        "rate RMS with the derivative at 1 Hz {:?}, 5 Hz (PX4's) {:?}, 10 Hz {:?}",
+        low.rate_rms, default.rate_rms, high.rate_rms
+    );
+    for k in 0..2 {
+        assert!(
+            low.rate_rms[k] < 0.9 * default.rate_rms[k] && default.rate_rms[k] < high.rate_rms[k],
+            "axis {k}: {} {} {}",
+            low.rate_rms[k],
+            default.rate_rms[k],
+            high.rate_rms[k]
+        );
+    }
 }
